@@ -194,7 +194,9 @@ pub struct Controller<M: FrictionModel, L: AdaptiveLaw = Law> {
 impl<M: FrictionModel, L: AdaptiveLaw> Controller<M, L> {
     /// One velocity-loop period. `w_obs` replaces the observer's estimate when
     /// given (an ideal observer, as in the CB-1 benchmark and simulations).
-    #[inline]
+    // Always inlined: in a simulation's loop over lanes the output is then
+    // built in place, not copied out once a period.
+    #[inline(always)]
     pub fn update(&mut self, m: &Measurements, w_obs: Option<f64>) -> ControllerOutput {
         let mut status = Status::OK;
         let (e, ff) = match self.mode {

@@ -1075,6 +1075,25 @@ impl<const L: usize> CarrierLanes<L> {
         y.fill(t0, half_step, pitch);
         z.fill(t0, half_step, yaw);
     }
+
+    /// As [`CarrierLanes::fill_stages`], but the rows of an axis that is zero
+    /// throughout are left as they are: for buffers that a first
+    /// `fill_stages` (or their allocation) has zeroed, the same result
+    /// without rewriting the zeros every period.
+    pub fn fill_moving_stages(
+        &self,
+        t0: f64,
+        half_step: f64,
+        roll: &mut [[f64; L]],
+        pitch: &mut [[f64; L]],
+        yaw: &mut [[f64; L]],
+    ) {
+        for (axis, rows) in self.axes.iter().zip([roll, pitch, yaw]) {
+            if !matches!(axis, AxisLanes::Zero) {
+                axis.fill(t0, half_step, rows);
+            }
+        }
+    }
 }
 
 /// A gimbal angle over time, as set in a scenario (deg, Hz).
@@ -1746,6 +1765,49 @@ mod tests {
         assert!(close(a[0], 0.0, 0.0));
         let s = c.scaled(2.0).with_phase_offset(PI);
         assert!(close(s.rates(1.5)[2], -2.0 * PI * D2R, 1e-15));
+    }
+
+    #[test]
+    fn moving_stages_leave_zero_axes_and_equal_a_full_fill() {
+        let c = CarrierParams {
+            roll: ProfileParams::Zero,
+            pitch: ProfileParams::Sine {
+                amplitude: 1.0,
+                frequency_hz: 2.0,
+                phase_deg: 45.0,
+            },
+            yaw: ProfileParams::cb1(),
+        }
+        .try_build("carrier", Path::new("."))
+        .unwrap();
+        let lanes = [c.with_phase_offset(0.3), c.scaled(1.1)];
+        let both = CarrierLanes::new(&c, &lanes);
+        let full = |t0: f64| {
+            let mut out = [
+                vec![[f64::NAN; 2]; 21],
+                vec![[f64::NAN; 2]; 21],
+                vec![[f64::NAN; 2]; 21],
+            ];
+            let [x, y, z] = &mut out;
+            both.fill_stages(t0, 5e-5, x, y, z);
+            out
+        };
+        let mut moving = [vec![[0.0; 2]; 21], vec![[0.0; 2]; 21], vec![[0.0; 2]; 21]];
+        // A marker in the zero axis: it is not rewritten.
+        moving[0][3][1] = 7.0;
+        for k in 0..50 {
+            let t0 = f64::from(k) * 1e-3;
+            let [x, y, z] = &mut moving;
+            both.fill_moving_stages(t0, 5e-5, x, y, z);
+            let f = full(t0);
+            assert_eq!(moving[0][3][1].to_bits(), 7.0f64.to_bits());
+            for axis in 1..3 {
+                for (a, b) in moving[axis].iter().zip(&f[axis]) {
+                    assert_eq!(a.map(f64::to_bits), b.map(f64::to_bits), "axis {axis}");
+                }
+            }
+            assert!(f[0].iter().flatten().all(|v| v.to_bits() == 0));
+        }
     }
 
     #[test]

@@ -281,7 +281,8 @@ impl Experiment {
         }
         for k in 0..self.periods {
             let t = k as f64 * ts;
-            carrier.fill_stages(t, half_step, &mut roll, &mut pitch, &mut yaw);
+            // The buffers start at zero; an axis at rest is never rewritten.
+            carrier.fill_moving_stages(t, half_step, &mut roll, &mut pitch, &mut yaw);
             let ([theta_big_e, theta_e], (sin_el, cos_el)) = fixed_elevation.unwrap_or_else(|| {
                 let [theta_big_e, theta_e] = self.elevation.angles(t);
                 ([theta_big_e, theta_e], (theta_e + theta_big_e).sin_cos())

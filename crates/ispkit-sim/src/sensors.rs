@@ -183,14 +183,20 @@ impl GyroParams {
         let bias = finite(&join(prefix, "bias"), self.bias)?;
         let walk = non_negative(&join(prefix, "bias_walk"), self.bias_walk)?;
         let quantization = non_negative(&join(prefix, "quantization"), self.quantization)?;
+        let noise_std = density * (0.5 / ts).sqrt();
+        let walk_std = walk * ts.sqrt();
         Ok(GyroConfig {
             ts,
             h,
             filter,
-            noise_std: density * (0.5 / ts).sqrt(),
+            noise_std,
             bias,
-            walk_std: walk * ts.sqrt(),
+            walk_std,
             quantization,
+            rate_only: filter.is_none()
+                && noise_std == 0.0
+                && walk_std == 0.0
+                && quantization == 0.0,
         })
     }
 }
@@ -205,6 +211,9 @@ pub struct GyroConfig {
     bias: f64,
     walk_std: f64,
     quantization: f64,
+    /// No filter, noise, bias walk or quantization: a reading is the rate
+    /// converted, plus the bias (the common case, read without the checks).
+    rate_only: bool,
 }
 
 impl GyroConfig {
@@ -219,6 +228,7 @@ impl GyroConfig {
             bias: 0.0,
             walk_std: 0.0,
             quantization: 0.0,
+            rate_only: true,
         }
     }
 
@@ -312,9 +322,19 @@ impl Gyro {
     /// bandwidth, otherwise the filter's state is the gyro's rate). Draws the
     /// noise (if any), then the bias step (if any), and advances the bias
     /// after using it. The ideal gyro returns `w_rad_s_now / RAD_PER_DEG`.
-    #[inline]
+    #[inline(always)]
     pub fn read<R: Rng + ?Sized>(&mut self, w_rad_s_now: f64, rng: &mut R) -> f64 {
         let c = &self.config;
+        if c.rate_only && self.bias == 0.0 {
+            // The general path below with every term absent.
+            if w_rad_s_now.is_finite() {
+                let y = deg_from_rad(w_rad_s_now);
+                if y.is_finite() {
+                    self.last = y;
+                }
+            }
+            return self.last;
+        }
         let noise = if c.noise_std > 0.0 {
             c.noise_std * normal(rng)
         } else {
@@ -514,7 +534,7 @@ impl Resolver {
 
     /// The reading of the true angle `angle_rad` (rad), deg in `(-180, 180]`.
     /// Draws one normal number when the noise is on.
-    #[inline]
+    #[inline(always)]
     pub fn read<R: Rng + ?Sized>(&mut self, angle_rad: f64, rng: &mut R) -> f64 {
         let c = &self.config;
         let noise = if c.noise_std > 0.0 {
@@ -883,7 +903,7 @@ impl RateEstimator {
     /// used only by the ideal form) give the estimate, deg/s. The ideal form
     /// returns `true_rate_deg_s` exactly. A non-finite input holds the last
     /// output and the state.
-    #[inline]
+    #[inline(always)]
     pub fn update(&mut self, angle_meas_deg: f64, true_rate_deg_s: f64) -> f64 {
         let ts = self.config.ts;
         match self.config.form {
