@@ -5,13 +5,16 @@
 //!   Pi       (Fig. 1):  e = u_ref - w1
 //!   PiNffcs  (Fig. 1):  e = u_ref - w1,       ff = NFFCS(w2_hat, theta2_hat)
 //!   Mrac     (Fig. 5):  w_obs = observer(...)                      (Eq. 18)
-//!                       u = MRAC(w2_hat, u_ref - w_obs)            (Eq. 21)
-//!                       e = u - w2_hat,       ff = NFFCS(w2_hat, theta2_hat)
+//!                       w2c = w2_hat + w2a_hat
+//!                       u = MRAC(w2c, u_ref - w_obs)               (Eq. 21)
+//!                       e = u - w2c,          ff = NFFCS(w2_hat, theta2_hat)
 //!   all:                v = clamp(kp n + ki I + ff),  n = notch(e),  I += ts n
 //! ```
 //!
 //! In the MRAC configuration the velocity loop is closed on the rate relative
-//! to the carrier, `w2_hat`, because that is the process `u -> w2` that
+//! to the carrier, `w2c`: the IAG resolver's rate `w2_hat` (relative to the
+//! outer gimbal, whose bearing friction the NFFCS compensates) plus the OAG
+//! resolver's `w2a_hat` (exact for a level platform, Eq. 17), because that is the process `u -> w2` that
 //! Eq. (19) identifies and the MRAC is designed for (DESIGN §2; on a still
 //! carrier `w1 = w2`). With `b0 = 1`, `s0 = 0` and an ideal observer the
 //! MRAC loop reduces to the PI + NFFCS loop. The MRAC may run at a multiple
@@ -223,9 +226,14 @@ impl<M: FrictionModel, L: AdaptiveLaw> Controller<M, L> {
                     }
                 };
                 self.out.w_obs = w_obs;
+                // The process of Eq. (19) is u -> the IAG's rate relative to
+                // the carrier: the resolver's rate relative to the outer
+                // gimbal plus the outer gimbal's own (Eq. 17 at a level
+                // platform), which on a still carrier is w1.
+                let w2c = m.w2 + m.w2a;
                 if self.tick == 0 {
                     self.mrac
-                        .update(m.w2, isolation_reference(self.u_ref, w_obs));
+                        .update(w2c, isolation_reference(self.u_ref, w_obs));
                     status |= self.mrac.status();
                 }
                 self.tick += 1;
@@ -236,14 +244,14 @@ impl<M: FrictionModel, L: AdaptiveLaw> Controller<M, L> {
                 self.out.s0 = self.mrac.s0();
                 let ff = self.nffcs.update(m.w2, m.theta2);
                 status |= self.nffcs.status();
-                let e_mrac = self.out.u - m.w2;
+                let e_mrac = self.out.u - w2c;
                 let beta = self.supervisor.update(self.mrac.prediction_error(), status);
                 self.out.fallback = beta;
                 let e = if beta > 0.0 {
                     let e_fallback = self.u_ref - m.w1;
                     let e = e_mrac + beta * (e_fallback - e_mrac);
                     // The command equivalent to what the velocity loop is given.
-                    self.mrac.set_applied_command(e + m.w2);
+                    self.mrac.set_applied_command(e + w2c);
                     e
                 } else {
                     e_mrac

@@ -798,6 +798,48 @@ impl VelocityLoopModel {
         saturate(self.a * w_deg_s + self.b * (v - tf / self.ke))
     }
 
+    /// One period of the same model integrated so that it can stick: the
+    /// literal [`step`](Self::step) evaluates `sgn(w)` at the start of the
+    /// period only, so near zero velocity it chatters across zero by
+    /// `b Ts / Ke` every period instead of stopping (a bare sign function;
+    /// at 1 kHz on a realistic gimbal that is a few tenths of a deg/s).
+    /// Here, when the literal step would cross zero (or the gimbal is at
+    /// rest), the gimbal stops at zero and stays there while the drive
+    /// `Ke v` less the half-plane's bias is within the static level `Ts` of
+    /// its direction; beyond it the gimbal breaks away against `Ts`:
+    ///
+    /// ```text
+    /// literal  w' = a w + b [v - Tf(w, theta) / Ke]          if w' w > 0
+    /// net      T  = Ke v - bias_h(theta)                     otherwise
+    /// stick    w' = 0                                        if |T| <= Ts_i(sgn T, theta)
+    /// break    w' = (b / Ke) (T - Ts_i sgn T)                else
+    /// ```
+    ///
+    /// It equals [`step`](Self::step) away from zero velocity.
+    pub fn step_with_stiction(&self, w_deg_s: f64, v: f64, theta_deg: f64) -> f64 {
+        let literal = self.step(w_deg_s, v, theta_deg);
+        if literal * w_deg_s > 0.0 || !literal.is_finite() || !w_deg_s.is_finite() {
+            return literal;
+        }
+        let theta = deg_to_rad(theta_deg);
+        let half = HalfPlane::of(theta);
+        let net = saturate(self.ke * v - self.friction.bias(half));
+        if !net.is_finite() {
+            return literal;
+        }
+        let positive = net > 0.0;
+        let ts = self
+            .friction
+            .stribeck(SubMovement::new(positive, half))
+            .static_friction();
+        if net.abs() <= ts {
+            0.0
+        } else {
+            let excess = if positive { net - ts } else { net + ts };
+            saturate(self.b * excess / self.ke)
+        }
+    }
+
     /// Pole `a` of the linear part.
     pub fn a(&self) -> f64 {
         self.a

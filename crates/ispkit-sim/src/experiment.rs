@@ -41,13 +41,14 @@ pub struct Signals {
 }
 
 /// Names of the recorded channels, in order, with units.
-pub const CHANNELS: [(&str, &str); 13] = [
+pub const CHANNELS: [(&str, &str); 14] = [
     ("t", "s"),
     ("w", "deg/s: carrier azimuth turbulence"),
     ("w1", "deg/s: payload inertial rate (truth)"),
     ("w1_gyro", "deg/s: gyro reading"),
-    ("w2", "deg/s: rate relative to the carrier (truth)"),
-    ("w2_hat", "deg/s: rate estimate from the resolver"),
+    ("w2", "deg/s: IAG rate relative to its mount (truth)"),
+    ("w2_hat", "deg/s: IAG rate relative to the OAG, from its resolver"),
+    ("w2a_hat", "deg/s: OAG rate relative to the carrier, from its resolver"),
     ("theta2", "deg: IAG angle from the resolver"),
     ("v", "V: control voltage"),
     ("u", "deg/s: MRAC command (u_ref without MRAC)"),
@@ -474,6 +475,7 @@ impl LaneRun {
                 w1_gyro,
                 w2_deg,
                 w2_hat,
+                w2a_hat,
                 theta2,
                 out.v,
                 out.u,

@@ -342,7 +342,7 @@ fn print_tables(r: &Reproduction) {
 }
 
 /// The settings of one `reproduce` run.
-struct Plan {
+pub struct Plan {
     experiments: u64,
     duration: f64,
     settle: f64,
@@ -350,9 +350,14 @@ struct Plan {
 }
 
 /// The scenario of an identification run: the platform on a still carrier,
-/// the velocity loop following Eq. (20), the nominal environment.
-fn identification_scenario(platform: &Scenario, plan: &Plan, mode: Mode) -> Scenario {
+/// the velocity loop following Eq. (20), the nominal environment, and the
+/// outer azimuth gimbal held (its follow-up off), as an engineer identifies
+/// one axis: with the OAG following, the IAG's bearing turns relative to a
+/// moving mount (`w1 = w2 + dthA/dt`), and a record of the gyro rate no
+/// longer shows the bearing's friction as a function of the rate it sees.
+pub fn identification_scenario(platform: &Scenario, plan: &Plan, mode: Mode) -> Scenario {
     let mut s = with_mode(platform, "identification", mode);
+    s.plant.follow_up_hz = 0.0;
     if mode == Mode::Pi {
         // The PI loop uses no compensator; the platform's may not exist yet.
         s.compensator = ispkit_sim::scenario::CompensatorParams::default();
@@ -409,17 +414,14 @@ fn tracking_scenario(mrac: &Scenario) -> Scenario {
     s.name = format!("{}-tracking", s.name);
     s.topology = Topology::Tracking;
     s.sensors.ideal_observer = true;
+    // Fig. 3 is the inner gimbal alone: no outer gimbal follows it.
+    s.plant.follow_up_hz = 0.0;
     s.controller.nffcs.gamma *= 0.5;
     s.environment = Default::default();
     s.timing.duration = 12.0;
     s.metric.settle = 6.0;
     s.metric.length = Some(6.0);
     s
-}
-
-/// Standard deviation of the gyro's white noise per sample, deg/s.
-fn gyro_noise(s: &Scenario) -> f64 {
-    s.sensors.gyro.noise_density * (1.0 / (2.0 * s.timing.ts)).sqrt()
 }
 
 /// Step 1: the 24-parameter velocity-loop model from an identification run.
@@ -433,7 +435,7 @@ fn identify_velocity_loop(
     SimResult,
 )> {
     use ispkit_ident::velocity_loop::{
-        self as vl, KnownLoop, VelocityLoopData, VelocityLoopSettings,
+        self as vl, KnownLoop, SimulationSettings, VelocityLoopData,
     };
     let started = std::time::Instant::now();
     let id = identification_scenario(platform, plan, Mode::Pi);
@@ -452,25 +454,32 @@ fn identify_velocity_loop(
         ke: platform.controller.nffcs.ke,
         ts: platform.timing.ts,
     };
-    let settings = VelocityLoopSettings {
-        min_speed: 3.0 * gyro_noise(platform),
-        prefilter_hz: Some(20.0),
-        ..VelocityLoopSettings::default()
-    };
-    let one_step = vl::fit(&data, &settings)?;
     let pi = platform
         .controller
         .pi
         .try_build(platform.timing.ts)
         .map_err(|e| BadInput::new(ispkit_sim::SimError::core("controller.pi", e)))?;
+    let notch = match &platform.controller.notch {
+        Some(n) => Some(
+            n.try_build(platform.timing.ts)
+                .map_err(|e| BadInput::new(ispkit_sim::SimError::core("controller.notch", e)))?,
+        ),
+        None => None,
+    };
     let known = KnownLoop {
         pi,
+        notch,
         reference: sig.column("u")?.to_vec(),
         theta0: data.theta.first().copied().unwrap_or(0.0),
     };
-    let fit = vl::refine_closed_loop(&one_step, &data, &known, 3000)?;
-    let model = fit.model.as_ref().context("the fit gives a model")?;
-    let rmse = vl::closed_loop_rmse(model, &pi, &known.reference, &data.w, known.theta0, data.ts);
+    let settings = SimulationSettings {
+        max_delay: 2,
+        evaluations: if plan.experiments < 10 { 3000 } else { 8000 },
+        ..SimulationSettings::default()
+    };
+    let sim_fit = vl::fit_simulation(&data, Some(&known), None, &settings)?;
+    let rmse = sim_fit.rmse;
+    let fit = sim_fit.fit;
     let amplitude = known.reference.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let report = VelocityLoopReport {
         rmse_deg_s: rmse,
@@ -492,7 +501,7 @@ fn identify_general_process(
     platform: &Scenario,
     base: &Path,
     plan: &Plan,
-) -> anyhow::Result<(ispkit_ident::first_order::FirstOrderFit, SimResult)> {
+) -> anyhow::Result<(ispkit_ident::first_order::FirstOrderFit, usize, SimResult)> {
     let id = identification_scenario(platform, plan, Mode::PiNffcs);
     let run = Experiment::new(&id, base)
         .map_err(BadInput::new)?
@@ -503,14 +512,44 @@ fn identify_general_process(
         .context("signals were recorded")?
         .table();
     use ispkit_ident::first_order::{FirstOrderData, Split, fit_least_squares};
-    let data = FirstOrderData::new(
-        sig.column("w2_hat")?.to_vec(),
-        sig.column("u")?.to_vec(),
-        None,
-    )?;
-    let fit = fit_least_squares(&data, Split::Direction)?;
-    Ok((fit, run))
+    // The IAG's rate relative to the carrier, as the MRAC loop sees it.
+    let w2c: Vec<f64> = sig
+        .column("w2_hat")?
+        .iter()
+        .zip(sig.column("w2a_hat")?)
+        .map(|(a, b)| a + b)
+        .collect();
+    let u = sig.column("u")?.to_vec();
+    // The MRAC's period: the shortest multiple of the velocity-loop period
+    // at which the general process is, as in the paper's Table I (a ~ 1e-6,
+    // b ~ 0.98), essentially a one-step delay. At the velocity loop's own
+    // period the closed inner loop is far from that (a ~ 0.6-0.9 at 1 kHz),
+    // and the model-matching law of Eq. (21), which inverts b0, would ask
+    // for a deadbeat response that the inner loop's unmodelled dynamics
+    // (gyro lag, current loop, structural mode) cannot give.
+    let mut chosen = None;
+    for m in 1..=MAX_MRAC_DIVIDER {
+        let d = FirstOrderData::new(
+            w2c.iter().step_by(m).copied().collect(),
+            u.iter().step_by(m).copied().collect(),
+            None,
+        )?;
+        let f = fit_least_squares(&d, Split::Direction)?;
+        let delay_like = f.classes.iter().all(|c| c.a.abs() <= ONE_STEP_POLE);
+        if delay_like || m == MAX_MRAC_DIVIDER {
+            chosen = Some((m, f));
+            break;
+        }
+    }
+    let (divider, fit) = chosen.context("no MRAC period was tried")?;
+    Ok((fit, divider, run))
 }
+
+/// Largest MRAC divider `reproduce` tries (100 ms at 1 kHz).
+const MAX_MRAC_DIVIDER: usize = 100;
+
+/// `|a|` below which the identified process counts as a one-step delay.
+const ONE_STEP_POLE: f64 = 0.05;
 
 /// Runs `ispkit reproduce`.
 pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
@@ -557,7 +596,8 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     platform.compensator = ispkit_sim::scenario::CompensatorParams::Curve(friction);
     // 3. The general controlled process.
     say("3/6 identifying the general controlled process, Eq. (19) ...");
-    let (fo, fo_run) = identify_general_process(&platform, &base, &plan)?;
+    let (fo, divider, fo_run) = identify_general_process(&platform, &base, &plan)?;
+    platform.controller.mrac_divider = divider as u32;
     use ispkit_ident::first_order::Class;
     let class = |c: Class| fo.class(c).map_or((f64::NAN, f64::NAN), |f| (f.a, f.b));
     let ((a_pos, b_pos), (a_neg, b_neg)) = (class(Class::Pos), class(Class::Neg));

@@ -49,6 +49,12 @@ use crate::error::IdentError;
 use crate::least_squares::{LinearFit, least_squares};
 use crate::optimize::{Bounds, Budget, Executor, NelderMead, Problem};
 
+mod simulation;
+pub use simulation::{
+    KnownLoop, SimulationFit, SimulationObjective, SimulationSettings, closed_loop_response,
+    closed_loop_rmse, fit_simulation,
+};
+
 /// A record of the velocity loop: voltage, rate and angle, one sample per period.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VelocityLoopData {
@@ -277,11 +283,8 @@ fn assemble(x: &[f64], c: &[f64], ke: f64) -> [f64; 24] {
     p
 }
 
-/// Fits the 24-parameter model to a record by one-step prediction error.
-pub fn fit(
-    data: &VelocityLoopData,
-    settings: &VelocityLoopSettings,
-) -> Result<VelocityLoopFit, IdentError> {
+/// Checks a record: equal lengths, finite samples, a positive `Ke`.
+pub(crate) fn check_data(data: &VelocityLoopData) -> Result<(), IdentError> {
     let n = data.w.len();
     if data.v.len() != n || data.theta.len() != n {
         return Err(IdentError::LengthMismatch {
@@ -309,6 +312,16 @@ pub fn fit(
             "must be a positive finite N m/V",
         ));
     }
+    Ok(())
+}
+
+/// Fits the 24-parameter model to a record by one-step prediction error.
+pub fn fit(
+    data: &VelocityLoopData,
+    settings: &VelocityLoopSettings,
+) -> Result<VelocityLoopFit, IdentError> {
+    check_data(data)?;
+    let n = data.w.len();
     let filter = match settings.prefilter_hz {
         Some(fc) => Some(crate::filter::Butterworth2::new(fc, data.ts)?),
         None => None,
@@ -546,204 +559,6 @@ pub fn friction_params(model: &VelocityLoopModel) -> ImprovedStribeckParams {
     model.friction().params()
 }
 
-/// RMSE of the model replayed in closed loop with a PI controller, driven by
-/// the recorded reference `r` (deg/s), against the measured rate `w`: the
-/// paper's "model output against measured output".
-pub fn closed_loop_rmse(
-    model: &VelocityLoopModel,
-    pi: &ispkit_core::pi::PiConfig,
-    r: &[f64],
-    w: &[f64],
-    theta0: f64,
-    ts: f64,
-) -> f64 {
-    let mut ctl = ispkit_core::pi::Pi::new(*pi);
-    let (mut wm, mut th) = (w.first().copied().unwrap_or(0.0), theta0);
-    let mut ssr = 0.0;
-    for k in 0..r.len().min(w.len()) {
-        let e = wm - w[k];
-        ssr += e * e;
-        let v = ctl.update(r[k] - wm, 0.0);
-        let next = model.step(wm, v, th);
-        th += ts * wm;
-        wm = next;
-    }
-    (ssr / r.len().max(1) as f64).sqrt()
-}
-
-/// The loop the record was taken in: the PI controller and its reference.
-#[derive(Debug, Clone, PartialEq)]
-pub struct KnownLoop {
-    /// The velocity-loop controller.
-    pub pi: ispkit_core::pi::PiConfig,
-    /// Its reference at each period, deg/s.
-    pub reference: Vec<f64>,
-    /// Gimbal angle at the start of the record, deg.
-    pub theta0: f64,
-}
-
-/// Residuals `w_model(k) - w(k)` of the closed-loop replay.
-fn replay_residuals(
-    model: &VelocityLoopModel,
-    known: &KnownLoop,
-    w: &[f64],
-    ts: f64,
-    out: &mut Vec<f64>,
-) {
-    out.clear();
-    let mut ctl = ispkit_core::pi::Pi::new(known.pi);
-    let (mut wm, mut th) = (w.first().copied().unwrap_or(0.0), known.theta0);
-    for (r, wk) in known.reference.iter().zip(w) {
-        out.push(wm - wk);
-        let v = ctl.update(r - wm, 0.0);
-        let next = model.step(wm, v, th);
-        th += ts * wm;
-        wm = next;
-    }
-}
-
-struct ClosedLoop<'a> {
-    data: &'a VelocityLoopData,
-    known: &'a KnownLoop,
-    bounds: Bounds,
-}
-
-impl ClosedLoop<'_> {
-    fn model(&self, x: &[f64]) -> Option<VelocityLoopModel> {
-        let mut p = [1.0; 24];
-        for (pi, xi) in p.iter_mut().skip(1).zip(x) {
-            *pi = *xi;
-        }
-        VelocityLoopModel::from_array(&p, self.data.ke).ok()
-    }
-}
-
-impl Problem for ClosedLoop<'_> {
-    fn bounds(&self) -> &Bounds {
-        &self.bounds
-    }
-
-    fn cost(&self, x: &[f64]) -> f64 {
-        let Some(m) = self.model(x) else {
-            return f64::INFINITY;
-        };
-        let mut r = Vec::with_capacity(self.data.w.len());
-        replay_residuals(&m, self.known, &self.data.w, self.data.ts, &mut r);
-        let ssr: f64 = r.iter().map(|e| e * e).sum();
-        let c = (ssr / r.len().max(1) as f64).sqrt();
-        if c.is_finite() { c } else { f64::INFINITY }
-    }
-}
-
-/// Refines a one-step fit by the closed-loop replay error through the known
-/// loop (well posed: the loop is stable), which removes the bias that
-/// measurement noise gives a one-step fit of a closed-loop record; the
-/// intervals are then Jacobian-based on the replay residuals.
-pub fn refine_closed_loop(
-    fit: &VelocityLoopFit,
-    data: &VelocityLoopData,
-    known: &KnownLoop,
-    evaluations: u64,
-) -> Result<VelocityLoopFit, IdentError> {
-    let start: Vec<f64> = fit.parameters.iter().skip(1).map(|p| p.1).collect();
-    let spec: Vec<(String, f64, f64)> = fit
-        .parameters
-        .iter()
-        .skip(1)
-        .map(|(n, v)| {
-            let w = 0.5 * v.abs() + 1e-4;
-            let physical =
-                n.ends_with(".coulomb") || n.ends_with(".static") || n.ends_with(".viscous");
-            let lo = if physical { (v - w).max(0.0) } else { v - w };
-            let (lo, hi) = if n.ends_with("stribeck_velocity") {
-                ((v - w).max(1e-4), v + w)
-            } else if n.ends_with("exponent") {
-                ((v - w).max(0.1), (v + w).min(10.0))
-            } else {
-                (lo, v + w)
-            };
-            (n.clone(), lo, hi)
-        })
-        .collect();
-    let problem = ClosedLoop {
-        data,
-        known,
-        bounds: Bounds::new(&spec)?,
-    };
-    let nm = NelderMead {
-        initial_step: 0.05,
-        ..NelderMead::default()
-    };
-    let r = Executor::new(&problem, nm)
-        .start(start.clone())
-        .budget(Budget::evaluations(evaluations))
-        .run()?;
-    let x = if r.cost <= problem.cost(&start) {
-        r.x
-    } else {
-        start
-    };
-    let model = problem
-        .model(&x)
-        .ok_or_else(|| IdentError::unidentifiable("the refined model left its physical range"))?;
-    // Jacobian of the replay residuals, central differences.
-    let mut r0 = Vec::new();
-    replay_residuals(&model, known, &data.w, data.ts, &mut r0);
-    let n = x.len();
-    let mut jac: Vec<Vec<f64>> = Vec::with_capacity(n);
-    let (mut rp, mut rm) = (Vec::new(), Vec::new());
-    for j in 0..n {
-        let h = 1e-5 * x[j].abs().max(1e-4);
-        let (mut xp, mut xm) = (x.clone(), x.clone());
-        xp[j] += h;
-        xm[j] -= h;
-        match (problem.model(&xp), problem.model(&xm)) {
-            (Some(mp), Some(mm)) => {
-                replay_residuals(&mp, known, &data.w, data.ts, &mut rp);
-                replay_residuals(&mm, known, &data.w, data.ts, &mut rm);
-                jac.push(
-                    rp.iter()
-                        .zip(&rm)
-                        .map(|(a, b)| (a - b) / (2.0 * h))
-                        .collect(),
-                );
-            }
-            _ => jac.push(vec![0.0; r0.len()]),
-        }
-    }
-    let ssr: f64 = r0.iter().map(|e| e * e).sum();
-    let sigma2 = ssr / (r0.len().saturating_sub(n)).max(1) as f64;
-    let mut jtj = vec![0.0; n * n];
-    for a in 0..n {
-        for b in a..n {
-            let v: f64 = jac[a].iter().zip(&jac[b]).map(|(u, w)| u * w).sum();
-            jtj[a * n + b] = v;
-            jtj[b * n + a] = v;
-        }
-    }
-    let inv = crate::least_squares::spd_inverse(&jtj, n);
-    let p = model.to_array();
-    let mut ci = vec![[1.0, 1.0]];
-    for j in 0..n {
-        let se = inv.as_ref().map_or(f64::INFINITY, |m| {
-            1.96 * (sigma2 * m[j * n + j]).max(0.0).sqrt()
-        });
-        ci.push([p[j + 1] - se, p[j + 1] + se]);
-    }
-    Ok(VelocityLoopFit {
-        parameters: VelocityLoopModel::PARAMETER_NAMES
-            .iter()
-            .zip(p)
-            .map(|(n, v)| ((*n).to_owned(), v))
-            .collect(),
-        ci95: ci,
-        one_step_rmse: fit.one_step_rmse,
-        evaluations: fit.evaluations + r.evaluations + 2 * n as u64,
-        clamped: fit.clamped.clone(),
-        model: Some(model),
-    })
-}
-
 /// A model from parameters, for tests and demonstrations.
 pub fn model_from(
     a: f64,
@@ -808,6 +623,42 @@ mod tests {
         data
     }
 
+    /// A record of `model` (integrated with stiction) in closed loop with
+    /// the default PI tracking Eq. (20), whose rate measurement is `lag`
+    /// periods late and noisy.
+    fn record_lagged(model: &VelocityLoopModel, noise: f64, lag: usize) -> VelocityLoopData {
+        let pi = ispkit_core::pi::PiParams::default()
+            .try_build(1e-3)
+            .unwrap();
+        let mut ctl = ispkit_core::pi::Pi::new(pi);
+        let (mut w, mut th) = (0.0, 0.5);
+        let mut past = vec![0.0; lag];
+        let mut data = VelocityLoopData {
+            v: vec![],
+            w: vec![],
+            theta: vec![],
+            ke: model.ke(),
+            ts: 1e-3,
+        };
+        let mut s: u64 = 11;
+        for k in 0..12_000 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let e = ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * noise;
+            past.push(w);
+            let measured = past.remove(0) + e;
+            let v = ctl.update(crate::signal::eq20(k as f64 * 1e-3) - measured, 0.0);
+            data.v.push(v);
+            data.w.push(measured);
+            data.theta.push(th);
+            let next = model.step_with_stiction(w, v, th);
+            th += 1e-3 * w;
+            w = next;
+        }
+        data
+    }
+
     fn truth() -> VelocityLoopModel {
         let f = ImprovedStribeckParams {
             pos_left: curve(0.04, 0.06, 0.02, 2.0, 0.02),
@@ -837,13 +688,8 @@ mod tests {
             worst = worst.max(d.abs());
         }
         assert!(worst < 0.02 * 0.06, "friction curves differ by {worst} N m");
-        let pi = ispkit_core::pi::PiParams::default()
-            .try_build(1e-3)
-            .unwrap();
-        let r: Vec<f64> = (0..data.w.len())
-            .map(|k| crate::signal::eq20(k as f64 * 1e-3))
-            .collect();
-        let rmse = closed_loop_rmse(model, &pi, &r, &data.w, 0.5, 1e-3);
+        let known = known_loop(data.w.len());
+        let rmse = closed_loop_rmse(model, &known, &data.w, 1e-3, 0);
         assert!(rmse < 0.05, "closed-loop replay RMSE {rmse}");
         let p: Vec<f64> = fit.parameters.iter().map(|p| p.1).collect();
         assert!(
@@ -854,43 +700,50 @@ mod tests {
         );
     }
 
+    /// The loop of [`record`]: the default PI tracking Eq. (20), no notch.
+    fn known_loop(n: usize) -> KnownLoop {
+        KnownLoop {
+            pi: ispkit_core::pi::PiParams::default()
+                .try_build(1e-3)
+                .unwrap(),
+            notch: None,
+            reference: (0..n)
+                .map(|k| crate::signal::eq20(k as f64 * 1e-3))
+                .collect(),
+            theta0: 0.5,
+        }
+    }
+
     #[test]
-    fn section2a_closed_loop_replay_of_the_fit_matches_a_noisy_record() {
+    fn section2a_closed_loop_fit_of_a_noisy_record_recovers_the_curve_and_the_delay() {
         let m = truth();
-        let data = record(&m, 0.02);
-        let settings = VelocityLoopSettings {
-            min_speed: 0.03,
-            prefilter_hz: Some(20.0),
+        // The loop measures the rate one period late (a sensor lag): the fit
+        // must find d = 1.
+        let data = record_lagged(&m, 0.02, 1);
+        let known = known_loop(data.w.len());
+        let settings = SimulationSettings {
+            evaluations: 4000,
+            max_delay: 2,
             ..Default::default()
         };
-        let one_step = fit(&data, &settings).unwrap();
-        let pi = ispkit_core::pi::PiParams::default()
-            .try_build(1e-3)
-            .unwrap();
-        let r: Vec<f64> = (0..data.w.len())
-            .map(|k| crate::signal::eq20(k as f64 * 1e-3))
-            .collect();
-        let known = KnownLoop {
-            pi,
-            reference: r.clone(),
-            theta0: 0.5,
-        };
-        let fit = refine_closed_loop(&one_step, &data, &known, 3000).unwrap();
-        let model = fit.model.unwrap();
-        let rmse = closed_loop_rmse(&model, &pi, &r, &data.w, 0.5, 1e-3);
-        let before = closed_loop_rmse(
-            one_step.model.as_ref().unwrap(),
-            &pi,
-            &r,
-            &data.w,
-            0.5,
-            1e-3,
-        );
-        // The refinement by the closed-loop replay never makes the replay worse.
-        assert!(rmse <= before, "{rmse} > {before}");
+        let f = fit_simulation(&data, Some(&known), None, &settings).unwrap();
+        assert_eq!(f.delay, 1, "{:?}", f.rmse_by_delay);
         // The record's own noise is uniform of width 0.02: std 0.0058 deg/s.
-        assert!(rmse < 0.05, "closed-loop replay RMSE {rmse}");
-        for (ci, (name, v)) in fit.ci95.iter().zip(&fit.parameters) {
+        assert!(f.rmse < 0.02, "closed-loop replay RMSE {}", f.rmse);
+        let model = f.fit.model.as_ref().unwrap();
+        let rmse = closed_loop_rmse(model, &known, &data.w, 1e-3, f.delay);
+        assert!((rmse - f.rmse).abs() < 1e-12);
+        // The friction curve where the record went, within 10 % of its level.
+        let mut worst: f64 = 0.0;
+        for k in 0..data.w.len() {
+            let (w, th) = (data.w[k] * RAD_PER_DEG, data.theta[k] * RAD_PER_DEG);
+            if w.abs() > 0.2 * RAD_PER_DEG {
+                let d = model.friction().torque(w, th) - m.friction().torque(w, th);
+                worst = worst.max(d.abs());
+            }
+        }
+        assert!(worst < 0.1 * 0.06, "friction curves differ by {worst} N m");
+        for (ci, (name, v)) in f.fit.ci95.iter().zip(&f.fit.parameters) {
             assert!(ci[0] <= *v && *v <= ci[1], "{name}: {v} outside {ci:?}");
         }
     }

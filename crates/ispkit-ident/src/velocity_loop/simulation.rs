@@ -1,0 +1,565 @@
+//! Simulation-error fits of the 24-parameter velocity-loop model: the
+//! closed-loop replay of the recorded reference through the known
+//! controller, and the segmented (multiple-shooting) simulation error.
+//!
+//! # Coordinates of the search
+//!
+//! The search runs in 21 coordinates that carry exactly what a record
+//! identifies (see the identifiability notes of [`super`]): `log10 b`; one
+//! Coulomb level per half-plane; each sub-movement's static excess
+//! `Ts_i - Tc_i >= 0`, Stribeck velocity, exponent and viscous coefficient;
+//! the two half-plane biases. The pole `a` is fixed at 1. The 24 parameters
+//! follow by a map whose Jacobian carries the intervals over (delta method).
+//!
+//! # Delay
+//!
+//! Between the voltage of period `k` and the measured rate there is more than
+//! the one period of the model when the record comes from a real sensor: the
+//! gyro's own bandwidth, the current loop, a structural mode. A model that
+//! ignores it explains the late response by a far too small gain `b` (on the
+//! paper platform, with a 150 Hz gyro, about 100 times too small). The model
+//! therefore takes the voltage `d` periods late, `v(k - 1 - d)`, with `d`
+//! chosen by the objective among `0..=max_delay` unless given. `d` is a
+//! structural setting, not one of the 24 parameters.
+
+use ispkit_core::filter::{BiquadConfig, Notch};
+use ispkit_core::friction::{HalfPlane, VelocityLoopModel};
+use ispkit_core::math::RAD_PER_DEG;
+use ispkit_core::pi::{Pi, PiConfig};
+use serde::{Deserialize, Serialize};
+
+use super::{SUBS, VelocityLoopData, VelocityLoopFit};
+use crate::error::IdentError;
+use crate::optimize::{
+    Bounds, Budget, DeStrategy, DifferentialEvolution, Executor, LeastSquaresProblem, LevenbergMarquardt,
+    Problem,
+};
+use crate::uncertainty::{CiMethod, jacobian_intervals};
+
+/// The loop a record was taken in: the velocity-loop controller (notch on
+/// the error ahead of the PI, as [`ispkit_core::controller`] does) and its
+/// reference.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KnownLoop {
+    /// The PI controller.
+    pub pi: PiConfig,
+    /// The notch filter on the error, if the controller has one.
+    pub notch: Option<BiquadConfig>,
+    /// The reference at each period, deg/s.
+    pub reference: Vec<f64>,
+    /// Gimbal angle at the start of the record, deg.
+    pub theta0: f64,
+}
+
+/// What the simulation error compares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum SimulationObjective {
+    /// The model in closed loop with the known controller, driven by the
+    /// recorded reference, against the measured rate: the paper's "model
+    /// output against measured output". Well posed (the loop is stable and
+    /// forgets its initial state), but needs the controller and reference.
+    ClosedLoop,
+    /// The model driven open loop by the measured voltage, restarted from the
+    /// measured rate every `length` periods (multiple shooting). Needs only
+    /// the log; well posed while a segment is shorter than the time friction
+    /// takes to make the open-loop integrator diverge (a few tens of
+    /// periods): a long open-loop replay of a friction integrator is chaotic
+    /// in its parameters and must not be used as an objective.
+    Segmented {
+        /// Periods per segment.
+        length: usize,
+    },
+}
+
+/// Settings of a simulation-error fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SimulationSettings {
+    /// The objective.
+    pub objective: SimulationObjective,
+    /// Input delay `d`, periods; `None` chooses it in `0..=max_delay`.
+    pub delay: Option<usize>,
+    /// Largest delay tried when `delay` is `None`.
+    pub max_delay: usize,
+    /// Seed of the global search.
+    pub seed: u64,
+    /// Objective evaluations of the global searches (differential
+    /// evolution), shared equally by the candidate delays.
+    pub evaluations: u64,
+    /// Iterations of the Levenberg-Marquardt polish.
+    pub polish_iterations: u64,
+    /// Bounds of the Stribeck velocities, rad/s.
+    pub stribeck_velocity: [f64; 2],
+    /// Bounds of the exponents.
+    pub exponent: [f64; 2],
+    /// Bounds of the input gain `b`, (deg/s) per V per period (searched on a
+    /// log scale).
+    pub gain: [f64; 2],
+    /// Periods per cluster of the sandwich covariance of the intervals (the
+    /// residuals of a simulation are correlated over about the loop's time
+    /// constant; clusters much longer than it make the intervals honest).
+    pub cluster: usize,
+}
+
+impl Default for SimulationSettings {
+    fn default() -> Self {
+        SimulationSettings {
+            objective: SimulationObjective::ClosedLoop,
+            delay: None,
+            max_delay: 3,
+            seed: 1,
+            evaluations: 12_000,
+            polish_iterations: 60,
+            stribeck_velocity: [1e-3, 0.2],
+            exponent: [0.5, 3.0],
+            gain: [1e-4, 1e2],
+            cluster: 500,
+        }
+    }
+}
+
+/// Number of search coordinates.
+const DIM: usize = 21;
+
+/// The 24 parameters from the 21 search coordinates (module docs).
+fn to_parameters(x: &[f64]) -> [f64; 24] {
+    let g = |i: usize| x.get(i).copied().unwrap_or(f64::NAN);
+    let mut p = [0.0; 24];
+    p[0] = 1.0;
+    p[1] = 10f64.powf(g(0));
+    for (i, sub) in SUBS.iter().enumerate() {
+        let h = usize::from(sub.half_plane() == HalfPlane::Right);
+        let base = 2 + 5 * i;
+        p[base] = g(1 + h);
+        p[base + 1] = g(1 + h) + g(3 + i);
+        p[base + 2] = g(7 + i);
+        p[base + 3] = g(11 + i);
+        p[base + 4] = g(15 + i);
+    }
+    p[22] = g(19);
+    p[23] = g(20);
+    p
+}
+
+/// `∂p_j / ∂x_i` of [`to_parameters`], row `j`.
+fn map_jacobian(x: &[f64]) -> Vec<[f64; DIM]> {
+    let mut jm = vec![[0.0; DIM]; 24];
+    jm[1][0] = 10f64.powf(x[0]) * core::f64::consts::LN_10;
+    for (i, sub) in SUBS.iter().enumerate() {
+        let h = usize::from(sub.half_plane() == HalfPlane::Right);
+        let base = 2 + 5 * i;
+        jm[base][1 + h] = 1.0;
+        jm[base + 1][1 + h] = 1.0;
+        jm[base + 1][3 + i] = 1.0;
+        jm[base + 2][7 + i] = 1.0;
+        jm[base + 3][11 + i] = 1.0;
+        jm[base + 4][15 + i] = 1.0;
+    }
+    jm[22][19] = 1.0;
+    jm[23][20] = 1.0;
+    jm
+}
+
+/// The 21 search coordinates of a 24-parameter vector (the inverse of
+/// [`to_parameters`] where the record identifies it: a half-plane's Coulomb
+/// level is the mean of its two directions').
+fn to_coordinates(p: &[f64; 24]) -> [f64; DIM] {
+    let mut x = [0.0; DIM];
+    x[0] = p[1].max(1e-300).log10();
+    let mut tc = [0.0; 2];
+    for (i, sub) in SUBS.iter().enumerate() {
+        let h = usize::from(sub.half_plane() == HalfPlane::Right);
+        tc[h] += 0.5 * p[2 + 5 * i];
+    }
+    x[1] = tc[0];
+    x[2] = tc[1];
+    for (i, sub) in SUBS.iter().enumerate() {
+        let h = usize::from(sub.half_plane() == HalfPlane::Right);
+        let base = 2 + 5 * i;
+        x[3 + i] = (p[base + 1] - tc[h]).max(0.0);
+        x[7 + i] = p[base + 2];
+        x[11 + i] = p[base + 3];
+        x[15 + i] = p[base + 4];
+    }
+    x[19] = p[22];
+    x[20] = p[23];
+    x
+}
+
+/// The simulation-error problem at one delay.
+struct SimulationProblem<'a> {
+    data: &'a VelocityLoopData,
+    known: Option<&'a KnownLoop>,
+    objective: SimulationObjective,
+    delay: usize,
+    bounds: Bounds,
+}
+
+impl SimulationProblem<'_> {
+    fn model(&self, x: &[f64]) -> Option<VelocityLoopModel> {
+        VelocityLoopModel::from_array(&to_parameters(x), self.data.ke).ok()
+    }
+
+    /// Writes the residuals `w_model(k) - w(k)` (0 where not scored).
+    fn simulate(&self, model: &VelocityLoopModel, out: &mut [f64]) {
+        let d = self.data;
+        let n = d.w.len().min(out.len());
+        match (self.objective, self.known) {
+            (SimulationObjective::ClosedLoop, Some(known)) => {
+                replay(model, known, &d.w[..n], d.ts, self.delay, &mut out[..n]);
+            }
+            (SimulationObjective::Segmented { length }, _) => {
+                let length = length.max(2);
+                let mut wm = 0.0;
+                for k in 0..n {
+                    if k % length == 0 {
+                        wm = d.w[k];
+                        out[k] = 0.0;
+                    } else {
+                        out[k] = wm - d.w[k];
+                    }
+                    let v = if k >= self.delay {
+                        d.v[k - self.delay]
+                    } else {
+                        0.0
+                    };
+                    wm = model.step_with_stiction(wm, v, d.theta[k]);
+                }
+            }
+            (SimulationObjective::ClosedLoop, None) => out.fill(f64::NAN),
+        }
+    }
+
+    /// The cluster of each residual, for the sandwich covariance.
+    fn clusters(&self, cluster: usize) -> Vec<usize> {
+        let n = self.data.w.len();
+        match self.objective {
+            SimulationObjective::ClosedLoop => (0..n).map(|k| k / cluster.max(1)).collect(),
+            SimulationObjective::Segmented { length } => (0..n)
+                .map(|k| {
+                    if k % length.max(2) == 0 {
+                        usize::MAX
+                    } else {
+                        k / length.max(2)
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The closed-loop replay: residuals `w_model(k) - w(k)`.
+fn replay(
+    model: &VelocityLoopModel,
+    known: &KnownLoop,
+    w: &[f64],
+    ts: f64,
+    delay: usize,
+    out: &mut [f64],
+) {
+    let mut pi = Pi::new(known.pi);
+    let mut notch = known.notch.map(Notch::new);
+    let mut wm = w.first().copied().unwrap_or(0.0);
+    let mut th = known.theta0;
+    // The voltages of the last `delay + 1` periods (a ring).
+    let mut ring = [0.0f64; 8];
+    let delay = delay.min(ring.len() - 1);
+    for (k, (r, wk)) in known.reference.iter().zip(w).enumerate() {
+        if let Some(o) = out.get_mut(k) {
+            *o = wm - wk;
+        }
+        let e = r - wm;
+        let e = match &mut notch {
+            Some(n) => n.update(e),
+            None => e,
+        };
+        let v = pi.update(e, 0.0);
+        ring[k % ring.len()] = v;
+        let vd = if k >= delay {
+            ring[(k - delay) % ring.len()]
+        } else {
+            0.0
+        };
+        let next = model.step_with_stiction(wm, vd, th);
+        th += ts * wm;
+        wm = next;
+    }
+}
+
+impl Problem for SimulationProblem<'_> {
+    fn bounds(&self) -> &Bounds {
+        &self.bounds
+    }
+
+    fn cost(&self, x: &[f64]) -> f64 {
+        let Some(m) = self.model(x) else {
+            return f64::INFINITY;
+        };
+        let mut r = vec![0.0; self.data.w.len()];
+        self.simulate(&m, &mut r);
+        let ssr: f64 = r.iter().map(|e| e * e).sum();
+        let c = (ssr / r.len().max(1) as f64).sqrt();
+        if c.is_finite() { c } else { f64::INFINITY }
+    }
+}
+
+impl LeastSquaresProblem for SimulationProblem<'_> {
+    fn residual_count(&self) -> usize {
+        self.data.w.len()
+    }
+
+    fn residuals(&self, x: &[f64], out: &mut [f64]) {
+        match self.model(x) {
+            Some(m) => self.simulate(&m, out),
+            None => out.fill(f64::INFINITY),
+        }
+    }
+
+    fn cost_of_residuals(&self, r: &[f64]) -> f64 {
+        let ssr: f64 = r.iter().map(|e| e * e).sum();
+        (ssr / r.len().max(1) as f64).sqrt()
+    }
+}
+
+/// The search box from the record's scales: torques up to what the largest
+/// voltage makes, viscous torques up to that at the fastest rate.
+fn search_bounds(data: &VelocityLoopData, s: &SimulationSettings) -> Result<Bounds, IdentError> {
+    let vmax = data.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let wmax = data.w.iter().fold(0.0f64, |m, w| m.max(w.abs())) * RAD_PER_DEG;
+    let torque = (data.ke * vmax).max(1e-12);
+    let viscous = torque / wmax.max(1e-6);
+    let [ws_lo, ws_hi] = s.stribeck_velocity;
+    let ws_hi = ws_hi.min(0.5 * wmax).max(ws_lo * 1.01);
+    let mut spec: Vec<(String, f64, f64)> = vec![(
+        "log10_b".into(),
+        s.gain[0].max(1e-300).log10(),
+        s.gain[1].max(1e-300).log10(),
+    )];
+    spec.push(("left.coulomb".into(), 0.0, torque));
+    spec.push(("right.coulomb".into(), 0.0, torque));
+    for sub in SUBS {
+        spec.push((format!("{}.static_excess", sub.name()), 0.0, torque));
+    }
+    for sub in SUBS {
+        spec.push((format!("{}.stribeck_velocity", sub.name()), ws_lo, ws_hi));
+    }
+    for sub in SUBS {
+        spec.push((
+            format!("{}.exponent", sub.name()),
+            s.exponent[0],
+            s.exponent[1],
+        ));
+    }
+    for sub in SUBS {
+        spec.push((format!("{}.viscous", sub.name()), 0.0, viscous));
+    }
+    spec.push(("bias_left".into(), -0.5 * torque, 0.5 * torque));
+    spec.push(("bias_right".into(), -0.5 * torque, 0.5 * torque));
+    Bounds::new(&spec)
+}
+
+/// The result of a simulation-error fit.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimulationFit {
+    /// The 24 parameters, their 95 % intervals, the evaluations, the model.
+    pub fit: VelocityLoopFit,
+    /// The objective's RMSE at the optimum, deg/s.
+    pub rmse: f64,
+    /// The input delay used, periods.
+    pub delay: usize,
+    /// The objective's RMSE at the best point of each candidate delay, deg/s.
+    pub rmse_by_delay: Vec<(usize, f64)>,
+    /// How the intervals were computed.
+    pub ci_method: String,
+    /// Warnings of the intervals.
+    pub warnings: Vec<String>,
+}
+
+/// Fits the 24-parameter model by simulation error: a global search
+/// (differential evolution, seeded, thread-count independent) in the
+/// coordinates of the module docs for each candidate delay, a
+/// Levenberg-Marquardt polish of the best, then 95 % intervals from the
+/// Jacobian of the residuals with a sandwich covariance clustered over blocks
+/// of `settings.cluster` periods (simulation residuals are serially
+/// correlated; the plain `σ² (JᵀJ)⁻¹` would be far too narrow), mapped to the
+/// 24 parameters by the delta method. `start` (e.g. a one-step fit) seeds the
+/// search. `known` is required for [`SimulationObjective::ClosedLoop`].
+pub fn fit_simulation(
+    data: &VelocityLoopData,
+    known: Option<&KnownLoop>,
+    start: Option<&VelocityLoopModel>,
+    settings: &SimulationSettings,
+) -> Result<SimulationFit, IdentError> {
+    super::check_data(data)?;
+    if let Some(k) = known
+        && k.reference.len() != data.w.len()
+    {
+        return Err(IdentError::LengthMismatch {
+            first: "w".into(),
+            first_len: data.w.len(),
+            second: "reference".into(),
+            second_len: k.reference.len(),
+        });
+    }
+    if settings.objective == SimulationObjective::ClosedLoop && known.is_none() {
+        return Err(IdentError::unidentifiable(
+            "the closed-loop objective needs the controller and its reference (a known loop)",
+        ));
+    }
+    if let SimulationObjective::Segmented { length } = settings.objective
+        && length < 2
+    {
+        return Err(IdentError::setting(
+            "segment",
+            length as f64,
+            "must be at least 2 periods",
+        ));
+    }
+    if settings.max_delay > 7 || settings.delay.is_some_and(|d| d > 7) {
+        return Err(IdentError::setting(
+            "delay",
+            settings.delay.unwrap_or(settings.max_delay) as f64,
+            "must be at most 7 periods",
+        ));
+    }
+    let bounds = search_bounds(data, settings)?;
+    let x0 = start.map(|m| {
+        let mut x = to_coordinates(&m.to_array()).to_vec();
+        bounds.clamp(&mut x);
+        x
+    });
+    let delays: Vec<usize> = match settings.delay {
+        Some(d) => vec![d],
+        None => (0..=settings.max_delay).collect(),
+    };
+    let problem_at = |delay: usize| SimulationProblem {
+        data,
+        known,
+        objective: settings.objective,
+        delay,
+        bounds: bounds.clone(),
+    };
+    // Each candidate delay: a global search (differential evolution,
+    // current-to-best, a small population: the cost is smooth enough away
+    // from the optimum's neighbourhood) and a Levenberg-Marquardt polish,
+    // so that the delays are compared at their optima.
+    let search = |delay: usize, evaluations: u64, start: Option<Vec<f64>>| {
+        let p = problem_at(delay);
+        let de = DifferentialEvolution {
+            seed: settings.seed.wrapping_add(delay as u64),
+            population: 48,
+            strategy: DeStrategy::CurrentToBest1Bin,
+            ..DifferentialEvolution::default()
+        };
+        let mut ex = Executor::new(&p, de).budget(Budget::evaluations(evaluations));
+        if let Some(s) = start {
+            ex = ex.start(s);
+        }
+        let g = ex.run()?;
+        let lm = Executor::new(&p, LevenbergMarquardt::default())
+            .start(g.x.clone())
+            .budget(Budget::iterations(settings.polish_iterations))
+            .run()?;
+        let evaluations = g.evaluations + lm.evaluations;
+        Ok::<_, IdentError>(if lm.cost < g.cost {
+            (lm.x, lm.cost, evaluations)
+        } else {
+            (g.x, g.cost, evaluations)
+        })
+    };
+    let budget = settings.evaluations / delays.len().max(1) as u64;
+    let results: Vec<(usize, Vec<f64>, f64, u64)> = delays
+        .iter()
+        .map(|&d| search(d, budget.max(200), x0.clone()).map(|(x, c, e)| (d, x, c, e)))
+        .collect::<Result<_, _>>()?;
+    let evaluations: u64 = results.iter().map(|r| r.3).sum();
+    let rmse_by_delay: Vec<(usize, f64)> = results.iter().map(|r| (r.0, r.2)).collect();
+    let Some((delay, x, cost, _)) = results
+        .into_iter()
+        .min_by(|a, b| a.2.total_cmp(&b.2))
+    else {
+        return Err(IdentError::unidentifiable("no candidate delay"));
+    };
+    let problem = problem_at(delay);
+    let mut evaluations = evaluations;
+    let iv = jacobian_intervals(
+        &problem,
+        &x,
+        CiMethod::SegmentSandwich,
+        1e-6,
+        &problem.clusters(settings.cluster),
+    )?;
+    evaluations += iv.evaluations;
+    let p = to_parameters(&x);
+    let model = VelocityLoopModel::from_array(&p, data.ke)?;
+    let jm = map_jacobian(&x);
+    let ci95: Vec<[f64; 2]> = (0..24)
+        .map(|j| {
+            let g = &jm[j];
+            let mut var = 0.0;
+            for a in 0..DIM {
+                for b in 0..DIM {
+                    var += g[a] * iv.covariance[a * DIM + b] * g[b];
+                }
+            }
+            let h = iv.quantile * var.max(0.0).sqrt();
+            if h.is_finite() {
+                [p[j] - h, p[j] + h]
+            } else {
+                [f64::NEG_INFINITY, f64::INFINITY]
+            }
+        })
+        .collect();
+    Ok(SimulationFit {
+        fit: VelocityLoopFit {
+            parameters: VelocityLoopModel::PARAMETER_NAMES
+                .iter()
+                .zip(p)
+                .map(|(n, v)| ((*n).to_owned(), v))
+                .collect(),
+            ci95,
+            one_step_rmse: f64::NAN,
+            evaluations,
+            clamped: Vec::new(),
+            model: Some(model),
+        },
+        rmse: cost,
+        delay,
+        rmse_by_delay,
+        ci_method: format!(
+            "{}; mapped to the 24 parameters by the delta method",
+            iv.method
+        ),
+        warnings: iv.warnings,
+    })
+}
+
+/// RMSE of `model` replayed in closed loop with the known controller (input
+/// delay `delay` periods) against the measured rate `w`, deg/s.
+pub fn closed_loop_rmse(
+    model: &VelocityLoopModel,
+    known: &KnownLoop,
+    w: &[f64],
+    ts: f64,
+    delay: usize,
+) -> f64 {
+    let n = known.reference.len().min(w.len());
+    let mut r = vec![0.0; n];
+    replay(model, known, &w[..n], ts, delay, &mut r);
+    (r.iter().map(|e| e * e).sum::<f64>() / n.max(1) as f64).sqrt()
+}
+
+/// The closed-loop replay of `model`: the model's rate at each period, deg/s
+/// (for plots of the fit against the measurement).
+pub fn closed_loop_response(
+    model: &VelocityLoopModel,
+    known: &KnownLoop,
+    w: &[f64],
+    ts: f64,
+    delay: usize,
+) -> Vec<f64> {
+    let n = known.reference.len().min(w.len());
+    let mut r = vec![0.0; n];
+    replay(model, known, &w[..n], ts, delay, &mut r);
+    r.iter().zip(w).map(|(e, wk)| e + wk).collect()
+}
