@@ -3,6 +3,7 @@
 //!
 //! Exit codes: 0 success, 1 the run failed, 2 bad input or usage.
 
+mod calibrate;
 mod exit;
 mod identify;
 mod plot;
@@ -37,6 +38,12 @@ enum Command {
     ///
     /// Example: ispkit reproduce --quick
     Reproduce(reproduce::ReproduceArgs),
+    /// Re-derive the default platform's two calibrated values (kp with ki =
+    /// 40 kp, and the friction level) from the paper's PI (23.01 %) and
+    /// PI + NFFCS (13.40 %) rows; --write puts them into the scenario.
+    ///
+    /// Example: ispkit calibrate scenarios/paper-platform.toml --write
+    Calibrate(calibrate::CalibrateArgs),
     /// Identify a model from a CSV log: Eq. (19) (first-order-pm) or a
     /// rigid-body friction model, with 95 % intervals.
     ///
@@ -74,6 +81,7 @@ fn main() -> std::process::ExitCode {
         Command::Run(a) => run::run(&a),
         Command::Identify(a) => identify::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
+        Command::Calibrate(a) => calibrate::run(&a),
         Command::Merge(a) => run::merge(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Plot(a) => plot::run(&a),

@@ -146,7 +146,7 @@ pub struct S0Report {
 }
 
 /// Runs a campaign of `scenario` with `n` experiments.
-fn campaign(
+pub(crate) fn campaign(
     scenario: &Scenario,
     base: &Path,
     n: u64,
@@ -157,7 +157,7 @@ fn campaign(
     Ok(run_campaign(&e, n, Shard::WHOLE, threads, record, &|_| {})?)
 }
 
-fn with_mode(s: &Scenario, name: &str, mode: Mode) -> Scenario {
+pub(crate) fn with_mode(s: &Scenario, name: &str, mode: Mode) -> Scenario {
     let mut s = s.clone();
     s.name = format!("{}-{name}", s.name);
     s.controller.mode = mode;
@@ -343,10 +343,44 @@ fn print_tables(r: &Reproduction) {
 
 /// The settings of one `reproduce` run.
 pub struct Plan {
-    experiments: u64,
-    duration: f64,
-    settle: f64,
-    identification_duration: f64,
+    /// Experiments per controller.
+    pub experiments: u64,
+    /// Duration of an experiment, s.
+    pub duration: f64,
+    /// Settling time before Eq. (1) is measured, s.
+    pub settle: f64,
+    /// Duration of an identification run, s.
+    pub identification_duration: f64,
+}
+
+impl Plan {
+    /// The paper's plan on `platform`: its experiment count and timing, and
+    /// identification runs of two periods of Eq. (20) (12 s).
+    pub fn full(platform: &Scenario) -> Plan {
+        Plan {
+            experiments: u64::from(platform.experiments.count.max(1)),
+            duration: platform.timing.duration,
+            settle: platform.metric.settle,
+            identification_duration: 12.0,
+        }
+    }
+}
+
+/// The compensator's model file from a velocity-loop fit.
+pub(crate) fn model_file(
+    model: &ispkit_core::friction::VelocityLoopModel,
+    rmse: f64,
+) -> ispkit_sim::model::ModelFile {
+    ispkit_sim::model::ModelFile {
+        kind: ispkit_sim::model::ModelKind::VelocityLoop,
+        friction: ispkit_ident::velocity_loop::friction_params(model),
+        linear: Some(ispkit_sim::model::LinearPart {
+            a: model.a(),
+            b: model.b(),
+            ke: model.ke(),
+        }),
+        rmse: Some(rmse),
+    }
 }
 
 /// The scenario of an identification run: the platform on a still carrier,
@@ -425,7 +459,7 @@ fn tracking_scenario(mrac: &Scenario) -> Scenario {
 }
 
 /// Step 1: the 24-parameter velocity-loop model from an identification run.
-fn identify_velocity_loop(
+pub(crate) fn identify_velocity_loop(
     platform: &Scenario,
     base: &Path,
     plan: &Plan,
@@ -564,12 +598,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
             identification_duration: 6.0,
         }
     } else {
-        Plan {
-            experiments: u64::from(platform.experiments.count.max(1)),
-            duration: platform.timing.duration,
-            settle: platform.metric.settle,
-            identification_duration: 12.0,
-        }
+        Plan::full(&platform)
     };
     let say = |m: &str| {
         if !a.quiet && !a.json {
@@ -582,17 +611,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     let (vl_fit, vl_report, id_run) = identify_velocity_loop(&platform, &base, &plan)?;
     let model = vl_fit.model.as_ref().context("the fit gives a model")?;
     let friction = ispkit_ident::velocity_loop::friction_params(model);
-    ispkit_sim::model::ModelFile {
-        kind: ispkit_sim::model::ModelKind::VelocityLoop,
-        friction,
-        linear: Some(ispkit_sim::model::LinearPart {
-            a: model.a(),
-            b: model.b(),
-            ke: model.ke(),
-        }),
-        rmse: Some(vl_report.rmse_deg_s),
-    }
-    .write(&a.out.join("identified-model.toml"))?;
+    model_file(model, vl_report.rmse_deg_s).write(&a.out.join("identified-model.toml"))?;
     platform.compensator = ispkit_sim::scenario::CompensatorParams::Curve(friction);
     // 3. The general controlled process.
     say("3/6 identifying the general controlled process, Eq. (19) ...");
