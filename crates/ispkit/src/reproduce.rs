@@ -146,7 +146,7 @@ pub struct S0Report {
 }
 
 /// Runs a campaign of `scenario` with `n` experiments.
-fn campaign(
+pub(crate) fn campaign(
     scenario: &Scenario,
     base: &Path,
     n: u64,
@@ -157,7 +157,7 @@ fn campaign(
     Ok(run_campaign(&e, n, Shard::WHOLE, threads, record, &|_| {})?)
 }
 
-fn with_mode(s: &Scenario, name: &str, mode: Mode) -> Scenario {
+pub(crate) fn with_mode(s: &Scenario, name: &str, mode: Mode) -> Scenario {
     let mut s = s.clone();
     s.name = format!("{}-{name}", s.name);
     s.controller.mode = mode;
@@ -342,17 +342,56 @@ fn print_tables(r: &Reproduction) {
 }
 
 /// The settings of one `reproduce` run.
-struct Plan {
-    experiments: u64,
-    duration: f64,
-    settle: f64,
-    identification_duration: f64,
+pub struct Plan {
+    /// Experiments per controller.
+    pub experiments: u64,
+    /// Duration of an experiment, s.
+    pub duration: f64,
+    /// Settling time before Eq. (1) is measured, s.
+    pub settle: f64,
+    /// Duration of an identification run, s.
+    pub identification_duration: f64,
+}
+
+impl Plan {
+    /// The paper's plan on `platform`: its experiment count and timing, and
+    /// identification runs of two periods of Eq. (20) (12 s).
+    pub fn full(platform: &Scenario) -> Plan {
+        Plan {
+            experiments: u64::from(platform.experiments.count.max(1)),
+            duration: platform.timing.duration,
+            settle: platform.metric.settle,
+            identification_duration: 12.0,
+        }
+    }
+}
+
+/// The compensator's model file from a velocity-loop fit.
+pub(crate) fn model_file(
+    model: &ispkit_core::friction::VelocityLoopModel,
+    rmse: f64,
+) -> ispkit_sim::model::ModelFile {
+    ispkit_sim::model::ModelFile {
+        kind: ispkit_sim::model::ModelKind::VelocityLoop,
+        friction: ispkit_ident::velocity_loop::friction_params(model),
+        linear: Some(ispkit_sim::model::LinearPart {
+            a: model.a(),
+            b: model.b(),
+            ke: model.ke(),
+        }),
+        rmse: Some(rmse),
+    }
 }
 
 /// The scenario of an identification run: the platform on a still carrier,
-/// the velocity loop following Eq. (20), the nominal environment.
-fn identification_scenario(platform: &Scenario, plan: &Plan, mode: Mode) -> Scenario {
+/// the velocity loop following Eq. (20), the nominal environment, and the
+/// outer azimuth gimbal held (its follow-up off), as an engineer identifies
+/// one axis: with the OAG following, the IAG's bearing turns relative to a
+/// moving mount (`w1 = w2 + dthA/dt`), and a record of the gyro rate no
+/// longer shows the bearing's friction as a function of the rate it sees.
+pub fn identification_scenario(platform: &Scenario, plan: &Plan, mode: Mode) -> Scenario {
     let mut s = with_mode(platform, "identification", mode);
+    s.plant.follow_up_hz = 0.0;
     if mode == Mode::Pi {
         // The PI loop uses no compensator; the platform's may not exist yet.
         s.compensator = ispkit_sim::scenario::CompensatorParams::default();
@@ -409,6 +448,8 @@ fn tracking_scenario(mrac: &Scenario) -> Scenario {
     s.name = format!("{}-tracking", s.name);
     s.topology = Topology::Tracking;
     s.sensors.ideal_observer = true;
+    // Fig. 3 is the inner gimbal alone: no outer gimbal follows it.
+    s.plant.follow_up_hz = 0.0;
     s.controller.nffcs.gamma *= 0.5;
     s.environment = Default::default();
     s.timing.duration = 12.0;
@@ -417,13 +458,8 @@ fn tracking_scenario(mrac: &Scenario) -> Scenario {
     s
 }
 
-/// Standard deviation of the gyro's white noise per sample, deg/s.
-fn gyro_noise(s: &Scenario) -> f64 {
-    s.sensors.gyro.noise_density * (1.0 / (2.0 * s.timing.ts)).sqrt()
-}
-
 /// Step 1: the 24-parameter velocity-loop model from an identification run.
-fn identify_velocity_loop(
+pub(crate) fn identify_velocity_loop(
     platform: &Scenario,
     base: &Path,
     plan: &Plan,
@@ -433,7 +469,7 @@ fn identify_velocity_loop(
     SimResult,
 )> {
     use ispkit_ident::velocity_loop::{
-        self as vl, KnownLoop, VelocityLoopData, VelocityLoopSettings,
+        self as vl, KnownLoop, SimulationSettings, VelocityLoopData,
     };
     let started = std::time::Instant::now();
     let id = identification_scenario(platform, plan, Mode::Pi);
@@ -452,25 +488,32 @@ fn identify_velocity_loop(
         ke: platform.controller.nffcs.ke,
         ts: platform.timing.ts,
     };
-    let settings = VelocityLoopSettings {
-        min_speed: 3.0 * gyro_noise(platform),
-        prefilter_hz: Some(20.0),
-        ..VelocityLoopSettings::default()
-    };
-    let one_step = vl::fit(&data, &settings)?;
     let pi = platform
         .controller
         .pi
         .try_build(platform.timing.ts)
         .map_err(|e| BadInput::new(ispkit_sim::SimError::core("controller.pi", e)))?;
+    let notch = match &platform.controller.notch {
+        Some(n) => Some(
+            n.try_build(platform.timing.ts)
+                .map_err(|e| BadInput::new(ispkit_sim::SimError::core("controller.notch", e)))?,
+        ),
+        None => None,
+    };
     let known = KnownLoop {
         pi,
+        notch,
         reference: sig.column("u")?.to_vec(),
         theta0: data.theta.first().copied().unwrap_or(0.0),
     };
-    let fit = vl::refine_closed_loop(&one_step, &data, &known, 3000)?;
-    let model = fit.model.as_ref().context("the fit gives a model")?;
-    let rmse = vl::closed_loop_rmse(model, &pi, &known.reference, &data.w, known.theta0, data.ts);
+    let settings = SimulationSettings {
+        max_delay: 2,
+        evaluations: if plan.experiments < 10 { 3000 } else { 8000 },
+        ..SimulationSettings::default()
+    };
+    let sim_fit = vl::fit_simulation(&data, Some(&known), None, &settings)?;
+    let rmse = sim_fit.rmse;
+    let fit = sim_fit.fit;
     let amplitude = known.reference.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let report = VelocityLoopReport {
         rmse_deg_s: rmse,
@@ -492,7 +535,7 @@ fn identify_general_process(
     platform: &Scenario,
     base: &Path,
     plan: &Plan,
-) -> anyhow::Result<(ispkit_ident::first_order::FirstOrderFit, SimResult)> {
+) -> anyhow::Result<(ispkit_ident::first_order::FirstOrderFit, usize, SimResult)> {
     let id = identification_scenario(platform, plan, Mode::PiNffcs);
     let run = Experiment::new(&id, base)
         .map_err(BadInput::new)?
@@ -503,14 +546,44 @@ fn identify_general_process(
         .context("signals were recorded")?
         .table();
     use ispkit_ident::first_order::{FirstOrderData, Split, fit_least_squares};
-    let data = FirstOrderData::new(
-        sig.column("w2_hat")?.to_vec(),
-        sig.column("u")?.to_vec(),
-        None,
-    )?;
-    let fit = fit_least_squares(&data, Split::Direction)?;
-    Ok((fit, run))
+    // The IAG's rate relative to the carrier, as the MRAC loop sees it.
+    let w2c: Vec<f64> = sig
+        .column("w2_hat")?
+        .iter()
+        .zip(sig.column("w2a_hat")?)
+        .map(|(a, b)| a + b)
+        .collect();
+    let u = sig.column("u")?.to_vec();
+    // The MRAC's period: the shortest multiple of the velocity-loop period
+    // at which the general process is, as in the paper's Table I (a ~ 1e-6,
+    // b ~ 0.98), essentially a one-step delay. At the velocity loop's own
+    // period the closed inner loop is far from that (a ~ 0.6-0.9 at 1 kHz),
+    // and the model-matching law of Eq. (21), which inverts b0, would ask
+    // for a deadbeat response that the inner loop's unmodelled dynamics
+    // (gyro lag, current loop, structural mode) cannot give.
+    let mut chosen = None;
+    for m in 1..=MAX_MRAC_DIVIDER {
+        let d = FirstOrderData::new(
+            w2c.iter().step_by(m).copied().collect(),
+            u.iter().step_by(m).copied().collect(),
+            None,
+        )?;
+        let f = fit_least_squares(&d, Split::Direction)?;
+        let delay_like = f.classes.iter().all(|c| c.a.abs() <= ONE_STEP_POLE);
+        if delay_like || m == MAX_MRAC_DIVIDER {
+            chosen = Some((m, f));
+            break;
+        }
+    }
+    let (divider, fit) = chosen.context("no MRAC period was tried")?;
+    Ok((fit, divider, run))
 }
+
+/// Largest MRAC divider `reproduce` tries (100 ms at 1 kHz).
+const MAX_MRAC_DIVIDER: usize = 100;
+
+/// `|a|` below which the identified process counts as a one-step delay.
+const ONE_STEP_POLE: f64 = 0.05;
 
 /// Runs `ispkit reproduce`.
 pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
@@ -525,12 +598,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
             identification_duration: 6.0,
         }
     } else {
-        Plan {
-            experiments: u64::from(platform.experiments.count.max(1)),
-            duration: platform.timing.duration,
-            settle: platform.metric.settle,
-            identification_duration: 12.0,
-        }
+        Plan::full(&platform)
     };
     let say = |m: &str| {
         if !a.quiet && !a.json {
@@ -543,21 +611,12 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     let (vl_fit, vl_report, id_run) = identify_velocity_loop(&platform, &base, &plan)?;
     let model = vl_fit.model.as_ref().context("the fit gives a model")?;
     let friction = ispkit_ident::velocity_loop::friction_params(model);
-    ispkit_sim::model::ModelFile {
-        kind: ispkit_sim::model::ModelKind::VelocityLoop,
-        friction,
-        linear: Some(ispkit_sim::model::LinearPart {
-            a: model.a(),
-            b: model.b(),
-            ke: model.ke(),
-        }),
-        rmse: Some(vl_report.rmse_deg_s),
-    }
-    .write(&a.out.join("identified-model.toml"))?;
+    model_file(model, vl_report.rmse_deg_s).write(&a.out.join("identified-model.toml"))?;
     platform.compensator = ispkit_sim::scenario::CompensatorParams::Curve(friction);
     // 3. The general controlled process.
     say("3/6 identifying the general controlled process, Eq. (19) ...");
-    let (fo, fo_run) = identify_general_process(&platform, &base, &plan)?;
+    let (fo, divider, fo_run) = identify_general_process(&platform, &base, &plan)?;
+    platform.controller.mrac_divider = divider as u32;
     use ispkit_ident::first_order::Class;
     let class = |c: Class| fo.class(c).map_or((f64::NAN, f64::NAN), |f| (f.a, f.b));
     let ((a_pos, b_pos), (a_neg, b_neg)) = (class(Class::Pos), class(Class::Neg));
