@@ -16,6 +16,7 @@
 
 use std::path::Path;
 
+use ispkit_core::adaptive_law::AdaptiveLaw;
 use ispkit_core::controller::{Controller, Measurements, Mode};
 use ispkit_core::friction::ImprovedStribeckConfig;
 use ispkit_core::isolation::{IsolationConfig, IsolationMeter, IsolationParams};
@@ -27,6 +28,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::carrier::{Carrier, CarrierLanes, Elevation};
 use crate::environment::{EnvironmentDraw, EnvironmentParams, Stream, Streams, experiment_seed};
 use crate::error::SimError;
+use crate::faults::{ActiveFaults, FaultSchedule};
 use crate::plant::{LaneInputs, PlantConfig, PlantLanes, PlantScales};
 use crate::scenario::{CompensatorParams, Scenario, Topology};
 use crate::sensors::{
@@ -41,7 +43,7 @@ pub struct Signals {
 }
 
 /// Names of the recorded channels, in order, with units.
-pub const CHANNELS: [(&str, &str); 14] = [
+pub const CHANNELS: [(&str, &str); 16] = [
     ("t", "s"),
     ("w", "deg/s: carrier azimuth turbulence"),
     ("w1", "deg/s: payload inertial rate (truth)"),
@@ -56,6 +58,8 @@ pub const CHANNELS: [(&str, &str); 14] = [
     ("w_obs", "deg/s: observed turbulence"),
     ("s0", "adaptive parameter"),
     ("status", "flags of the controller's blocks"),
+    ("fallback", "weight of the supervisor's fallback loop, 0 to 1 (0: MRAC drives)"),
+    ("gain", "adaptive law's gain: rho of the PA, (deg/s)^2, or P of the RLS, (deg/s)^-2 (0 without MRAC)"),
 ];
 
 impl Signals {
@@ -130,6 +134,7 @@ pub struct Experiment {
     controller: Controller<ImprovedStribeckConfig>,
     isolation: IsolationConfig,
     environment: EnvironmentParams,
+    faults: FaultSchedule,
 }
 
 impl Experiment {
@@ -184,6 +189,7 @@ impl Experiment {
                 ),
             ));
         }
+        let faults = FaultSchedule::try_build(&s.faults, ts)?;
         Ok(Experiment {
             scenario: s.clone(),
             periods,
@@ -198,6 +204,7 @@ impl Experiment {
             controller,
             isolation,
             environment: s.environment.clone(),
+            faults,
         })
     }
 
@@ -248,20 +255,29 @@ impl Experiment {
             s.theta += lane.draw.initial_angle * RAD_PER_DEG;
             state.set_lane(l, &s);
         }
-        let scales_at = |lane: &LaneRun, t: f64| PlantScales {
-            friction: if lane.draw.friction_drift == 0.0 {
-                // friction_scale_at(t) exactly, without its fused multiply-add.
-                lane.draw.friction_scale
-            } else {
-                lane.draw.friction_scale_at(t)
-            },
-            viscous: lane.draw.viscous_scale,
-            ke: lane.draw.ke_scale,
-            inertia: lane.draw.inertia_scale,
+        // `change`: a plant-change fault's factors on friction and `K_e`.
+        let scales_at = |lane: &LaneRun, t: f64, change: [f64; 2]| {
+            let mut scales = PlantScales {
+                friction: if lane.draw.friction_drift == 0.0 {
+                    // friction_scale_at(t) exactly, without its fused multiply-add.
+                    lane.draw.friction_scale
+                } else {
+                    lane.draw.friction_scale_at(t)
+                },
+                viscous: lane.draw.viscous_scale,
+                ke: lane.draw.ke_scale,
+                inertia: lane.draw.inertia_scale,
+            };
+            if change != [1.0; 2] {
+                scales.friction *= change[0];
+                scales.ke *= change[1];
+            }
+            scales
         };
+        let mut change = [1.0; 2];
         let mut constants = self
             .plant
-            .lane_constants(&lanes.each_ref().map(|lane| scales_at(lane, 0.0)));
+            .lane_constants(&lanes.each_ref().map(|lane| scales_at(lane, 0.0, change)));
         let drifting = lanes.iter().any(|lane| lane.draw.friction_drift != 0.0);
         let stages = self.plant.stage_count();
         let mut roll = vec![[0.0f64; L]; stages];
@@ -280,19 +296,48 @@ impl Experiment {
             lane.iag_rate.preset(s.theta / RAD_PER_DEG, 0.0);
             lane.oag_rate.preset(0.0, 0.0);
         }
+        let has_faults = !self.faults.is_empty();
         for k in 0..self.periods {
             let t = k as f64 * ts;
+            let faults = if has_faults {
+                self.faults.at(k as u64)
+            } else {
+                None
+            };
             // The buffers start at zero; an axis at rest is never rewritten.
             carrier.fill_moving_stages(t, half_step, &mut roll, &mut pitch, &mut yaw);
-            let ([theta_big_e, theta_e], (sin_el, cos_el)) = fixed_elevation.unwrap_or_else(|| {
-                let [theta_big_e, theta_e] = self.elevation.angles(t);
-                ([theta_big_e, theta_e], (theta_e + theta_big_e).sin_cos())
-            });
+            let ([theta_big_e, mut theta_e], (mut sin_el, mut cos_el)) =
+                fixed_elevation.unwrap_or_else(|| {
+                    let [theta_big_e, theta_e] = self.elevation.angles(t);
+                    ([theta_big_e, theta_e], (theta_e + theta_big_e).sin_cos())
+                });
+            if has_faults {
+                let now = faults.unwrap_or(ActiveFaults {
+                    plant: [1.0; 2],
+                    ..ActiveFaults::default()
+                });
+                if now.quiet {
+                    for rows in [&mut roll, &mut pitch, &mut yaw] {
+                        rows.iter_mut().for_each(|r| *r = [0.0; L]);
+                    }
+                }
+                if let Some(sum) = now.elevation_sum {
+                    theta_e = sum - theta_big_e;
+                    (sin_el, cos_el) = sum.sin_cos();
+                }
+                if now.plant != change {
+                    change = now.plant;
+                    for (l, lane) in lanes.iter().enumerate() {
+                        self.plant
+                            .set_lane_constants(&mut constants, l, &scales_at(lane, t, change));
+                    }
+                }
+            }
             if drifting && k > 0 {
                 for (l, lane) in lanes.iter().enumerate() {
                     if lane.draw.friction_drift != 0.0 {
                         self.plant
-                            .set_lane_constants(&mut constants, l, &scales_at(lane, t));
+                            .set_lane_constants(&mut constants, l, &scales_at(lane, t, change));
                     }
                 }
             }
@@ -326,7 +371,19 @@ impl Experiment {
                     theta_big_e,
                     reference,
                 };
-                v[l] = lane.period(self, &period, tracking, ideal_observer);
+                // Two copies of the lane's period: without faults, not one
+                // instruction of the fault handling runs.
+                v[l] = if has_faults {
+                    lane.period::<true>(self, &period, tracking, ideal_observer, faults.as_ref())
+                } else {
+                    lane.period::<false>(self, &period, tracking, ideal_observer, None)
+                };
+            }
+            if let Some(f) = &faults
+                && f.drive_offset != 0.0
+            {
+                // Behind the controller's bound: the plant sees it, the controller does not.
+                v.iter_mut().for_each(|v| *v += f.drive_offset);
             }
             if gyro_dynamics {
                 self.plant
@@ -386,6 +443,8 @@ struct LaneRun {
     signals: Option<Table>,
     s0_values: Vec<f64>,
     saturated: usize,
+    /// The gyro reading a hold or stuck fault keeps (its onset's), deg/s.
+    gyro_held: f64,
 }
 
 impl LaneRun {
@@ -425,13 +484,21 @@ impl LaneRun {
             signals,
             s0_values,
             saturated: 0,
+            gyro_held: 0.0,
         }
     }
 
     /// Steps 2-4 of a period: the truth measured, the sensors read, the
     /// controller updated; returns the voltage to hold, V.
     #[inline(always)]
-    fn period(&mut self, e: &Experiment, p: &Period, tracking: bool, ideal_observer: bool) -> f64 {
+    fn period<const FAULTS: bool>(
+        &mut self,
+        e: &Experiment,
+        p: &Period,
+        tracking: bool,
+        ideal_observer: bool,
+        faults: Option<&ActiveFaults>,
+    ) -> f64 {
         let w1 = p.w1;
         let w_deg = p.w_turb / RAD_PER_DEG;
         let w1_deg = w1 / RAD_PER_DEG;
@@ -439,14 +506,37 @@ impl LaneRun {
         let residual = if tracking { w2_deg + w_deg } else { w1_deg };
         self.meter.update(residual, w_deg);
         // Sensors.
-        let w1_gyro = self.draw.gyro_scale * self.gyro.read(w1, &mut self.gyro_rng);
+        let mut w1_gyro = self.draw.gyro_scale * self.gyro.read(w1, &mut self.gyro_rng);
         let [r_iag, r_oag, r_ieg, r_oeg] = &mut self.resolver_rngs;
         let [iag, oag, ieg, oeg] = &mut self.resolvers;
         let [m_oag, m_ieg, m_oeg] = &mut self.readings;
-        let theta2 = iag.read(p.theta, r_iag);
-        let theta_oag = read_memo(oag, m_oag, p.theta_oag, r_oag);
-        let theta_e_m = read_memo(ieg, m_ieg, p.theta_e, r_ieg);
-        let theta_big_e_m = read_memo(oeg, m_oeg, p.theta_big_e, r_oeg);
+        let mut theta2 = iag.read(p.theta, r_iag);
+        let mut theta_oag = read_memo(oag, m_oag, p.theta_oag, r_oag);
+        let mut theta_e_m = read_memo(ieg, m_ieg, p.theta_e, r_ieg);
+        let mut theta_big_e_m = read_memo(oeg, m_oeg, p.theta_big_e, r_oeg);
+        if FAULTS && let Some(f) = faults {
+            // The sensors' own state and noise streams run on as without the
+            // fault; only the readings the controller gets are faulty.
+            if let Some((g, first)) = f.gyro {
+                if first {
+                    self.gyro_held = w1_gyro;
+                }
+                w1_gyro = g.apply(w1_gyro, self.gyro_held, f.spike);
+            }
+            for (reading, jump) in [
+                &mut theta2,
+                &mut theta_oag,
+                &mut theta_e_m,
+                &mut theta_big_e_m,
+            ]
+            .into_iter()
+            .zip(f.resolver)
+            {
+                if jump != 0.0 {
+                    *reading = crate::sensors::wrap_deg(*reading + jump);
+                }
+            }
+        }
         let w2_hat = self.iag_rate.update(theta2, w2_deg);
         let w2a_hat = self.oag_rate.update(theta_oag, p.oag_rate / RAD_PER_DEG);
         let m = Measurements {
@@ -484,6 +574,12 @@ impl LaneRun {
                 out.w_obs,
                 out.s0,
                 f64::from(out.status.bits()),
+                out.fallback,
+                if self.controller.mode() == Mode::Mrac {
+                    self.controller.mrac().law().gain()
+                } else {
+                    0.0
+                },
             ]);
         }
         out.v

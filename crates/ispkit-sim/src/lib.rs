@@ -13,6 +13,7 @@ pub mod campaign;
 pub mod carrier;
 pub mod environment;
 pub mod experiment;
+pub mod faults;
 pub mod model;
 pub mod plant;
 pub mod scenario;

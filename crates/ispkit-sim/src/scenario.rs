@@ -164,6 +164,9 @@ pub struct Scenario {
     pub environment: EnvironmentParams,
     /// Campaign size and seed.
     pub experiments: ExperimentsParams,
+    /// Timed faults (`[[faults]]` tables; see [`crate::faults`]): none by default.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<crate::faults::FaultParams>,
 }
 
 impl Default for Scenario {
@@ -187,6 +190,7 @@ impl Default for Scenario {
             compensator: CompensatorParams::default(),
             environment: EnvironmentParams::default(),
             experiments: ExperimentsParams::default(),
+            faults: Vec::new(),
         }
     }
 }

@@ -73,7 +73,7 @@ fn join(prefix: &str, field: &str) -> String {
 /// Wraps an angle or angle difference (deg, finite) into `(-180, 180]`;
 /// values already there are returned untouched (bit for bit).
 #[inline]
-fn wrap_deg(x: f64) -> f64 {
+pub(crate) fn wrap_deg(x: f64) -> f64 {
     if x > -180.0 && x <= 180.0 {
         return x;
     }
