@@ -49,8 +49,14 @@ pub const CHANNELS: [(&str, &str); 16] = [
     ("w1", "deg/s: payload inertial rate (truth)"),
     ("w1_gyro", "deg/s: gyro reading"),
     ("w2", "deg/s: IAG rate relative to its mount (truth)"),
-    ("w2_hat", "deg/s: IAG rate relative to the OAG, from its resolver"),
-    ("w2a_hat", "deg/s: OAG rate relative to the carrier, from its resolver"),
+    (
+        "w2_hat",
+        "deg/s: IAG rate relative to the OAG, from its resolver",
+    ),
+    (
+        "w2a_hat",
+        "deg/s: OAG rate relative to the carrier, from its resolver",
+    ),
     ("theta2", "deg: IAG angle from the resolver"),
     ("v", "V: control voltage"),
     ("u", "deg/s: MRAC command (u_ref without MRAC)"),
@@ -58,8 +64,14 @@ pub const CHANNELS: [(&str, &str); 16] = [
     ("w_obs", "deg/s: observed turbulence"),
     ("s0", "adaptive parameter"),
     ("status", "flags of the controller's blocks"),
-    ("fallback", "weight of the supervisor's fallback loop, 0 to 1 (0: MRAC drives)"),
-    ("gain", "adaptive law's gain: rho of the PA, (deg/s)^2, or P of the RLS, (deg/s)^-2 (0 without MRAC)"),
+    (
+        "fallback",
+        "weight of the supervisor's fallback loop, 0 to 1 (0: MRAC drives)",
+    ),
+    (
+        "gain",
+        "adaptive law's gain: rho of the PA, (deg/s)^2, or P of the RLS, (deg/s)^-2 (0 without MRAC)",
+    ),
 ];
 
 impl Signals {
@@ -268,7 +280,7 @@ impl Experiment {
                 ke: lane.draw.ke_scale,
                 inertia: lane.draw.inertia_scale,
             };
-            if change != [1.0; 2] {
+            if change.map(f64::to_bits) != [1.0f64.to_bits(); 2] {
                 scales.friction *= change[0];
                 scales.ke *= change[1];
             }
@@ -306,8 +318,8 @@ impl Experiment {
             };
             // The buffers start at zero; an axis at rest is never rewritten.
             carrier.fill_moving_stages(t, half_step, &mut roll, &mut pitch, &mut yaw);
-            let ([theta_big_e, mut theta_e], (mut sin_el, mut cos_el)) =
-                fixed_elevation.unwrap_or_else(|| {
+            let ([theta_big_e, mut theta_e], (mut sin_el, mut cos_el)) = fixed_elevation
+                .unwrap_or_else(|| {
                     let [theta_big_e, theta_e] = self.elevation.angles(t);
                     ([theta_big_e, theta_e], (theta_e + theta_big_e).sin_cos())
                 });
@@ -325,19 +337,25 @@ impl Experiment {
                     theta_e = sum - theta_big_e;
                     (sin_el, cos_el) = sum.sin_cos();
                 }
-                if now.plant != change {
+                if now.plant.map(f64::to_bits) != change.map(f64::to_bits) {
                     change = now.plant;
                     for (l, lane) in lanes.iter().enumerate() {
-                        self.plant
-                            .set_lane_constants(&mut constants, l, &scales_at(lane, t, change));
+                        self.plant.set_lane_constants(
+                            &mut constants,
+                            l,
+                            &scales_at(lane, t, change),
+                        );
                     }
                 }
             }
             if drifting && k > 0 {
                 for (l, lane) in lanes.iter().enumerate() {
                     if lane.draw.friction_drift != 0.0 {
-                        self.plant
-                            .set_lane_constants(&mut constants, l, &scales_at(lane, t, change));
+                        self.plant.set_lane_constants(
+                            &mut constants,
+                            l,
+                            &scales_at(lane, t, change),
+                        );
                     }
                 }
             }

@@ -39,20 +39,34 @@
 //!
 //! # What the tests find (`tests/faults.rs`)
 //!
-//! With the safeguards on (the adaptive law's [`Safeguards::default`], the
-//! supervisor, conditional anti-windup) no NaN or infinity leaves a block,
-//! `s0` stays in its projection set, and the isolation over a turbulence
-//! period returns to within 10 % of its pre-fault value 2 s after each fault
-//! clears. With the paper's pure laws the same faults show what the
-//! safeguards are for:
-//! - loss of excitation winds the fading-memory RLS covariance up: with
-//!   `x = w2(k-1)` near 0, `P` grows by `1 / lambda` per period, by many
-//!   orders of magnitude within a minute (and the paper's form of the `P`
-//!   update then loses its digits, see `RlsConfig::update`);
-//! - a long saturation winds the PI integrator up without anti-windup: the
-//!   voltage stays at its bound long after the fault has cleared;
-//! - `s0` is not kept in `[-1, 1]`: a fault's transient can move it out of
-//!   the set of stable first-order models.
+//! On the CB-1 gimbal with the MRAC of Fig. 5 and the observer of Eq. (18),
+//! faults from 12 s on. With the safeguards on (the adaptive law's
+//! [`Safeguards::default`], the supervisor, conditional anti-windup) no NaN
+//! or infinity leaves a block, `s0` stays in its projection set `[-1, 1]`,
+//! and the isolation over a turbulence period starting 2 s after each fault
+//! clears is within 10 % of the period's before it. A permanent plant change
+//! (friction doubled, `K_e` -30 %) settles to a new steady isolation (about
+//! 8.8 % from 3.3 %: the compensator's model is now wrong). The supervisor
+//! falls back at once on a gyro dropout (a non-finite input) and returns
+//! after its recovery time; its weight is the recorded `fallback` channel.
+//!
+//! With the paper's pure laws (no supervisor, no anti-windup) every output
+//! stays finite too, but the faults show what the safeguards are for:
+//! - loss of excitation for a minute winds the fading-memory RLS covariance
+//!   up: with `x = w2(k-1)` near 0, `P` grows by `1 / lambda` a period, from
+//!   about 5 to about 2e32; when the turbulence returns `s0` bursts (beyond
+//!   1e6) and the isolation is lost for good, the voltage at its bound. The
+//!   PA fails the same way through its decaying `rho`;
+//! - a long saturation (12 V behind the 10 V bound for 3 s) winds the PI
+//!   integrator up and bursts `s0`: the voltage never leaves its bound again;
+//! - a permanent plant change drives the RLS's `s0` out of the stable set
+//!   for good (about 9): isolation about 300 %;
+//! - a held or stuck gyro, spikes and the observer's singularity make the
+//!   observer report a wrong turbulence, finite and so unflagged: `s0` leaves
+//!   the set of stable models (up to about 19 for a stuck gyro) and the
+//!   voltage reaches its bound, then recovers;
+//! - a short NaN dropout and resolver glitches are ridden out by the blocks'
+//!   own handling of non-finite values (hold), with or without safeguards.
 //!
 //! [`Safeguards::default`]: ispkit_core::adaptive_law::Safeguards::default
 
@@ -427,9 +441,9 @@ impl FaultSchedule {
                     now.spike = match g {
                         GyroFault::Spikes { amplitude, every } => {
                             let n = (k - f.first) / every;
-                            if (k - f.first) % every != 0 {
+                            if !(k - f.first).is_multiple_of(every) {
                                 0.0
-                            } else if n % 2 == 0 {
+                            } else if n.is_multiple_of(2) {
                                 amplitude
                             } else {
                                 -amplitude
@@ -500,7 +514,10 @@ mod tests {
         assert_eq!(s.at(1002).unwrap().gyro, Some((GyroFault::Nan, false)));
         assert!(s.at(1003).is_none());
         let p = s.at(5_000_000).unwrap();
-        assert_eq!(p.plant, [2.0, 0.7]);
+        assert_eq!(
+            p.plant.map(f64::to_bits),
+            [2.0f64.to_bits(), 0.7f64.to_bits()]
+        );
         assert!(p.gyro.is_none() && !p.quiet);
     }
 
@@ -521,11 +538,31 @@ mod tests {
     #[test]
     fn bad_faults_name_their_key_and_range() {
         let cases = [
-            ("kind = \"gyro_dropout\"\nstart = -1.0", "`faults[0].start`", "0 s or later"),
-            ("kind = \"gyro_dropout\"\nstart = 1.0\nduration = 0.0", "`faults[0].duration`", "greater than 0"),
-            ("kind = \"plant_change\"\nstart = 1.0\nke_scale = -0.3", "`faults[0].ke_scale`", "greater than 0"),
-            ("kind = \"gyro_spikes\"\nstart = 1.0\namplitude = 1.0\ninterval = 1e-5", "`faults[0].interval`", "1 to 1e12"),
-            ("kind = \"observer_singularity\"\nstart = 1.0\nelevation_sum_deg = 180.0", "`faults[0].elevation_sum_deg`", "(-180, 180)"),
+            (
+                "kind = \"gyro_dropout\"\nstart = -1.0",
+                "`faults[0].start`",
+                "0 s or later",
+            ),
+            (
+                "kind = \"gyro_dropout\"\nstart = 1.0\nduration = 0.0",
+                "`faults[0].duration`",
+                "greater than 0",
+            ),
+            (
+                "kind = \"plant_change\"\nstart = 1.0\nke_scale = -0.3",
+                "`faults[0].ke_scale`",
+                "greater than 0",
+            ),
+            (
+                "kind = \"gyro_spikes\"\nstart = 1.0\namplitude = 1.0\ninterval = 1e-5",
+                "`faults[0].interval`",
+                "1 to 1e12",
+            ),
+            (
+                "kind = \"observer_singularity\"\nstart = 1.0\nelevation_sum_deg = 180.0",
+                "`faults[0].elevation_sum_deg`",
+                "(-180, 180)",
+            ),
         ];
         for (body, key, what) in cases {
             let f = parse(&format!("[[faults]]\n{body}\n")).unwrap();
@@ -535,7 +572,8 @@ mod tests {
         // Unknown kinds and keys are parse errors naming them.
         let e = parse("[[faults]]\nkind = \"gyro_melt\"\nstart = 1.0\n").unwrap_err();
         assert!(e.contains("gyro_melt") && e.contains("gyro_dropout"), "{e}");
-        let e = parse("[[faults]]\nkind = \"gyro_dropout\"\nstart = 1.0\nhodl = true\n").unwrap_err();
+        let e =
+            parse("[[faults]]\nkind = \"gyro_dropout\"\nstart = 1.0\nhodl = true\n").unwrap_err();
         assert!(e.contains("hodl"), "{e}");
         let e = parse("[[faults]]\nkind = \"resolver_glitch\"\nstart = 1.0\nresolver = \"xyz\"\n")
             .unwrap_err();
@@ -543,22 +581,82 @@ mod tests {
     }
 
     #[test]
+    fn a_scenario_takes_faults_and_names_a_bad_one() {
+        use crate::scenario::Scenario;
+        use std::path::Path;
+        let text = "[[faults]]\nkind = \"loss_of_excitation\"\nstart = 1.0\nduration = 2.0\n\
+                    [[faults]]\nkind = \"long_saturation\"\nstart = 1.0\noffset_v = inf\n";
+        let s = Scenario::from_toml(text, Path::new("f.toml")).unwrap();
+        assert_eq!(s.faults.len(), 2);
+        let e = crate::experiment::Experiment::new(&s, Path::new("."))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("`faults[1].offset_v`") && e.contains("finite"),
+            "{e}"
+        );
+        // Without faults the scenario's TOML has no `faults` at all.
+        assert!(!Scenario::default().to_toml().unwrap().contains("faults"));
+        let e = Scenario::from_toml("[[faults]]\nstart = 1.0\n", Path::new("f.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("f.toml: ") && e.contains("kind"), "{e}");
+    }
+
+    #[test]
     fn every_kind_round_trips_through_toml() {
         let all = vec![
-            FaultParams::GyroDropout { start: 1.0, duration: Some(0.5), hold: true },
-            FaultParams::GyroSpikes { start: 1.0, duration: None, amplitude: 3.0, interval: 0.1 },
-            FaultParams::StuckGyro { start: 1.0, duration: Some(1.0), value: Some(0.2) },
-            FaultParams::ResolverGlitch { start: 1.0, duration: Some(1.0), resolver: ResolverId::Ieg, jump_deg: None },
-            FaultParams::LossOfExcitation { start: 1.0, duration: Some(60.0) },
-            FaultParams::PlantChange { start: 1.0, duration: None, friction_scale: 2.0, ke_scale: 0.7 },
-            FaultParams::LongSaturation { start: 1.0, duration: Some(3.0), offset_v: 12.0 },
-            FaultParams::ObserverSingularity { start: 1.0, duration: Some(1.0), elevation_sum_deg: 89.5 },
+            FaultParams::GyroDropout {
+                start: 1.0,
+                duration: Some(0.5),
+                hold: true,
+            },
+            FaultParams::GyroSpikes {
+                start: 1.0,
+                duration: None,
+                amplitude: 3.0,
+                interval: 0.1,
+            },
+            FaultParams::StuckGyro {
+                start: 1.0,
+                duration: Some(1.0),
+                value: Some(0.2),
+            },
+            FaultParams::ResolverGlitch {
+                start: 1.0,
+                duration: Some(1.0),
+                resolver: ResolverId::Ieg,
+                jump_deg: None,
+            },
+            FaultParams::LossOfExcitation {
+                start: 1.0,
+                duration: Some(60.0),
+            },
+            FaultParams::PlantChange {
+                start: 1.0,
+                duration: None,
+                friction_scale: 2.0,
+                ke_scale: 0.7,
+            },
+            FaultParams::LongSaturation {
+                start: 1.0,
+                duration: Some(3.0),
+                offset_v: 12.0,
+            },
+            FaultParams::ObserverSingularity {
+                start: 1.0,
+                duration: Some(1.0),
+                elevation_sum_deg: 89.5,
+            },
         ];
         #[derive(Serialize, Deserialize)]
         struct F {
             faults: Vec<FaultParams>,
         }
-        let text = toml::to_string(&F { faults: all.clone() }).unwrap();
+        let text = toml::to_string(&F {
+            faults: all.clone(),
+        })
+        .unwrap();
         assert_eq!(parse(&text).unwrap(), all, "{text}");
     }
 }

@@ -31,8 +31,8 @@ use serde::{Deserialize, Serialize};
 use super::{SUBS, VelocityLoopData, VelocityLoopFit};
 use crate::error::IdentError;
 use crate::optimize::{
-    Bounds, Budget, DeStrategy, DifferentialEvolution, Executor, LeastSquaresProblem, LevenbergMarquardt,
-    Problem,
+    Bounds, Budget, DeStrategy, DifferentialEvolution, Executor, LeastSquaresProblem,
+    LevenbergMarquardt, Problem,
 };
 use crate::uncertainty::{CiMethod, jacobian_intervals};
 
@@ -474,10 +474,7 @@ pub fn fit_simulation(
         .collect::<Result<_, _>>()?;
     let evaluations: u64 = results.iter().map(|r| r.3).sum();
     let rmse_by_delay: Vec<(usize, f64)> = results.iter().map(|r| (r.0, r.2)).collect();
-    let Some((delay, x, cost, _)) = results
-        .into_iter()
-        .min_by(|a, b| a.2.total_cmp(&b.2))
-    else {
+    let Some((delay, x, cost, _)) = results.into_iter().min_by(|a, b| a.2.total_cmp(&b.2)) else {
         return Err(IdentError::unidentifiable("no candidate delay"));
     };
     let problem = problem_at(delay);
