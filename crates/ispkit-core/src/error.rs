@@ -44,6 +44,7 @@ impl fmt::Display for Error {
                 inclusive,
             } => {
                 let (l, r) = if inclusive { ('[', ']') } else { ('(', ')') };
+                let (min, max) = (Bound(min), Bound(max));
                 write!(
                     f,
                     "`{field}` = {value} is outside the accepted range {l}{min}, {max}{r}"
@@ -55,6 +56,22 @@ impl fmt::Display for Error {
 }
 
 impl core::error::Error for Error {}
+
+/// A range's end in a message: `f64::MAX` (the largest finite value, "no
+/// bound") reads as `inf` instead of its 309 digits.
+struct Bound(f64);
+
+impl fmt::Display for Bound {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.0 >= f64::MAX {
+            f.write_str("inf")
+        } else if self.0 <= -f64::MAX {
+            f.write_str("-inf")
+        } else {
+            write!(f, "{}", self.0)
+        }
+    }
+}
 
 /// Checks that `value` is finite.
 pub(crate) fn finite(field: &'static str, value: f64) -> Result<f64, Error> {
@@ -128,6 +145,12 @@ mod tests {
         assert_eq!(
             finite("kp", f64::NAN).unwrap_err().to_string(),
             "`kp` must be a finite number"
+        );
+        assert_eq!(
+            in_closed("coulomb", -0.5, 0.0, f64::MAX)
+                .unwrap_err()
+                .to_string(),
+            "`coulomb` = -0.5 is outside the accepted range [0, inf]"
         );
         assert!(in_open("ts", 0.0, 0.0, 1.0).is_err());
         assert!(positive("ts", 1e-3).is_ok());

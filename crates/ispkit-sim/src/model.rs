@@ -70,8 +70,14 @@ impl ModelFile {
             file: path.to_owned(),
             source,
         })?;
-        toml::from_str(&text).map_err(|e| SimError::Parse {
-            file: path.to_owned(),
+        Self::from_toml(&text, path)
+    }
+
+    /// Parses a model file's text; `name` (the file) is used in messages,
+    /// which also give the line, column and key.
+    pub fn from_toml(text: &str, name: &Path) -> Result<ModelFile, SimError> {
+        toml::from_str(text).map_err(|e| SimError::Parse {
+            file: name.to_owned(),
             message: e.to_string(),
         })
     }
