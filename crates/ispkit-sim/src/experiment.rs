@@ -74,6 +74,9 @@ pub const CHANNELS: [(&str, &str); 16] = [
     ),
 ];
 
+/// One period's signals, in the order of [`CHANNELS`].
+pub type Row = [f64; CHANNELS.len()];
+
 impl Signals {
     /// The signals as a table (columns as [`CHANNELS`]).
     pub fn table(&self) -> &Table {
@@ -253,6 +256,27 @@ impl Experiment {
     /// sensors and controller. A lane's result is bitwise the result of
     /// running it alone, whatever the other lanes and `L`.
     pub fn run_batch<const L: usize>(&self, jobs: [(u64, u64); L], record: bool) -> [SimResult; L] {
+        self.run_lanes::<L, false>(jobs, record, &mut |_, _| {})
+    }
+
+    /// Runs experiment `index` (seed [`Experiment::seed_of`]) and hands
+    /// each period's signals (the values of a recorded row, [`CHANNELS`]) to
+    /// `observe` instead of keeping them: for runs too long to record, whose
+    /// memory then does not grow with their length.
+    pub fn run_observed(&self, index: u64, mut observe: impl FnMut(&Row)) -> SimResult {
+        let [r] =
+            self.run_lanes::<1, true>([(index, self.seed_of(index))], false, &mut |_, row| {
+                observe(row)
+            });
+        r
+    }
+
+    fn run_lanes<const L: usize, const OBSERVE: bool>(
+        &self,
+        jobs: [(u64, u64); L],
+        record: bool,
+        observe: &mut impl FnMut(usize, &Row),
+    ) -> [SimResult; L] {
         let ts = self.plant.ts();
         let tracking = self.scenario.topology == Topology::Tracking;
         let mut lanes = jobs.map(|(index, seed)| LaneRun::new(self, index, seed, record));
@@ -392,9 +416,25 @@ impl Experiment {
                 // Two copies of the lane's period: without faults, not one
                 // instruction of the fault handling runs.
                 v[l] = if has_faults {
-                    lane.period::<true>(self, &period, tracking, ideal_observer, faults.as_ref())
+                    lane.period::<true, OBSERVE>(
+                        self,
+                        &period,
+                        tracking,
+                        ideal_observer,
+                        faults.as_ref(),
+                        l,
+                        observe,
+                    )
                 } else {
-                    lane.period::<false>(self, &period, tracking, ideal_observer, None)
+                    lane.period::<false, OBSERVE>(
+                        self,
+                        &period,
+                        tracking,
+                        ideal_observer,
+                        None,
+                        l,
+                        observe,
+                    )
                 };
             }
             if let Some(f) = &faults
@@ -459,7 +499,7 @@ struct LaneRun {
     oag_rate: RateEstimator,
     meter: IsolationMeter,
     signals: Option<Table>,
-    s0_values: Vec<f64>,
+    s0_values: S0Accumulator,
     saturated: usize,
     /// The gyro reading a hold or stuck fault keeps (its onset's), deg/s.
     gyro_held: f64,
@@ -477,10 +517,7 @@ impl LaneRun {
             t.reserve(e.periods);
             t
         });
-        let mut s0_values: Vec<f64> = Vec::new();
-        if controller.mode() == Mode::Mrac {
-            s0_values.reserve(e.periods.saturating_sub(e.isolation.settle()));
-        }
+        let s0_values = S0Accumulator::default();
         LaneRun {
             index,
             seed,
@@ -509,13 +546,16 @@ impl LaneRun {
     /// Steps 2-4 of a period: the truth measured, the sensors read, the
     /// controller updated; returns the voltage to hold, V.
     #[inline(always)]
-    fn period<const FAULTS: bool>(
+    #[allow(clippy::too_many_arguments)]
+    fn period<const FAULTS: bool, const OBSERVE: bool>(
         &mut self,
         e: &Experiment,
         p: &Period,
         tracking: bool,
         ideal_observer: bool,
         faults: Option<&ActiveFaults>,
+        lane: usize,
+        observe: &mut impl FnMut(usize, &Row),
     ) -> f64 {
         let w1 = p.w1;
         let w_deg = p.w_turb / RAD_PER_DEG;
@@ -576,8 +616,8 @@ impl LaneRun {
         if self.controller.mode() == Mode::Mrac && p.k >= e.isolation.settle() {
             self.s0_values.push(out.s0);
         }
-        if let Some(sig) = self.signals.as_mut() {
-            sig.push_row(&[
+        if OBSERVE || self.signals.is_some() {
+            let row = [
                 p.t,
                 w_deg,
                 w1_deg,
@@ -598,7 +638,13 @@ impl LaneRun {
                 } else {
                     0.0
                 },
-            ]);
+            ];
+            if let Some(sig) = self.signals.as_mut() {
+                sig.push_row(&row);
+            }
+            if OBSERVE {
+                observe(lane, &row);
+            }
         }
         out.v
     }
@@ -622,7 +668,7 @@ impl LaneRun {
             window_end_s: settle_s + samples as f64 * ts,
             samples,
             saturated_fraction: self.saturated as f64 / e.periods as f64,
-            s0: s0_statistics(&self.s0_values),
+            s0: self.s0_values.statistics(),
             environment: self.draw,
             signals: self.signals.map(|table| Signals { table }),
         }
@@ -651,7 +697,65 @@ fn read_memo(
     }
 }
 
-/// Section IV.F's statistics of `s0`.
+/// Section IV.F's statistics of `s0`, accumulated one value at a time: the
+/// memory of a run does not grow with its length. The mean is the plain sum
+/// divided by the count (as [`s0_statistics`]); the spread is Welford's
+/// running sum of squared deviations, `normalized_std = sqrt(M2 / n) /
+/// |mean|` (the two-pass value within a few roundings).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct S0Accumulator {
+    n: u64,
+    sum: f64,
+    max: f64,
+    min: f64,
+    running_mean: f64,
+    m2: f64,
+}
+
+impl Default for S0Accumulator {
+    fn default() -> Self {
+        S0Accumulator {
+            n: 0,
+            sum: 0.0,
+            max: f64::NEG_INFINITY,
+            min: f64::INFINITY,
+            running_mean: 0.0,
+            m2: 0.0,
+        }
+    }
+}
+
+impl S0Accumulator {
+    /// Counts one value.
+    #[inline]
+    pub fn push(&mut self, v: f64) {
+        self.n += 1;
+        self.sum += v;
+        self.max = self.max.max(v);
+        self.min = self.min.min(v);
+        let d = v - self.running_mean;
+        self.running_mean += d / self.n as f64;
+        self.m2 += d * (v - self.running_mean);
+    }
+
+    /// The statistics of the values so far; `None` before the first.
+    pub fn statistics(&self) -> Option<S0Statistics> {
+        if self.n == 0 {
+            return None;
+        }
+        let n = self.n as f64;
+        let mean = self.sum / n;
+        Some(S0Statistics {
+            max: self.max,
+            min: self.min,
+            range: self.max - self.min,
+            mean,
+            normalized_std: (self.m2 / n).sqrt() / mean.abs(),
+        })
+    }
+}
+
+/// Section IV.F's statistics of `s0`, in two passes over `values`.
 pub fn s0_statistics(values: &[f64]) -> Option<S0Statistics> {
     if values.is_empty() {
         return None;
@@ -668,4 +772,32 @@ pub fn s0_statistics(values: &[f64]) -> Option<S0Statistics> {
         mean,
         normalized_std: var.sqrt(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn streaming_s0_statistics_agree_with_two_passes() {
+        // s0 near 0.3 with a small ripple and a slow trend, as in a run.
+        let values: Vec<f64> = (0..200_000)
+            .map(|k| {
+                let t = f64::from(k) * 1e-3;
+                0.3 + 0.01 * (7.0 * t).sin() + 1e-4 * t
+            })
+            .collect();
+        let mut acc = S0Accumulator::default();
+        assert!(acc.statistics().is_none());
+        values.iter().for_each(|v| acc.push(*v));
+        let a = acc.statistics().unwrap();
+        let b = s0_statistics(&values).unwrap();
+        assert_eq!(a.max.to_bits(), b.max.to_bits());
+        assert_eq!(a.min.to_bits(), b.min.to_bits());
+        assert_eq!(a.mean.to_bits(), b.mean.to_bits());
+        let rel = (a.normalized_std - b.normalized_std).abs() / b.normalized_std;
+        assert!(rel < 1e-10, "{} vs {}", a.normalized_std, b.normalized_std);
+        // The accumulator holds six numbers whatever the count.
+        assert!(std::mem::size_of::<S0Accumulator>() <= 48);
+    }
 }
