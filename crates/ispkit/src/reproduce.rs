@@ -206,8 +206,59 @@ pub struct Reproduction {
     pub nffcs_improvement_percent: f64,
     /// Step 6.
     pub s0_statistics: S0Report,
+    /// When neither MRAC improves on PI + NFFCS: the model's explanation.
+    pub diagnosis: Option<Diagnosis>,
     /// Wall time, s.
     pub seconds: f64,
+}
+
+/// Why MRAC does not improve on PI + NFFCS in this model, measured: the same
+/// MRAC campaigns with what the model suspects removed.
+#[derive(Debug, Clone, Serialize)]
+pub struct Diagnosis {
+    /// What was changed for the what-if campaigns.
+    pub change: String,
+    /// PA-MRAC mean isolation with the change, %.
+    pub pa_isolation_percent: f64,
+    /// RLS-MRAC mean isolation with the change, %.
+    pub rls_isolation_percent: f64,
+    /// The explanation.
+    pub finding: String,
+}
+
+/// RMS errors of the MRAC loop's rate (`w2_hat + w2a_hat` against the true
+/// `w1 - w`) and of the gyro (`w1_gyro - w1`) over a recorded run, deg/s.
+fn measurement_errors(r: &SimResult) -> anyhow::Result<(f64, f64)> {
+    let t = r.signals.as_ref().context("signals were recorded")?.table();
+    let col = |n: &str| t.column(n);
+    let (w, w1, g, w2, w2a) = (
+        col("w")?,
+        col("w1")?,
+        col("w1_gyro")?,
+        col("w2_hat")?,
+        col("w2a_hat")?,
+    );
+    let n = w.len().max(1) as f64;
+    let rate: f64 = (0..w.len())
+        .map(|k| (w2[k] + w2a[k] - (w1[k] - w[k])).powi(2))
+        .sum();
+    let gyro: f64 = (0..w.len()).map(|k| (g[k] - w1[k]).powi(2)).sum();
+    Ok(((rate / n).sqrt(), (gyro / n).sqrt()))
+}
+
+/// The what-if of [`Diagnosis`]: noise-free 24-bit resolvers on every gimbal.
+fn ideal_resolvers(s: &Scenario) -> Scenario {
+    let mut s = s.clone();
+    for r in [
+        &mut s.sensors.iag_resolver,
+        &mut s.sensors.oag_resolver,
+        &mut s.sensors.ieg_resolver,
+        &mut s.sensors.oeg_resolver,
+    ] {
+        r.bits = 24;
+        r.noise_deg = 0.0;
+    }
+    s
 }
 
 /// Step 1's result.
@@ -242,6 +293,13 @@ pub struct Table1 {
     pub b0: f64,
     /// s0(0) from a+, a-.
     pub s0: f64,
+    /// The MRAC's period at which Eq. (19) was identified, ms: the shortest
+    /// multiple of the velocity-loop period at which the process is a
+    /// one-step delay as in the paper's Table I (the pole of the fit without
+    /// split at most 0.05).
+    pub mrac_period_ms: f64,
+    /// The pole of the fit without split at that period.
+    pub a_pooled: f64,
 }
 
 /// `100 (1 - new / old)`.
@@ -274,6 +332,10 @@ fn print_tables(r: &Reproduction) {
     for ((n, p), o) in names.iter().zip(paper::TABLE1).zip(ours) {
         println!("  {n:<12} {p:>20.4e} {o:>14.4e}");
     }
+    println!(
+        "  identified at the MRAC period {:.0} ms, where the process is a one-step delay as in Table I",
+        t.mrac_period_ms
+    );
     let tr = &r.tracking_simulation;
     println!("\nSection III.D  tracking simulation, compensation halved   paper   ispkit   diff");
     for (name, p, o) in [
@@ -337,6 +399,10 @@ fn print_tables(r: &Reproduction) {
             "  {name:<12} {:>12.4} {:>10.4} {:>10.4} {:>11.3}",
             v[0], v[1], v[2], v[3]
         );
+    }
+    if let Some(d) = &r.diagnosis {
+        println!("\nWhy MRAC does not improve on PI+NFFCS here ({}):", d.change);
+        println!("  {}", d.finding);
     }
     println!("\n{:.1} s", r.seconds);
 }
@@ -569,7 +635,9 @@ fn identify_general_process(
             None,
         )?;
         let f = fit_least_squares(&d, Split::Direction)?;
-        let delay_like = f.classes.iter().all(|c| c.a.abs() <= ONE_STEP_POLE);
+        // Fitted without split: the two directions' poles cross zero at
+        // different periods, and noise moves each of them by a few hundredths.
+        let delay_like = f.pooled.a <= ONE_STEP_POLE;
         if delay_like || m == MAX_MRAC_DIVIDER {
             chosen = Some((m, f));
             break;
@@ -582,7 +650,8 @@ fn identify_general_process(
 /// Largest MRAC divider `reproduce` tries (100 ms at 1 kHz).
 const MAX_MRAC_DIVIDER: usize = 100;
 
-/// `|a|` below which the identified process counts as a one-step delay.
+/// Pole `a` (of the fit without split) below which the identified process
+/// counts as a one-step delay.
 const ONE_STEP_POLE: f64 = 0.05;
 
 /// Runs `ispkit reproduce`.
@@ -595,7 +664,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
             experiments: 3,
             duration: 9.0,
             settle: 3.0,
-            identification_duration: 6.0,
+            identification_duration: 12.0,
         }
     } else {
         Plan::full(&platform)
@@ -628,6 +697,8 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         rmse: fo.rmse,
         b0: fo.b0,
         s0: fo.s0,
+        mrac_period_ms: divider as f64 * platform.timing.ts * 1e3,
+        a_pooled: fo.pooled.a,
     };
     // 4. Section III.D.
     say("4/6 tracking simulation (Section III.D) ...");
@@ -678,7 +749,36 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     let fig10 = Experiment::new(&rows_s[3].1, &base)
         .map_err(BadInput::new)?
         .run(best(rls), true);
+    let diagnosis = if pa.isolation_percent > nffcs.isolation_percent
+        && rls.isolation_percent > nffcs.isolation_percent
+    {
+        say("   MRAC does not improve on PI+NFFCS: the same campaigns with ideal resolvers ...");
+        let pa_w = campaign(&ideal_resolvers(&rows_s[2].1), &base, plan.experiments, a.threads, false)?;
+        let rls_w = campaign(&ideal_resolvers(&rows_s[3].1), &base, plan.experiments, a.threads, false)?;
+        let (rate_err, gyro_err) = measurement_errors(&fig9)?;
+        let helps = pa_w.isolation_percent < nffcs.isolation_percent
+            || rls_w.isolation_percent < nffcs.isolation_percent;
+        Some(Diagnosis {
+            change: "noise-free 24-bit resolvers on every gimbal (what-if, not a prediction)".into(),
+            pa_isolation_percent: pa_w.isolation_percent,
+            rls_isolation_percent: rls_w.isolation_percent,
+            finding: if helps {
+                format!(
+                    "The MRAC loop is closed on the IAG's rate relative to the carrier, which comes from the resolvers' converter tracking loops: its error is {rate_err:.4} deg/s rms against the gyro's {gyro_err:.4} deg/s that the PI + NFFCS loop uses ({:.0} times more); that noise, and the observer's, enter the line of sight at the velocity loop's bandwidth and set the peaks of Eq. (1). With noise-free resolvers the same MRAC gives PA {:.2} % and RLS {:.2} % against PI + NFFCS {:.2} %: in this model the adaptation helps, and the rate measurement is what limits it.",
+                    rate_err / gyro_err, pa_w.isolation_percent, rls_w.isolation_percent, nffcs.isolation_percent
+                )
+            } else {
+                format!(
+                    "Even with noise-free resolvers the MRAC gives PA {:.2} % and RLS {:.2} % against PI + NFFCS {:.2} %: the limit is not the rate measurement; the MRAC's period (its held command) and the inner loop's dynamics beyond Eq. (19)'s first order remain.",
+                    pa_w.isolation_percent, rls_w.isolation_percent, nffcs.isolation_percent
+                )
+            },
+        })
+    } else {
+        None
+    };
     let reproduction = Reproduction {
+        diagnosis,
         velocity_loop: vl_report,
         table1,
         tracking_simulation: tracking,

@@ -275,6 +275,12 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
         "Improvement of PI+NFFCS over PI: paper 41.76 %, ispkit {:.2} %. Over PI+NFFCS: PA paper 32.01 %, ispkit {:.2} %; RLS paper 27.76 %, ispkit {:.2} %.",
         r.nffcs_improvement_percent, r.improvement_over_nffcs_percent[0], r.improvement_over_nffcs_percent[1]
     ));
+    if let Some(d) = &r.diagnosis {
+        rep.paragraph(&format!(
+            "In this model MRAC does not improve on PI+NFFCS. Diagnosis ({}): {}",
+            d.change, d.finding
+        ));
+    }
     let mut series = Vec::new();
     let mut table_cols: Vec<Vec<f64>> = Vec::new();
     for (name, c) in ["PI", "PI+NFFCS", "PA-MRAC", "RLS-MRAC"]
