@@ -1404,6 +1404,43 @@ mod tests {
         assert!((w - 2.0 * 0.003 / 0.5).abs() < 1e-15);
     }
 
+    #[test]
+    fn section2a_velocity_loop_step_with_stiction_sticks_and_breaks_away() {
+        // a = 1, b = 2 (deg/s)/V, Ke = 0.5 N m/V, the quadrants' curves:
+        // right half-plane Ts(+) = 0.03, Ts(-) = 0.07, bias_right = -0.003 N m.
+        let m = VelocityLoopParams {
+            a: 1.0,
+            b: 2.0,
+            ke: 0.5,
+            friction: quadrants(),
+        }
+        .try_build()
+        .unwrap();
+        // Away from zero velocity it is the literal step.
+        let w = m.step(3.0, 0.2, 2.0);
+        assert!(w > 0.0);
+        assert_eq!(m.step_with_stiction(3.0, 0.2, 2.0).to_bits(), w.to_bits());
+        // At rest, drive Ke v - bias = 0.5 * 0.05 + 0.003 = 0.028 <= Ts(+) = 0.03: stuck.
+        assert_eq!(m.step_with_stiction(0.0, 0.05, 2.0), 0.0);
+        // The literal step moves it by the bias alone (and chatters).
+        assert!((m.step(0.0, 0.05, 2.0) - 2.0 * (0.05 + 0.003 / 0.5)).abs() < 1e-15);
+        // At rest, drive 0.5 * 0.1 + 0.003 = 0.053 > 0.03: breaks away with
+        // w' = (b / Ke)(0.053 - 0.03) = 0.092 deg/s.
+        let w = m.step_with_stiction(0.0, 0.1, 2.0);
+        assert!((w - 4.0 * (0.053 - 0.03)).abs() < 1e-15, "{w}");
+        // Negative drive 0.5 * (-0.1) + 0.003 = -0.047 within Ts(-) = 0.07: stuck.
+        assert_eq!(m.step_with_stiction(0.0, -0.1, 2.0), 0.0);
+        // Moving slowly forward under a braking drive: the literal step would
+        // cross zero (0.01 + 2 (-0.1 - Tf/0.5) < 0); it stops instead.
+        assert!(m.step(0.01, -0.1, 2.0) < 0.0);
+        assert_eq!(m.step_with_stiction(0.01, -0.1, 2.0), 0.0);
+        // Non-finite input: the literal step's handling.
+        assert_eq!(
+            m.step_with_stiction(f64::NAN, 0.1, 2.0).is_nan(),
+            m.step(f64::NAN, 0.1, 2.0).is_nan()
+        );
+    }
+
     fn lugre_cb1() -> LuGre {
         LuGre::new(
             LuGreParams {
