@@ -1421,7 +1421,7 @@ mod tests {
         assert!(w > 0.0);
         assert_eq!(m.step_with_stiction(3.0, 0.2, 2.0).to_bits(), w.to_bits());
         // At rest, drive Ke v - bias = 0.5 * 0.05 + 0.003 = 0.028 <= Ts(+) = 0.03: stuck.
-        assert_eq!(m.step_with_stiction(0.0, 0.05, 2.0), 0.0);
+        assert_eq!(m.step_with_stiction(0.0, 0.05, 2.0).to_bits(), 0);
         // The literal step moves it by the bias alone (and chatters).
         assert!((m.step(0.0, 0.05, 2.0) - 2.0 * (0.05 + 0.003 / 0.5)).abs() < 1e-15);
         // At rest, drive 0.5 * 0.1 + 0.003 = 0.053 > 0.03: breaks away with
@@ -1429,11 +1429,11 @@ mod tests {
         let w = m.step_with_stiction(0.0, 0.1, 2.0);
         assert!((w - 4.0 * (0.053 - 0.03)).abs() < 1e-15, "{w}");
         // Negative drive 0.5 * (-0.1) + 0.003 = -0.047 within Ts(-) = 0.07: stuck.
-        assert_eq!(m.step_with_stiction(0.0, -0.1, 2.0), 0.0);
+        assert_eq!(m.step_with_stiction(0.0, -0.1, 2.0).to_bits(), 0);
         // Moving slowly forward under a braking drive: the literal step would
         // cross zero (0.01 + 2 (-0.1 - Tf/0.5) < 0); it stops instead.
         assert!(m.step(0.01, -0.1, 2.0) < 0.0);
-        assert_eq!(m.step_with_stiction(0.01, -0.1, 2.0), 0.0);
+        assert_eq!(m.step_with_stiction(0.01, -0.1, 2.0).to_bits(), 0);
         // Non-finite input: the literal step's handling.
         assert_eq!(
             m.step_with_stiction(f64::NAN, 0.1, 2.0).is_nan(),

@@ -47,8 +47,14 @@ pub const CHANNELS: [(&str, &str); 14] = [
     ("w1", "deg/s: payload inertial rate (truth)"),
     ("w1_gyro", "deg/s: gyro reading"),
     ("w2", "deg/s: IAG rate relative to its mount (truth)"),
-    ("w2_hat", "deg/s: IAG rate relative to the OAG, from its resolver"),
-    ("w2a_hat", "deg/s: OAG rate relative to the carrier, from its resolver"),
+    (
+        "w2_hat",
+        "deg/s: IAG rate relative to the OAG, from its resolver",
+    ),
+    (
+        "w2a_hat",
+        "deg/s: OAG rate relative to the carrier, from its resolver",
+    ),
     ("theta2", "deg: IAG angle from the resolver"),
     ("v", "V: control voltage"),
     ("u", "deg/s: MRAC command (u_ref without MRAC)"),

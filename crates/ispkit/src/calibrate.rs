@@ -138,7 +138,7 @@ fn evaluate(
     let model = fit.model.as_ref().context("the fit gives a model")?;
     let file = reproduce::model_file(model, report.rmse_deg_s);
     let mut nffcs_s = with_mode(s, "pi-nffcs", Mode::PiNffcs);
-    nffcs_s.compensator = CompensatorParams::Curve(file.friction.clone());
+    nffcs_s.compensator = CompensatorParams::Curve(file.friction);
     let nffcs = campaign(&nffcs_s, dir, plan.experiments, threads, false)?;
     Ok((
         Evaluation {
@@ -205,7 +205,9 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
         if r.iter().all(|v| v.is_finite()) {
             Ok(r)
         } else {
-            Err(anyhow::anyhow!("a row's isolation is not finite at kp {kp}, level {f}"))
+            Err(anyhow::anyhow!(
+                "a row's isolation is not finite at kp {kp}, level {f}"
+            ))
         }
     };
     let within = |r: &[f64; 2]| r.iter().all(|v| v.abs() <= a.tolerance);
@@ -226,7 +228,9 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
         }
         while !converged && evals.len() < a.max_evaluations {
             let Some(mut d) = solve2(jac, r) else {
-                anyhow::bail!("the two rows do not depend independently on kp and the friction level here");
+                anyhow::bail!(
+                    "the two rows do not depend independently on kp and the friction level here"
+                );
             };
             // At most a factor e^0.5 per step in either value.
             let big = d[0].abs().max(d[1].abs());
@@ -270,7 +274,11 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
     } else {
         println!(
             "{} after {} evaluations ({:.0} s): kp = {:.6} V/(deg/s), ki = {:.6} V/deg, friction level x{:.6}",
-            if converged { "calibrated" } else { "NOT converged" },
+            if converged {
+                "calibrated"
+            } else {
+                "NOT converged"
+            },
             evals.len(),
             result.seconds,
             last.kp,
@@ -295,7 +303,8 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
 /// Writes `kp`, `ki` and the scaled friction curve into the scenario file,
 /// keeping its layout and comments.
 fn write_scenario(path: &Path, base: &Scenario, kp: f64, ratio: f64, f: f64) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let mut doc: toml_edit::DocumentMut = text
         .parse()
         .with_context(|| format!("parsing {}", path.display()))?;
@@ -356,7 +365,10 @@ mod tests {
     fn solve2_matches_a_hand_solved_system() {
         // [2 1; 1 3] d = -[3, 5]  ->  d = [-0.8, -1.4]
         let d = solve2([[2.0, 1.0], [1.0, 3.0]], [3.0, 5.0]).unwrap();
-        assert!((d[0] + 0.8).abs() < 1e-12 && (d[1] + 1.4).abs() < 1e-12, "{d:?}");
+        assert!(
+            (d[0] + 0.8).abs() < 1e-12 && (d[1] + 1.4).abs() < 1e-12,
+            "{d:?}"
+        );
         assert!(solve2([[1.0, 2.0], [2.0, 4.0]], [1.0, 1.0]).is_none());
     }
 
@@ -368,11 +380,19 @@ mod tests {
             ..ImprovedStribeckParams::uniform(StribeckParams::default())
         };
         let s = scale_curve(&c, 1.5);
-        assert_eq!(s.pos_left.coulomb, 1.5 * c.pos_left.coulomb);
-        assert_eq!(s.neg_right.static_friction, 1.5 * c.neg_right.static_friction);
-        assert_eq!(s.pos_right.viscous, c.pos_right.viscous);
-        assert_eq!(s.neg_left.stribeck_velocity, c.neg_left.stribeck_velocity);
-        assert_eq!(s.bias_left, -0.006);
-        assert_eq!(s.bias_right, 0.003);
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        assert!(same(s.pos_left.coulomb, 1.5 * c.pos_left.coulomb));
+        assert!(same(
+            s.neg_right.static_friction,
+            1.5 * c.neg_right.static_friction
+        ));
+        assert!(same(s.pos_right.viscous, c.pos_right.viscous));
+        assert!(same(
+            s.neg_left.stribeck_velocity,
+            c.neg_left.stribeck_velocity
+        ));
+        assert!(same(s.neg_left.exponent, c.neg_left.exponent));
+        assert!(same(s.bias_left, 1.5 * -0.004));
+        assert!(same(s.bias_right, 1.5 * 0.002));
     }
 }

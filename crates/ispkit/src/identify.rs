@@ -21,6 +21,10 @@ pub enum ModelArg {
     FirstOrderPm,
     /// A rigid body with friction, from a torque (or voltage x gain) and a rate or angle.
     RigidBody,
+    /// The 24-parameter velocity-loop model (Section II.A): first-order
+    /// part and the improved Stribeck friction, from the voltage, the rate
+    /// and the gimbal angle.
+    VelocityLoop,
 }
 
 /// The friction law of a rigid-body fit.
@@ -39,6 +43,9 @@ pub enum ObjectiveArg {
     OneStep,
     /// Segmented simulation error, reset to the measurement every --segment samples.
     Segmented,
+    /// Closed-loop replay of --reference through the controller of
+    /// --controller (velocity-loop).
+    ClosedLoop,
 }
 
 /// The global optimizer.
@@ -94,6 +101,25 @@ pub struct IdentifyArgs {
     /// Bounds `name=LO:HI,...` in the units of the columns (default: from the data).
     #[arg(long)]
     bounds: Option<String>,
+    /// Gimbal angle column, deg (velocity-loop).
+    #[arg(long)]
+    theta: Option<String>,
+    /// The known amplifier and motor gain Ke, N m/V (velocity-loop).
+    #[arg(long)]
+    ke: Option<f64>,
+    /// Reference column of the velocity loop, deg/s (closed-loop objective).
+    #[arg(long)]
+    reference: Option<String>,
+    /// Scenario whose [controller.pi] and [controller.notch] the record was
+    /// taken with (closed-loop objective).
+    #[arg(long)]
+    controller: Option<PathBuf>,
+    /// Input delay of the velocity-loop model, periods (default: chosen in 0..=3).
+    #[arg(long)]
+    delay: Option<usize>,
+    /// Objective evaluations of the global search (velocity-loop).
+    #[arg(long, default_value_t = 8000)]
+    evaluations: u64,
     /// The log (CSV with a header).
     data: PathBuf,
     /// Print the report as JSON.
@@ -142,6 +168,17 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
     let input = table.column(&a.input)?;
     let output = table.column(&a.output)?;
     let (report, svg, model_toml) = match a.model {
+        ModelArg::VelocityLoop => {
+            let (report, model, svgs) = velocity_loop(a, &table, input, output)?;
+            if let Some(dir) = &a.out {
+                std::fs::create_dir_all(dir)
+                    .with_context(|| format!("creating {}", dir.display()))?;
+                for (name, svg) in &svgs {
+                    std::fs::write(dir.join(name), svg)?;
+                }
+            }
+            (report, None, Some(model))
+        }
         ModelArg::FirstOrderPm => {
             use ispkit_ident::first_order::{FirstOrderData, Split, fit_least_squares};
             let u: Vec<f64> = input.iter().map(|v| v * a.input_gain).collect();
@@ -183,6 +220,12 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 bounds = Bounds::new(&spec).map_err(BadInput::new)?;
             }
             let objective = match a.objective {
+                ObjectiveArg::ClosedLoop => {
+                    return Err(BadInput::new(
+                        "--objective closed-loop is for --model velocity-loop (a rigid-body log has no controller)",
+                    )
+                    .into());
+                }
                 ObjectiveArg::OneStep => Objective::OneStep,
                 ObjectiveArg::Segmented => Objective::Segmented {
                     length: a.segment,
@@ -299,6 +342,222 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         print_report(&report, &a.data);
     }
     Ok(())
+}
+
+/// The JSON report, the model file and the SVG plots (file name, SVG).
+type VelocityLoopOutput = (
+    serde_json::Value,
+    ispkit_sim::model::ModelFile,
+    Vec<(&'static str, String)>,
+);
+
+/// The velocity-loop fit: its JSON report, the model file and the SVG plots.
+fn velocity_loop(
+    a: &IdentifyArgs,
+    table: &Table,
+    input: &[f64],
+    output: &[f64],
+) -> anyhow::Result<VelocityLoopOutput> {
+    use ispkit_core::friction::VelocityLoopModel;
+    use ispkit_ident::velocity_loop::{
+        self as vl, KnownLoop, SimulationObjective, SimulationSettings, VelocityLoopData,
+        VelocityLoopSettings,
+    };
+    let started = Instant::now();
+    let bad = |m: String| BadInput::new(format!("{}: {m}", a.data.display()));
+    let theta_col = a.theta.as_deref().ok_or_else(|| {
+        BadInput::new("--model velocity-loop needs --theta COL (the gimbal angle, deg)")
+    })?;
+    let ke =
+        a.ke.ok_or_else(|| BadInput::new("--model velocity-loop needs --ke (the known N m/V)"))?;
+    let data = VelocityLoopData {
+        v: input.iter().map(|v| v * a.input_gain).collect(),
+        w: output.to_vec(),
+        theta: table.column(theta_col)?.to_vec(),
+        ke,
+        ts: a.ts,
+    };
+    let known = match a.objective {
+        ObjectiveArg::ClosedLoop => {
+            let r = a.reference.as_deref().ok_or_else(|| {
+                BadInput::new("--objective closed-loop needs --reference COL (the velocity loop's reference, deg/s)")
+            })?;
+            let path = a.controller.as_deref().ok_or_else(|| {
+                BadInput::new("--objective closed-loop needs --controller SCENARIO.toml (the PI and notch the record was taken with)")
+            })?;
+            let s = ispkit_sim::scenario::Scenario::read(path).map_err(BadInput::new)?;
+            let pi =
+                s.controller.pi.try_build(a.ts).map_err(|e| {
+                    BadInput::new(format!("{}: controller.pi: {e}", path.display()))
+                })?;
+            let notch = match &s.controller.notch {
+                Some(n) => Some(n.try_build(a.ts).map_err(|e| {
+                    BadInput::new(format!("{}: controller.notch: {e}", path.display()))
+                })?),
+                None => None,
+            };
+            Some(KnownLoop {
+                pi,
+                notch,
+                reference: table.column(r)?.to_vec(),
+                theta0: data.theta.first().copied().unwrap_or(0.0),
+            })
+        }
+        _ => None,
+    };
+    let (fit, rmse, delay, objective, method, warnings) = match a.objective {
+        ObjectiveArg::OneStep => {
+            let f =
+                vl::fit(&data, &VelocityLoopSettings::default()).map_err(|e| bad(e.to_string()))?;
+            let rmse = f.one_step_rmse;
+            (
+                f,
+                rmse,
+                0,
+                "one-step".to_owned(),
+                "linear coefficients from the least-squares covariance, Stribeck shapes from the Jacobian".to_owned(),
+                Vec::new(),
+            )
+        }
+        ObjectiveArg::Segmented | ObjectiveArg::ClosedLoop => {
+            let objective = if known.is_some() {
+                SimulationObjective::ClosedLoop
+            } else {
+                SimulationObjective::Segmented { length: a.segment }
+            };
+            let settings = SimulationSettings {
+                objective,
+                delay: a.delay,
+                seed: a.seed,
+                evaluations: a.evaluations,
+                ..SimulationSettings::default()
+            };
+            let f = vl::fit_simulation(&data, known.as_ref(), None, &settings)
+                .map_err(|e| bad(e.to_string()))?;
+            let name = match objective {
+                SimulationObjective::ClosedLoop => "closed-loop".to_owned(),
+                SimulationObjective::Segmented { length } => format!("segmented({length})"),
+            };
+            (f.fit, f.rmse, f.delay, name, f.ci_method, f.warnings)
+        }
+    };
+    let model = fit.model.as_ref().context("the fit gives a model")?;
+    let file = crate::reproduce::model_file(model, rmse);
+    let parameters: serde_json::Map<String, serde_json::Value> = fit
+        .parameters
+        .iter()
+        .map(|(n, v)| (n.clone(), serde_json::json!(v)))
+        .collect();
+    let ci95: serde_json::Map<String, serde_json::Value> = fit
+        .parameters
+        .iter()
+        .zip(&fit.ci95)
+        .map(|((n, _), c)| (n.clone(), serde_json::json!(c)))
+        .collect();
+    let report = serde_json::json!({
+        "model": "velocity-loop",
+        "objective": objective,
+        "parameters": parameters,
+        "ci95": ci95,
+        "ci_method": method,
+        "rmse": rmse,
+        "delay": delay,
+        "ke": ke,
+        "evaluations": fit.evaluations,
+        "seconds": started.elapsed().as_secs_f64(),
+        "warnings": warnings,
+    });
+    let mut svgs = Vec::new();
+    if a.out.is_some() {
+        let t: Vec<f64> = (0..data.w.len()).map(|k| k as f64 * a.ts).collect();
+        let simulated = match &known {
+            Some(k) => vl::closed_loop_response(model, k, &data.w, a.ts, delay),
+            None => one_step_response(model, &data, delay),
+        };
+        let residual: Vec<f64> = simulated.iter().zip(&data.w).map(|(m, w)| m - w).collect();
+        let fit_chart = Chart {
+            title: format!("Velocity-loop model ({objective}) against the measured rate"),
+            x_label: "t (s)".into(),
+            y_label: "rate (deg/s)".into(),
+            series: vec![
+                Series::line("measured", &t, &data.w),
+                Series::line("model", &t, &simulated),
+            ],
+        };
+        let residual_chart = Chart {
+            title: format!("Residuals (RMSE {rmse:.4} deg/s)"),
+            x_label: "t (s)".into(),
+            y_label: "model - measured (deg/s)".into(),
+            series: vec![Series::line("residual", &t, &residual)],
+        };
+        // The friction curve of each half-plane, with the envelope of the
+        // curves whose parameters sit at the ends of their 95 % intervals,
+        // one at a time.
+        let top = data.w.iter().fold(0.0f64, |m, w| m.max(w.abs())).max(1e-6);
+        let ws: Vec<f64> = (-200..=200).map(|i| f64::from(i) / 200.0 * top).collect();
+        let p = model.to_array();
+        let curve_of = |q: &[f64; 24], theta: f64| -> Option<Vec<f64>> {
+            let m = VelocityLoopModel::from_array(q, ke).ok()?;
+            Some(
+                ws.iter()
+                    .map(|w| {
+                        m.friction()
+                            .torque(w * ispkit_core::math::RAD_PER_DEG, theta)
+                    })
+                    .collect(),
+            )
+        };
+        let mut series = Vec::new();
+        for (name, theta) in [("left half-plane", -1.0), ("right half-plane", 1.0)] {
+            let Some(mid) = curve_of(&p, theta) else {
+                continue;
+            };
+            let (mut lo, mut hi) = (mid.clone(), mid.clone());
+            for (j, ci) in fit.ci95.iter().enumerate() {
+                for end in ci {
+                    let mut q = p;
+                    q[j] = *end;
+                    if let Some(c) = curve_of(&q, theta) {
+                        for (k, v) in c.iter().enumerate() {
+                            lo[k] = lo[k].min(*v);
+                            hi[k] = hi[k].max(*v);
+                        }
+                    }
+                }
+            }
+            series.push(Series::line(&format!("{name}: fit"), &ws, &mid));
+            series.push(Series::line(&format!("{name}: 95 % low"), &ws, &lo));
+            series.push(Series::line(&format!("{name}: 95 % high"), &ws, &hi));
+        }
+        let friction_chart = Chart {
+            title: "Identified friction with its 95 % band".into(),
+            x_label: "rate (deg/s)".into(),
+            y_label: "friction torque (N m)".into(),
+            series,
+        };
+        svgs.push(("fit.svg", fit_chart.to_svg(900, 420)?));
+        svgs.push(("residuals.svg", residual_chart.to_svg(900, 320)?));
+        svgs.push(("friction.svg", friction_chart.to_svg(900, 420)?));
+    }
+    Ok((report, file, svgs))
+}
+
+/// The model's one-step predictions of the measured rate (delay `d`).
+fn one_step_response(
+    model: &ispkit_core::friction::VelocityLoopModel,
+    data: &ispkit_ident::velocity_loop::VelocityLoopData,
+    d: usize,
+) -> Vec<f64> {
+    let mut out = Vec::with_capacity(data.w.len());
+    for k in 0..data.w.len() {
+        if k == 0 {
+            out.push(data.w[0]);
+        } else {
+            let v = if k > d { data.v[k - 1 - d] } else { 0.0 };
+            out.push(model.step_with_stiction(data.w[k - 1], v, data.theta[k - 1]));
+        }
+    }
+    out
 }
 
 fn print_report(r: &serde_json::Value, file: &Path) {

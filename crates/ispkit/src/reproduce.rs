@@ -401,7 +401,10 @@ fn print_tables(r: &Reproduction) {
         );
     }
     if let Some(d) = &r.diagnosis {
-        println!("\nWhy MRAC does not improve on PI+NFFCS here ({}):", d.change);
+        println!(
+            "\nWhy MRAC does not improve on PI+NFFCS here ({}):",
+            d.change
+        );
         println!("  {}", d.finding);
     }
     println!("\n{:.1} s", r.seconds);
@@ -753,19 +756,35 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         && rls.isolation_percent > nffcs.isolation_percent
     {
         say("   MRAC does not improve on PI+NFFCS: the same campaigns with ideal resolvers ...");
-        let pa_w = campaign(&ideal_resolvers(&rows_s[2].1), &base, plan.experiments, a.threads, false)?;
-        let rls_w = campaign(&ideal_resolvers(&rows_s[3].1), &base, plan.experiments, a.threads, false)?;
+        let pa_w = campaign(
+            &ideal_resolvers(&rows_s[2].1),
+            &base,
+            plan.experiments,
+            a.threads,
+            false,
+        )?;
+        let rls_w = campaign(
+            &ideal_resolvers(&rows_s[3].1),
+            &base,
+            plan.experiments,
+            a.threads,
+            false,
+        )?;
         let (rate_err, gyro_err) = measurement_errors(&fig9)?;
         let helps = pa_w.isolation_percent < nffcs.isolation_percent
             || rls_w.isolation_percent < nffcs.isolation_percent;
         Some(Diagnosis {
-            change: "noise-free 24-bit resolvers on every gimbal (what-if, not a prediction)".into(),
+            change: "noise-free 24-bit resolvers on every gimbal (what-if, not a prediction)"
+                .into(),
             pa_isolation_percent: pa_w.isolation_percent,
             rls_isolation_percent: rls_w.isolation_percent,
             finding: if helps {
                 format!(
                     "The MRAC loop is closed on the IAG's rate relative to the carrier, which comes from the resolvers' converter tracking loops: its error is {rate_err:.4} deg/s rms against the gyro's {gyro_err:.4} deg/s that the PI + NFFCS loop uses ({:.0} times more); that noise, and the observer's, enter the line of sight at the velocity loop's bandwidth and set the peaks of Eq. (1). With noise-free resolvers the same MRAC gives PA {:.2} % and RLS {:.2} % against PI + NFFCS {:.2} %: in this model the adaptation helps, and the rate measurement is what limits it.",
-                    rate_err / gyro_err, pa_w.isolation_percent, rls_w.isolation_percent, nffcs.isolation_percent
+                    rate_err / gyro_err,
+                    pa_w.isolation_percent,
+                    rls_w.isolation_percent,
+                    nffcs.isolation_percent
                 )
             } else {
                 format!(

@@ -2,7 +2,7 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn ispkit(args: &[&str]) -> std::process::Output {
@@ -121,4 +121,117 @@ fn motion_in_one_direction_cannot_be_split() {
     ]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("missing column `x`"));
+}
+
+/// A velocity-loop record of the paper platform: Eq. (20) through its PI
+/// loop on a still carrier with the outer gimbal held, 6 s.
+fn velocity_loop_log(dir: &Path) -> (PathBuf, PathBuf) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let base = std::fs::read_to_string(root.join("paper-platform.toml")).unwrap();
+    let start = base.find("[carrier.yaw]").unwrap();
+    let end = base.find("[sensors]").unwrap();
+    let env_start = base.find("[environment]").unwrap();
+    let env_end = base.find("[experiments]").unwrap();
+    let text = format!(
+        "{}[carrier.yaw]\nkind = \"zero\"\n\n[reference]\nkind = \"multisine\"\ncomponents = [ {{ amplitude = 1.5707963267948966, frequency_hz = 0.16666666666666666, phase_deg = 90.0 }}, {{ amplitude = 1.0471975511965976, frequency_hz = 0.3333333333333333, phase_deg = 90.0 }}, {{ amplitude = 0.5235987755982988, frequency_hz = 0.5, phase_deg = 90.0 }} ]\n\n{}{}",
+        &base[..start],
+        &base[end..env_start],
+        &base[env_end..]
+    )
+    .replace("follow_up_hz = 0.2", "follow_up_hz = 0.0")
+    .replace("duration = 12.0", "duration = 6.0")
+    .replace("settle = 6.0", "settle = 0.0")
+    .replace(
+        "file = \"paper-platform-model.toml\"",
+        &format!(
+            "file = \"{}\"",
+            root.join("paper-platform-model.toml").display()
+        ),
+    );
+    let scenario = dir.join("identification.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out = dir.join("run");
+    let r = ispkit(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--experiments",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    (scenario, out.join("experiment-0000.csv"))
+}
+
+#[test]
+fn section2a_velocity_loop_from_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (scenario, log) = velocity_loop_log(dir.path());
+    let out = dir.path().join("fit");
+    let r = ispkit(&[
+        "identify",
+        "--model",
+        "velocity-loop",
+        "--input",
+        "v",
+        "--output",
+        "w1_gyro",
+        "--theta",
+        "theta2",
+        "--ke",
+        "0.1695",
+        "--objective",
+        "closed-loop",
+        "--reference",
+        "u",
+        "--controller",
+        scenario.to_str().unwrap(),
+        "--delay",
+        "0",
+        "--evaluations",
+        "1500",
+        log.to_str().unwrap(),
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(j["model"], "velocity-loop");
+    let p = j["parameters"].as_object().unwrap();
+    assert_eq!(p.len(), 24);
+    for (name, v) in p {
+        let ci = j["ci95"][name].as_array().unwrap();
+        let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
+        let v = v.as_f64().unwrap();
+        assert!(lo <= v && v <= hi, "{name}: {v} outside [{lo}, {hi}]");
+    }
+    // The gyro's own noise is 0.0002 deg/s/sqrt(Hz) (0.0045 deg/s per
+    // sample): the replay cannot be better than that, and a model that
+    // captures the loop is within a few tenths of the 3 deg/s signal.
+    let rmse = j["rmse"].as_f64().unwrap();
+    assert!(rmse > 0.004 && rmse < 0.1, "rmse {rmse}");
+    assert!(j["evaluations"].as_u64().unwrap() > 1000);
+    for f in ["model.toml", "fit.svg", "residuals.svg", "friction.svg"] {
+        let path = out.join(f);
+        assert!(path.is_file(), "{f}");
+    }
+    // The model file loads as a scenario's compensator.
+    ispkit_sim::model::read_compensator(&out.join("model.toml")).unwrap();
+    // Missing --theta: usage error.
+    let r = ispkit(&[
+        "identify",
+        "--model",
+        "velocity-loop",
+        "--input",
+        "v",
+        "--output",
+        "w1_gyro",
+        "--ke",
+        "0.1695",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--theta"));
 }

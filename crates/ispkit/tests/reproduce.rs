@@ -19,7 +19,11 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
         .arg(dir.path())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for row in ["pi", "pi_nffcs", "pa_mrac", "rls_mrac"] {
         let r = &j["rows"][row];
@@ -32,7 +36,10 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
         assert_eq!(each.len(), 3, "{row}: --quick runs three experiments");
         let mean = each.iter().sum::<f64>() / 3.0;
         let reported = r["isolation_percent"].as_f64().unwrap();
-        assert!((reported - mean).abs() < 1e-9, "{row}: mean {mean} vs {reported}");
+        assert!(
+            (reported - mean).abs() < 1e-9,
+            "{row}: mean {mean} vs {reported}"
+        );
         assert!(reported.is_finite() && reported > 0.0, "{row}: {reported}");
         assert!(r["paper_percent"].as_f64().unwrap() > 0.0);
     }
@@ -40,7 +47,16 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     assert_eq!(j["rows"]["pi"]["paper_percent"].as_f64(), Some(23.01));
     assert_eq!(j["rows"]["pi_nffcs"]["paper_percent"].as_f64(), Some(13.40));
     let t = &j["table1"];
-    for k in ["a_pos", "b_pos", "a_neg", "b_neg", "rmse", "b0", "s0", "mrac_period_ms"] {
+    for k in [
+        "a_pos",
+        "b_pos",
+        "a_neg",
+        "b_neg",
+        "rmse",
+        "b0",
+        "s0",
+        "mrac_period_ms",
+    ] {
         assert!(t[k].as_f64().unwrap().is_finite(), "table1.{k}");
     }
     // b0 = sqrt(b+ b-) (Eq. 6 with Table I's split).
@@ -61,7 +77,13 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     // The report and the data behind its figures.
     let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
     assert!(html.contains("<svg"), "figures are inline SVG");
-    for f in ["fig4.csv", "fig9.csv", "fig10.csv", "friction-fit.csv", "identified-model.toml"] {
+    for f in [
+        "fig4.csv",
+        "fig9.csv",
+        "fig10.csv",
+        "friction-fit.csv",
+        "identified-model.toml",
+    ] {
         assert!(dir.path().join(f).is_file(), "{f}");
     }
 }
@@ -73,6 +95,11 @@ fn calibrate_rejects_bad_targets_with_exit_code_2() {
         .args(["calibrate", "--pi=0"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stderr).contains("must be positive"));
 }

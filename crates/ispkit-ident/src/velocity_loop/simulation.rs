@@ -31,10 +31,11 @@ use serde::{Deserialize, Serialize};
 use super::{SUBS, VelocityLoopData, VelocityLoopFit};
 use crate::error::IdentError;
 use crate::optimize::{
-    Bounds, Budget, DeStrategy, DifferentialEvolution, Executor, LeastSquaresProblem, LevenbergMarquardt,
-    Problem,
+    Bounds, Budget, DeStrategy, DifferentialEvolution, Executor, LeastSquaresProblem,
+    LevenbergMarquardt, Problem,
 };
-use crate::uncertainty::{CiMethod, jacobian_intervals};
+use crate::optimize::{JacobianMethod, jacobian};
+use crate::uncertainty::t95;
 
 /// The loop a record was taken in: the velocity-loop controller (notch on
 /// the error ahead of the PI, as [`ispkit_core::controller`] does) and its
@@ -211,6 +212,7 @@ impl SimulationProblem<'_> {
             (SimulationObjective::Segmented { length }, _) => {
                 let length = length.max(2);
                 let mut wm = 0.0;
+                #[allow(clippy::needless_range_loop)] // rate, voltage and angle of one period
                 for k in 0..n {
                     if k % length == 0 {
                         wm = d.w[k];
@@ -474,21 +476,13 @@ pub fn fit_simulation(
         .collect::<Result<_, _>>()?;
     let evaluations: u64 = results.iter().map(|r| r.3).sum();
     let rmse_by_delay: Vec<(usize, f64)> = results.iter().map(|r| (r.0, r.2)).collect();
-    let Some((delay, x, cost, _)) = results
-        .into_iter()
-        .min_by(|a, b| a.2.total_cmp(&b.2))
-    else {
+    let Some((delay, x, cost, _)) = results.into_iter().min_by(|a, b| a.2.total_cmp(&b.2)) else {
         return Err(IdentError::unidentifiable("no candidate delay"));
     };
     let problem = problem_at(delay);
     let mut evaluations = evaluations;
-    let iv = jacobian_intervals(
-        &problem,
-        &x,
-        CiMethod::SegmentSandwich,
-        1e-6,
-        &problem.clusters(settings.cluster),
-    )?;
+    let clusters = problem.clusters(settings.cluster);
+    let iv = identifiable_intervals(&problem, &x, &clusters);
     evaluations += iv.evaluations;
     let p = to_parameters(&x);
     let model = VelocityLoopModel::from_array(&p, data.ke)?;
@@ -496,18 +490,37 @@ pub fn fit_simulation(
     let ci95: Vec<[f64; 2]> = (0..24)
         .map(|j| {
             let g = &jm[j];
+            // A parameter that depends on an unidentified coordinate ranges
+            // over what that coordinate's bound allows.
+            let (mut lo, mut hi) = (p[j], p[j]);
             let mut var = 0.0;
             for a in 0..DIM {
-                for b in 0..DIM {
-                    var += g[a] * iv.covariance[a * DIM + b] * g[b];
+                if g[a] == 0.0 {
+                    continue;
+                }
+                if iv.kept[a] {
+                    for b in 0..DIM {
+                        if iv.kept[b] {
+                            var += g[a] * iv.covariance[a * DIM + b] * g[b];
+                        }
+                    }
+                } else {
+                    let (l, h) = (bounds.lower()[a], bounds.upper()[a]);
+                    let (dl, dh) = (g[a] * (l - x[a]), g[a] * (h - x[a]));
+                    lo += dl.min(dh);
+                    hi += dl.max(dh);
                 }
             }
             let h = iv.quantile * var.max(0.0).sqrt();
-            if h.is_finite() {
-                [p[j] - h, p[j] + h]
+            // Levels, viscous coefficients and curve shapes are physical
+            // only where non-negative (the model rejects them otherwise).
+            let name = VelocityLoopModel::PARAMETER_NAMES[j];
+            let floor = if name.contains('.') {
+                0.0
             } else {
-                [f64::NEG_INFINITY, f64::INFINITY]
-            }
+                f64::NEG_INFINITY
+            };
+            [(lo - h).max(floor), hi + h]
         })
         .collect();
     Ok(SimulationFit {
@@ -526,10 +539,7 @@ pub fn fit_simulation(
         rmse: cost,
         delay,
         rmse_by_delay,
-        ci_method: format!(
-            "{}; mapped to the 24 parameters by the delta method",
-            iv.method
-        ),
+        ci_method: iv.method,
         warnings: iv.warnings,
     })
 }
@@ -562,4 +572,180 @@ pub fn closed_loop_response(
     let mut r = vec![0.0; n];
     replay(model, known, &w[..n], ts, delay, &mut r);
     r.iter().zip(w).map(|(e, wk)| e + wk).collect()
+}
+
+/// The covariance of the identifiable coordinates at an optimum.
+struct Identified {
+    /// Whether each coordinate is identified (kept).
+    kept: [bool; DIM],
+    /// Sandwich covariance of the kept coordinates, row-major `DIM x DIM`
+    /// (zero rows and columns for the others).
+    covariance: Vec<f64>,
+    /// The t quantile of the intervals.
+    quantile: f64,
+    /// How the intervals were computed.
+    method: String,
+    /// What was not identified, and why.
+    warnings: Vec<String>,
+    /// Residual evaluations spent.
+    evaluations: u64,
+}
+
+/// Which coordinates the record identifies, and their covariance.
+///
+/// A coordinate on its bound (a Coulomb level or a viscous coefficient of
+/// 0, an exponent at its limit) is not a stationary point of the cost, and
+/// one whose Jacobian column is (nearly) a combination of the others (a
+/// Stribeck velocity beyond the speeds the record reaches, the exponent of
+/// a curve without a Stribeck dip) is not identified by the record: both
+/// are reported with their whole search range, and the others' covariance
+/// is the sandwich `A^-1 B A^-1`, `A = J'J`, `B = sum_g (J_g' r_g)(J_g' r_g)'`
+/// over clusters `g` of serially correlated residuals, `G/(G-1)` (CR1),
+/// with Student's t on `G - 1` degrees of freedom. The columns are chosen by
+/// a Gram-Schmidt with pivoting on the scaled Jacobian (largest remaining
+/// norm first, stopping below 1e-6 of the largest).
+fn identifiable_intervals(
+    problem: &SimulationProblem<'_>,
+    x: &[f64],
+    clusters: &[usize],
+) -> Identified {
+    let n = problem.residual_count();
+    let mut r = vec![0.0; n];
+    problem.residuals(x, &mut r);
+    let jac = jacobian(
+        problem,
+        x,
+        &r,
+        JacobianMethod::Forward {
+            relative_step: 1e-6,
+        },
+    );
+    let b = problem.bounds();
+    let mut warnings = Vec::new();
+    let mut kept = [false; DIM];
+    // Candidates: off their bounds, with a non-zero column.
+    let mut cols: Vec<(usize, Vec<f64>)> = Vec::new();
+    #[allow(clippy::needless_range_loop)] // coordinate, bound and column of one parameter
+    for i in 0..DIM {
+        let w = b.width(i);
+        let at_bound = x[i] - b.lower()[i] <= 1e-6 * w || b.upper()[i] - x[i] <= 1e-6 * w;
+        let col = jac.get(i).cloned().unwrap_or_default();
+        let norm = col.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if at_bound {
+            warnings.push(format!(
+                "`{}` is on its bound ({:.4e}): reported with its whole range",
+                b.names()[i],
+                x[i]
+            ));
+        } else if !(norm.is_finite() && norm > 0.0) {
+            warnings.push(format!(
+                "`{}` does not change the fit: reported with its whole range",
+                b.names()[i]
+            ));
+        } else {
+            cols.push((i, col.iter().map(|v| v / norm).collect()));
+        }
+    }
+    // Gram-Schmidt with pivoting on the unit columns.
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    let mut resid: Vec<(usize, Vec<f64>)> = cols;
+    while !resid.is_empty() {
+        let norms: Vec<f64> = resid
+            .iter()
+            .map(|(_, c)| c.iter().map(|v| v * v).sum::<f64>().sqrt())
+            .collect();
+        let (k, best) = norms
+            .iter()
+            .enumerate()
+            .fold((0, 0.0f64), |m, (k, v)| if *v > m.1 { (k, *v) } else { m });
+        if best < 1e-6 {
+            for (i, _) in &resid {
+                warnings.push(format!(
+                    "`{}` is not identified by this record (its effect is a combination of the others'): reported with its whole range",
+                    b.names()[*i]
+                ));
+            }
+            break;
+        }
+        let (i, c) = resid.swap_remove(k);
+        let q: Vec<f64> = c.iter().map(|v| v / best).collect();
+        for (_, other) in resid.iter_mut() {
+            let dot: f64 = other.iter().zip(&q).map(|(a, b)| a * b).sum();
+            for (o, qv) in other.iter_mut().zip(&q) {
+                *o -= dot * qv;
+            }
+        }
+        basis.push(q);
+        kept[i] = true;
+    }
+    let idx: Vec<usize> = (0..DIM).filter(|i| kept[*i]).collect();
+    let m = idx.len();
+    let mut a = vec![0.0; m * m];
+    for (p, &i) in idx.iter().enumerate() {
+        for (q, &j) in idx.iter().enumerate().skip(p) {
+            let v: f64 = jac[i].iter().zip(&jac[j]).map(|(u, w)| u * w).sum();
+            a[p * m + q] = v;
+            a[q * m + p] = v;
+        }
+    }
+    let groups = clusters
+        .iter()
+        .filter(|g| **g != usize::MAX)
+        .max()
+        .map_or(0, |g| g + 1);
+    let mut scores = vec![vec![0.0; m]; groups];
+    for t in 0..n.min(clusters.len()) {
+        let g = clusters[t];
+        if g == usize::MAX {
+            continue;
+        }
+        for (p, &i) in idx.iter().enumerate() {
+            scores[g][p] += jac[i][t] * r[t];
+        }
+    }
+    let mut bmat = vec![0.0; m * m];
+    for s in &scores {
+        for p in 0..m {
+            for q in 0..m {
+                bmat[p * m + q] += s[p] * s[q];
+            }
+        }
+    }
+    let g = groups.max(2) as f64;
+    let mut covariance = vec![0.0; DIM * DIM];
+    match crate::least_squares::spd_inverse(&a, m) {
+        Some(ai) => {
+            let mut tmp = vec![0.0; m * m];
+            for p in 0..m {
+                for q in 0..m {
+                    tmp[p * m + q] = (0..m).map(|k| ai[p * m + k] * bmat[k * m + q]).sum();
+                }
+            }
+            for p in 0..m {
+                for q in 0..m {
+                    let v: f64 = (0..m).map(|k| tmp[p * m + k] * ai[k * m + q]).sum();
+                    covariance[idx[p] * DIM + idx[q]] = v * g / (g - 1.0);
+                }
+            }
+        }
+        None => {
+            for &i in &idx {
+                kept[i] = false;
+            }
+            warnings.push(
+                "the information matrix is singular: every interval is its whole range".into(),
+            );
+        }
+    }
+    Identified {
+        kept,
+        covariance,
+        quantile: t95(g - 1.0),
+        method: format!(
+            "Jacobian sandwich clustered over {groups} blocks of correlated residuals (CR1, t({})), {m} of {DIM} search coordinates identified (the others: their whole range), mapped to the 24 parameters by the delta method",
+            groups.saturating_sub(1)
+        ),
+        warnings,
+        evaluations: DIM as u64 + 1,
+    }
 }
