@@ -420,6 +420,10 @@ pub struct Plan {
     pub settle: f64,
     /// Duration of an identification run, s.
     pub identification_duration: f64,
+    /// Objective evaluations of the velocity-loop fit's global search.
+    pub fit_evaluations: u64,
+    /// Levenberg-Marquardt iterations of its polish, per candidate delay.
+    pub fit_polish_iterations: u64,
 }
 
 impl Plan {
@@ -431,6 +435,8 @@ impl Plan {
             duration: platform.timing.duration,
             settle: platform.metric.settle,
             identification_duration: 12.0,
+            fit_evaluations: 8000,
+            fit_polish_iterations: 60,
         }
     }
 }
@@ -577,7 +583,8 @@ pub(crate) fn identify_velocity_loop(
     };
     let settings = SimulationSettings {
         max_delay: 2,
-        evaluations: if plan.experiments < 10 { 3000 } else { 8000 },
+        evaluations: plan.fit_evaluations,
+        polish_iterations: plan.fit_polish_iterations,
         ..SimulationSettings::default()
     };
     let sim_fit = vl::fit_simulation(&data, Some(&known), None, &settings)?;
@@ -668,6 +675,8 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
             duration: 9.0,
             settle: 3.0,
             identification_duration: 12.0,
+            fit_evaluations: 1500,
+            fit_polish_iterations: 20,
         }
     } else {
         Plan::full(&platform)
