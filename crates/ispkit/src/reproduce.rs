@@ -126,7 +126,9 @@ pub struct Rows {
 /// Section III.D.
 #[derive(Debug, Clone, Serialize)]
 pub struct Tracking {
-    /// Isolation of the PA-MRAC tracking system over one 6000 ms period, %.
+    /// Isolation of the PA-MRAC tracking system over one 6000 ms period, %,
+    /// simulated as the paper did: the identified velocity-loop model is the
+    /// plant.
     pub pa_isolation_percent: f64,
     /// Same, RLS-MRAC.
     pub rls_isolation_percent: f64,
@@ -134,6 +136,73 @@ pub struct Tracking {
     pub initial_error_deg_s: [f64; 2],
     /// First time after which |error| stays below 10 % of its first-60 ms peak, ms.
     pub convergence_ms: [f64; 2],
+    /// The same tracking system on the simulated platform (LuGre truth,
+    /// sensors, current loop, structural mode), PA and RLS, %: a prediction.
+    pub platform_isolation_percent: [f64; 2],
+}
+
+/// Section III.D as the paper ran it: the tracking system of Fig. 3 with the
+/// identified velocity-loop model (input delay `delay`) as the plant, the
+/// scenario's controller (its NFFCS built from the same model, so that
+/// `1 - gamma` of the model's friction is left uncompensated), the reference
+/// `-w(k)` of the carrier profile, Eq. (1) on `w2 + w` over the scenario's
+/// window. Returns the isolation, % and the signals `t`, `w`, `w2`, `u`, `v`, `s0`.
+fn model_tracking(
+    s: &Scenario,
+    model: &ispkit_core::friction::VelocityLoopModel,
+    delay: usize,
+    base: &Path,
+) -> anyhow::Result<(f64, ispkit_sim::Table)> {
+    use ispkit_core::controller::Measurements;
+    use ispkit_core::isolation::{IsolationMeter, IsolationParams};
+    use ispkit_core::math::RAD_PER_DEG;
+    let ts = s.timing.ts;
+    let core = |k: &str, e| BadInput::new(ispkit_sim::SimError::core(k, e));
+    let mut ctl = s
+        .controller
+        .try_build(ts, *model.friction())
+        .map_err(|e| core("controller", e))?;
+    let profile = s
+        .carrier
+        .yaw
+        .try_build("carrier.yaw", base)
+        .map_err(BadInput::new)?;
+    let window = IsolationParams::from_seconds(s.metric.settle, s.metric.length, ts)
+        .and_then(|p| p.try_build())
+        .map_err(|e| core("metric", e))?;
+    let mut meter = IsolationMeter::new(window);
+    let n = (s.timing.duration / ts).round() as usize;
+    let mut table = ispkit_sim::Table::with_columns(&["t", "w", "w2", "u", "v", "s0"]);
+    table.reserve(n);
+    let (mut wm, mut th) = (0.0, s.plant.initial_angle_deg);
+    let mut ring = [0.0f64; 8];
+    let delay = delay.min(ring.len() - 1);
+    for k in 0..n {
+        let t = k as f64 * ts;
+        let w = profile.rate(t) / RAD_PER_DEG;
+        meter.update(wm + w, w);
+        let m = Measurements {
+            w1: wm,
+            w2: wm,
+            theta2: th,
+            theta_e: 0.0,
+            theta_big_e: 0.0,
+            w2a: 0.0,
+        };
+        let out = ctl.update(&m, Some(w));
+        table.push_row(&[t, w, wm, out.u, out.v, out.s0]);
+        ring[k % ring.len()] = out.v;
+        let v = if k >= delay {
+            ring[(k - delay) % ring.len()]
+        } else {
+            0.0
+        };
+        let next = model.step_with_stiction(wm, v, th);
+        th += ts * wm;
+        wm = next;
+    }
+    let phi = meter.report().map_or(f64::NAN, |r| r.percent());
+    Ok((phi, table))
 }
 
 /// Section IV.F, with the paper's figures.
@@ -165,11 +234,10 @@ pub(crate) fn with_mode(s: &Scenario, name: &str, mode: Mode) -> Scenario {
 }
 
 /// The tracking error `w2 + w` of a recorded run, and the time, ms.
-fn tracking_error(r: &SimResult) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
-    let sig = r.signals.as_ref().context("signals were recorded")?;
-    let t = sig.table().column("t")?;
-    let w = sig.table().column("w")?;
-    let w2 = sig.table().column("w2")?;
+fn tracking_error(sig: &ispkit_sim::Table) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+    let t = sig.column("t")?;
+    let w = sig.column("w")?;
+    let w2 = sig.column("w2")?;
     Ok((
         t.iter().map(|t| t * 1e3).collect(),
         w2.iter().zip(w).map(|(a, b)| a + b).collect(),
@@ -272,6 +340,8 @@ pub struct VelocityLoopReport {
     pub parameters: Vec<(String, f64, [f64; 2])>,
     /// Objective evaluations of the fit.
     pub evaluations: u64,
+    /// The model's input delay, periods.
+    pub delay: usize,
     /// Seconds the fit took.
     pub seconds: f64,
 }
@@ -352,6 +422,10 @@ fn print_tables(r: &Reproduction) {
     ] {
         println!("  {name:<24} {p:>25.2} {o:>8.2} {:>+6.2}", o - p);
     }
+    println!(
+        "  (the identified model as the plant, as the paper; on the simulated platform: PA {:.2} %, RLS {:.2} %)",
+        tr.platform_isolation_percent[0], tr.platform_isolation_percent[1]
+    );
     println!(
         "  first 60 ms: peak error PA {:.3}, RLS {:.3} deg/s; settled after PA {:.0} ms, RLS {:.0} ms",
         tr.initial_error_deg_s[0],
@@ -601,6 +675,7 @@ pub(crate) fn identify_velocity_loop(
             .map(|((n, v), ci)| (n.clone(), *v, *ci))
             .collect(),
         evaluations: fit.evaluations,
+        delay: sim_fit.delay,
         seconds: started.elapsed().as_secs_f64(),
     };
     Ok((fit, report, run))
@@ -723,15 +798,18 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     let tr_rls = Experiment::new(&track_rls, &base)
         .map_err(BadInput::new)?
         .run(0, true);
-    let (t_pa, e_pa) = tracking_error(&tr_pa)?;
-    let (t_rls, e_rls) = tracking_error(&tr_rls)?;
+    let (m_pa, sig_pa) = model_tracking(&track_pa, model, vl_report.delay, &base)?;
+    let (m_rls, sig_rls) = model_tracking(&track_rls, model, vl_report.delay, &base)?;
+    let (t_pa, e_pa) = tracking_error(&sig_pa)?;
+    let (t_rls, e_rls) = tracking_error(&sig_rls)?;
     let (peak_pa, conv_pa) = convergence(&t_pa, &e_pa);
     let (peak_rls, conv_rls) = convergence(&t_rls, &e_rls);
     let tracking = Tracking {
-        pa_isolation_percent: tr_pa.isolation_percent,
-        rls_isolation_percent: tr_rls.isolation_percent,
+        pa_isolation_percent: m_pa,
+        rls_isolation_percent: m_rls,
         initial_error_deg_s: [peak_pa, peak_rls],
         convergence_ms: [conv_pa, conv_rls],
+        platform_isolation_percent: [tr_pa.isolation_percent, tr_rls.isolation_percent],
     };
     // 5. The experiments.
     say("5/6 ten experiments per controller (Sections II.B, IV) ...");
@@ -828,7 +906,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         &crate::reproduce_report::Runs {
             identification: &id_run,
             general_process: &fo_run,
-            tracking: [&tr_pa, &tr_rls],
+            tracking: [&sig_pa, &sig_rls],
             fig9: &fig9,
             fig10: &fig10,
             campaigns: [pi, nffcs, pa, rls],

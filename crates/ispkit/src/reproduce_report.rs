@@ -19,8 +19,9 @@ pub struct Runs<'a> {
     pub identification: &'a SimResult,
     /// Step 3's identification run.
     pub general_process: &'a SimResult,
-    /// Step 4's tracking runs, PA and RLS.
-    pub tracking: [&'a SimResult; 2],
+    /// Step 4's tracking simulations on the identified model, PA and RLS
+    /// (columns `t`, `w`, `w2`, ...).
+    pub tracking: [&'a ispkit_sim::Table; 2],
     /// The PA-MRAC experiment of Fig. 9.
     pub fig9: &'a SimResult,
     /// The RLS-MRAC experiment of Fig. 10.
@@ -178,6 +179,13 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
     // Section III.D, Fig. 4.
     rep.heading("Section III.D: the tracking simulation (Fig. 4)");
     let tr = &r.tracking_simulation;
+    rep.paragraph(&format!(
+        "As the paper, the tracking system of Fig. 3 is simulated with the identified velocity-loop model as the plant (its input delay {} period(s)), the NFFCS built from the same model with gamma halved, and the MRAC at the period of Table I ({:.0} ms). The same system on the simulated platform gives PA {:.2} %, RLS {:.2} % (a prediction).",
+        r.velocity_loop.delay,
+        r.table1.mrac_period_ms,
+        tr.platform_isolation_percent[0],
+        tr.platform_isolation_percent[1]
+    ));
     rep.table(
         &["", "paper", "ispkit"],
         &[
@@ -211,9 +219,9 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
     let mut cols_t = Vec::new();
     let mut cols_e = Vec::new();
     for (name, run) in [("PA", runs.tracking[0]), ("RLS", runs.tracking[1])] {
-        let t = col(run, "t")?;
-        let w = col(run, "w")?;
-        let w2 = col(run, "w2")?;
+        let t = run.column("t")?;
+        let w = run.column("w")?;
+        let w2 = run.column("w2")?;
         let n = t.iter().take_while(|t| **t < 0.06).count();
         let tm: Vec<f64> = t[..n].iter().map(|t| t * 1e3).collect();
         let e: Vec<f64> = w2[..n].iter().zip(&w[..n]).map(|(a, b)| a + b).collect();
