@@ -342,6 +342,11 @@ pub struct VelocityLoopReport {
     pub evaluations: u64,
     /// The model's input delay, periods.
     pub delay: usize,
+    /// Closed-loop replay RMSE of the model on four further records (each
+    /// with its own noise and environment draw), deg/s.
+    pub validation_rmse_deg_s: Vec<f64>,
+    /// How the intervals were computed.
+    pub ci_method: String,
     /// Seconds the fit took.
     pub seconds: f64,
 }
@@ -394,6 +399,17 @@ fn print_tables(r: &Reproduction) {
         "  RMSE, % of input amplitude                  {:>10.2} {:>10.2}",
         paper::VELOCITY_LOOP_RMSE_PERCENT,
         vl.rmse_percent_of_input
+    );
+    let v: Vec<String> = vl
+        .validation_rmse_deg_s
+        .iter()
+        .map(|x| format!("{x:.4}"))
+        .collect();
+    println!(
+        "  verified on {} further records (RMSE, deg/s): {}; input delay {} period(s)",
+        v.len(),
+        v.join(" "),
+        vl.delay
     );
     let t = &r.table1;
     println!("\nTable I  general controlled process, Eq. (19)     paper      ispkit");
@@ -664,6 +680,30 @@ pub(crate) fn identify_velocity_loop(
     let sim_fit = vl::fit_simulation(&data, Some(&known), None, &settings)?;
     let rmse = sim_fit.rmse;
     let fit = sim_fit.fit;
+    // Verification on four further records (the paper's four other data
+    // sets): the same signal through the same loop, each with its own noise
+    // and the platform's drawn environment (friction level, Ke, drift).
+    let model = fit.model.as_ref().context("the fit gives a model")?;
+    let mut validation = Vec::new();
+    let mut check = id.clone();
+    check.environment = platform.environment.clone();
+    let e = Experiment::new(&check, base).map_err(BadInput::new)?;
+    for i in 1..=VALIDATION_RECORDS {
+        let r = e.run(i, true);
+        let t = r.signals.as_ref().context("signals were recorded")?.table();
+        let known_i = KnownLoop {
+            reference: t.column("u")?.to_vec(),
+            theta0: t.column("theta2")?.first().copied().unwrap_or(0.0),
+            ..known.clone()
+        };
+        validation.push(vl::closed_loop_rmse(
+            model,
+            &known_i,
+            t.column("w1_gyro")?,
+            data.ts,
+            sim_fit.delay,
+        ));
+    }
     let amplitude = known.reference.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let report = VelocityLoopReport {
         rmse_deg_s: rmse,
@@ -676,6 +716,8 @@ pub(crate) fn identify_velocity_loop(
             .collect(),
         evaluations: fit.evaluations,
         delay: sim_fit.delay,
+        validation_rmse_deg_s: validation,
+        ci_method: sim_fit.ci_method,
         seconds: started.elapsed().as_secs_f64(),
     };
     Ok((fit, report, run))
@@ -731,6 +773,10 @@ fn identify_general_process(
     let (divider, fit) = chosen.context("no MRAC period was tried")?;
     Ok((fit, divider, run))
 }
+
+/// Further identification records the velocity-loop model is verified on
+/// (the paper: four).
+const VALIDATION_RECORDS: u64 = 4;
 
 /// Largest MRAC divider `reproduce` tries (100 ms at 1 kHz).
 const MAX_MRAC_DIVIDER: usize = 100;

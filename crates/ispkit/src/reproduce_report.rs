@@ -97,6 +97,15 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
         &["parameter (SI, deg/s, V)", "value", "95 % interval"],
         &rows,
     );
+    let checks: Vec<String> = vl.validation_rmse_deg_s.iter().map(|v| f(*v)).collect();
+    rep.paragraph(&format!(
+        "Fitted by the closed-loop replay of the reference through the known PI and notch (input delay {} period(s), {} evaluations, {:.1} s). Intervals: {}. Verified, as the paper, on four further records, each with its own noise and environment draw: closed-loop RMSE {} deg/s.",
+        vl.delay,
+        vl.evaluations,
+        vl.seconds,
+        vl.ci_method,
+        checks.join(", ")
+    ));
     let id = runs.identification;
     let (t, w, u) = (col(id, "t")?, col(id, "w1_gyro")?, col(id, "u")?);
     let file = csv(
