@@ -125,7 +125,7 @@ fn recorded_signals_have_the_documented_columns() {
     let header = csv.lines().next().unwrap();
     assert_eq!(
         header,
-        "t,w,w1,w1_gyro,w2,w2_hat,theta2,v,u,ff,w_obs,s0,status"
+        "t,w,w1,w1_gyro,w2,w2_hat,w2a_hat,theta2,v,u,ff,w_obs,s0,status"
     );
     assert_eq!(csv.lines().count(), 3001);
 }
