@@ -138,7 +138,7 @@ fn evaluate(
     let model = fit.model.as_ref().context("the fit gives a model")?;
     let file = reproduce::model_file(model, report.rmse_deg_s);
     let mut nffcs_s = with_mode(s, "pi-nffcs", Mode::PiNffcs);
-    nffcs_s.compensator = CompensatorParams::Curve(file.friction.clone());
+    nffcs_s.compensator = CompensatorParams::Curve(file.friction);
     let nffcs = campaign(&nffcs_s, dir, plan.experiments, threads, false)?;
     Ok((
         Evaluation {
@@ -380,14 +380,19 @@ mod tests {
             ..ImprovedStribeckParams::uniform(StribeckParams::default())
         };
         let s = scale_curve(&c, 1.5);
-        assert_eq!(s.pos_left.coulomb, 1.5 * c.pos_left.coulomb);
-        assert_eq!(
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        assert!(same(s.pos_left.coulomb, 1.5 * c.pos_left.coulomb));
+        assert!(same(
             s.neg_right.static_friction,
             1.5 * c.neg_right.static_friction
-        );
-        assert_eq!(s.pos_right.viscous, c.pos_right.viscous);
-        assert_eq!(s.neg_left.stribeck_velocity, c.neg_left.stribeck_velocity);
-        assert_eq!(s.bias_left, -0.006);
-        assert_eq!(s.bias_right, 0.003);
+        ));
+        assert!(same(s.pos_right.viscous, c.pos_right.viscous));
+        assert!(same(
+            s.neg_left.stribeck_velocity,
+            c.neg_left.stribeck_velocity
+        ));
+        assert!(same(s.neg_left.exponent, c.neg_left.exponent));
+        assert!(same(s.bias_left, 1.5 * -0.004));
+        assert!(same(s.bias_right, 1.5 * 0.002));
     }
 }

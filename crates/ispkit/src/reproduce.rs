@@ -126,7 +126,9 @@ pub struct Rows {
 /// Section III.D.
 #[derive(Debug, Clone, Serialize)]
 pub struct Tracking {
-    /// Isolation of the PA-MRAC tracking system over one 6000 ms period, %.
+    /// Isolation of the PA-MRAC tracking system over one 6000 ms period, %,
+    /// simulated as the paper did: the identified velocity-loop model is the
+    /// plant.
     pub pa_isolation_percent: f64,
     /// Same, RLS-MRAC.
     pub rls_isolation_percent: f64,
@@ -134,6 +136,73 @@ pub struct Tracking {
     pub initial_error_deg_s: [f64; 2],
     /// First time after which |error| stays below 10 % of its first-60 ms peak, ms.
     pub convergence_ms: [f64; 2],
+    /// The same tracking system on the simulated platform (LuGre truth,
+    /// sensors, current loop, structural mode), PA and RLS, %: a prediction.
+    pub platform_isolation_percent: [f64; 2],
+}
+
+/// Section III.D as the paper ran it: the tracking system of Fig. 3 with the
+/// identified velocity-loop model (input delay `delay`) as the plant, the
+/// scenario's controller (its NFFCS built from the same model, so that
+/// `1 - gamma` of the model's friction is left uncompensated), the reference
+/// `-w(k)` of the carrier profile, Eq. (1) on `w2 + w` over the scenario's
+/// window. Returns the isolation, % and the signals `t`, `w`, `w2`, `u`, `v`, `s0`.
+fn model_tracking(
+    s: &Scenario,
+    model: &ispkit_core::friction::VelocityLoopModel,
+    delay: usize,
+    base: &Path,
+) -> anyhow::Result<(f64, ispkit_sim::Table)> {
+    use ispkit_core::controller::Measurements;
+    use ispkit_core::isolation::{IsolationMeter, IsolationParams};
+    use ispkit_core::math::RAD_PER_DEG;
+    let ts = s.timing.ts;
+    let core = |k: &str, e| BadInput::new(ispkit_sim::SimError::core(k, e));
+    let mut ctl = s
+        .controller
+        .try_build(ts, *model.friction())
+        .map_err(|e| core("controller", e))?;
+    let profile = s
+        .carrier
+        .yaw
+        .try_build("carrier.yaw", base)
+        .map_err(BadInput::new)?;
+    let window = IsolationParams::from_seconds(s.metric.settle, s.metric.length, ts)
+        .and_then(|p| p.try_build())
+        .map_err(|e| core("metric", e))?;
+    let mut meter = IsolationMeter::new(window);
+    let n = (s.timing.duration / ts).round() as usize;
+    let mut table = ispkit_sim::Table::with_columns(&["t", "w", "w2", "u", "v", "s0"]);
+    table.reserve(n);
+    let (mut wm, mut th) = (0.0, s.plant.initial_angle_deg);
+    let mut ring = [0.0f64; 8];
+    let delay = delay.min(ring.len() - 1);
+    for k in 0..n {
+        let t = k as f64 * ts;
+        let w = profile.rate(t) / RAD_PER_DEG;
+        meter.update(wm + w, w);
+        let m = Measurements {
+            w1: wm,
+            w2: wm,
+            theta2: th,
+            theta_e: 0.0,
+            theta_big_e: 0.0,
+            w2a: 0.0,
+        };
+        let out = ctl.update(&m, Some(w));
+        table.push_row(&[t, w, wm, out.u, out.v, out.s0]);
+        ring[k % ring.len()] = out.v;
+        let v = if k >= delay {
+            ring[(k - delay) % ring.len()]
+        } else {
+            0.0
+        };
+        let next = model.step_with_stiction(wm, v, th);
+        th += ts * wm;
+        wm = next;
+    }
+    let phi = meter.report().map_or(f64::NAN, |r| r.percent());
+    Ok((phi, table))
 }
 
 /// Section IV.F, with the paper's figures.
@@ -165,11 +234,10 @@ pub(crate) fn with_mode(s: &Scenario, name: &str, mode: Mode) -> Scenario {
 }
 
 /// The tracking error `w2 + w` of a recorded run, and the time, ms.
-fn tracking_error(r: &SimResult) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
-    let sig = r.signals.as_ref().context("signals were recorded")?;
-    let t = sig.table().column("t")?;
-    let w = sig.table().column("w")?;
-    let w2 = sig.table().column("w2")?;
+fn tracking_error(sig: &ispkit_sim::Table) -> anyhow::Result<(Vec<f64>, Vec<f64>)> {
+    let t = sig.column("t")?;
+    let w = sig.column("w")?;
+    let w2 = sig.column("w2")?;
     Ok((
         t.iter().map(|t| t * 1e3).collect(),
         w2.iter().zip(w).map(|(a, b)| a + b).collect(),
@@ -206,8 +274,59 @@ pub struct Reproduction {
     pub nffcs_improvement_percent: f64,
     /// Step 6.
     pub s0_statistics: S0Report,
+    /// When neither MRAC improves on PI + NFFCS: the model's explanation.
+    pub diagnosis: Option<Diagnosis>,
     /// Wall time, s.
     pub seconds: f64,
+}
+
+/// Why MRAC does not improve on PI + NFFCS in this model, measured: the same
+/// MRAC campaigns with what the model suspects removed.
+#[derive(Debug, Clone, Serialize)]
+pub struct Diagnosis {
+    /// What was changed for the what-if campaigns.
+    pub change: String,
+    /// PA-MRAC mean isolation with the change, %.
+    pub pa_isolation_percent: f64,
+    /// RLS-MRAC mean isolation with the change, %.
+    pub rls_isolation_percent: f64,
+    /// The explanation.
+    pub finding: String,
+}
+
+/// RMS errors of the MRAC loop's rate (`w2_hat + w2a_hat` against the true
+/// `w1 - w`) and of the gyro (`w1_gyro - w1`) over a recorded run, deg/s.
+fn measurement_errors(r: &SimResult) -> anyhow::Result<(f64, f64)> {
+    let t = r.signals.as_ref().context("signals were recorded")?.table();
+    let col = |n: &str| t.column(n);
+    let (w, w1, g, w2, w2a) = (
+        col("w")?,
+        col("w1")?,
+        col("w1_gyro")?,
+        col("w2_hat")?,
+        col("w2a_hat")?,
+    );
+    let n = w.len().max(1) as f64;
+    let rate: f64 = (0..w.len())
+        .map(|k| (w2[k] + w2a[k] - (w1[k] - w[k])).powi(2))
+        .sum();
+    let gyro: f64 = (0..w.len()).map(|k| (g[k] - w1[k]).powi(2)).sum();
+    Ok(((rate / n).sqrt(), (gyro / n).sqrt()))
+}
+
+/// The what-if of [`Diagnosis`]: noise-free 24-bit resolvers on every gimbal.
+fn ideal_resolvers(s: &Scenario) -> Scenario {
+    let mut s = s.clone();
+    for r in [
+        &mut s.sensors.iag_resolver,
+        &mut s.sensors.oag_resolver,
+        &mut s.sensors.ieg_resolver,
+        &mut s.sensors.oeg_resolver,
+    ] {
+        r.bits = 24;
+        r.noise_deg = 0.0;
+    }
+    s
 }
 
 /// Step 1's result.
@@ -221,6 +340,13 @@ pub struct VelocityLoopReport {
     pub parameters: Vec<(String, f64, [f64; 2])>,
     /// Objective evaluations of the fit.
     pub evaluations: u64,
+    /// The model's input delay, periods.
+    pub delay: usize,
+    /// Closed-loop replay RMSE of the model on four further records (each
+    /// with its own noise and environment draw), deg/s.
+    pub validation_rmse_deg_s: Vec<f64>,
+    /// How the intervals were computed.
+    pub ci_method: String,
     /// Seconds the fit took.
     pub seconds: f64,
 }
@@ -242,6 +368,13 @@ pub struct Table1 {
     pub b0: f64,
     /// s0(0) from a+, a-.
     pub s0: f64,
+    /// The MRAC's period at which Eq. (19) was identified, ms: the shortest
+    /// multiple of the velocity-loop period at which the process is a
+    /// one-step delay as in the paper's Table I (the pole of the fit without
+    /// split at most 0.05).
+    pub mrac_period_ms: f64,
+    /// The pole of the fit without split at that period.
+    pub a_pooled: f64,
 }
 
 /// `100 (1 - new / old)`.
@@ -267,6 +400,17 @@ fn print_tables(r: &Reproduction) {
         paper::VELOCITY_LOOP_RMSE_PERCENT,
         vl.rmse_percent_of_input
     );
+    let v: Vec<String> = vl
+        .validation_rmse_deg_s
+        .iter()
+        .map(|x| format!("{x:.4}"))
+        .collect();
+    println!(
+        "  verified on {} further records (RMSE, deg/s): {}; input delay {} period(s)",
+        v.len(),
+        v.join(" "),
+        vl.delay
+    );
     let t = &r.table1;
     println!("\nTable I  general controlled process, Eq. (19)     paper      ispkit");
     let names = ["a+", "b+", "a-", "b-", "RMSE deg/s", "b0", "s0(0)"];
@@ -274,6 +418,10 @@ fn print_tables(r: &Reproduction) {
     for ((n, p), o) in names.iter().zip(paper::TABLE1).zip(ours) {
         println!("  {n:<12} {p:>20.4e} {o:>14.4e}");
     }
+    println!(
+        "  identified at the MRAC period {:.0} ms, where the process is a one-step delay as in Table I",
+        t.mrac_period_ms
+    );
     let tr = &r.tracking_simulation;
     println!("\nSection III.D  tracking simulation, compensation halved   paper   ispkit   diff");
     for (name, p, o) in [
@@ -290,6 +438,10 @@ fn print_tables(r: &Reproduction) {
     ] {
         println!("  {name:<24} {p:>25.2} {o:>8.2} {:>+6.2}", o - p);
     }
+    println!(
+        "  (the identified model as the plant, as the paper; on the simulated platform: PA {:.2} %, RLS {:.2} %)",
+        tr.platform_isolation_percent[0], tr.platform_isolation_percent[1]
+    );
     println!(
         "  first 60 ms: peak error PA {:.3}, RLS {:.3} deg/s; settled after PA {:.0} ms, RLS {:.0} ms",
         tr.initial_error_deg_s[0],
@@ -338,6 +490,13 @@ fn print_tables(r: &Reproduction) {
             v[0], v[1], v[2], v[3]
         );
     }
+    if let Some(d) = &r.diagnosis {
+        println!(
+            "\nWhy MRAC does not improve on PI+NFFCS here ({}):",
+            d.change
+        );
+        println!("  {}", d.finding);
+    }
     println!("\n{:.1} s", r.seconds);
 }
 
@@ -351,6 +510,10 @@ pub struct Plan {
     pub settle: f64,
     /// Duration of an identification run, s.
     pub identification_duration: f64,
+    /// Objective evaluations of the velocity-loop fit's global search.
+    pub fit_evaluations: u64,
+    /// Levenberg-Marquardt iterations of its polish, per candidate delay.
+    pub fit_polish_iterations: u64,
 }
 
 impl Plan {
@@ -362,6 +525,8 @@ impl Plan {
             duration: platform.timing.duration,
             settle: platform.metric.settle,
             identification_duration: 12.0,
+            fit_evaluations: 8000,
+            fit_polish_iterations: 60,
         }
     }
 }
@@ -508,12 +673,37 @@ pub(crate) fn identify_velocity_loop(
     };
     let settings = SimulationSettings {
         max_delay: 2,
-        evaluations: if plan.experiments < 10 { 3000 } else { 8000 },
+        evaluations: plan.fit_evaluations,
+        polish_iterations: plan.fit_polish_iterations,
         ..SimulationSettings::default()
     };
     let sim_fit = vl::fit_simulation(&data, Some(&known), None, &settings)?;
     let rmse = sim_fit.rmse;
     let fit = sim_fit.fit;
+    // Verification on four further records (the paper's four other data
+    // sets): the same signal through the same loop, each with its own noise
+    // and the platform's drawn environment (friction level, Ke, drift).
+    let model = fit.model.as_ref().context("the fit gives a model")?;
+    let mut validation = Vec::new();
+    let mut check = id.clone();
+    check.environment = platform.environment.clone();
+    let e = Experiment::new(&check, base).map_err(BadInput::new)?;
+    for i in 1..=VALIDATION_RECORDS {
+        let r = e.run(i, true);
+        let t = r.signals.as_ref().context("signals were recorded")?.table();
+        let known_i = KnownLoop {
+            reference: t.column("u")?.to_vec(),
+            theta0: t.column("theta2")?.first().copied().unwrap_or(0.0),
+            ..known.clone()
+        };
+        validation.push(vl::closed_loop_rmse(
+            model,
+            &known_i,
+            t.column("w1_gyro")?,
+            data.ts,
+            sim_fit.delay,
+        ));
+    }
     let amplitude = known.reference.iter().fold(0.0f64, |m, r| m.max(r.abs()));
     let report = VelocityLoopReport {
         rmse_deg_s: rmse,
@@ -525,6 +715,9 @@ pub(crate) fn identify_velocity_loop(
             .map(|((n, v), ci)| (n.clone(), *v, *ci))
             .collect(),
         evaluations: fit.evaluations,
+        delay: sim_fit.delay,
+        validation_rmse_deg_s: validation,
+        ci_method: sim_fit.ci_method,
         seconds: started.elapsed().as_secs_f64(),
     };
     Ok((fit, report, run))
@@ -569,7 +762,9 @@ fn identify_general_process(
             None,
         )?;
         let f = fit_least_squares(&d, Split::Direction)?;
-        let delay_like = f.classes.iter().all(|c| c.a.abs() <= ONE_STEP_POLE);
+        // Fitted without split: the two directions' poles cross zero at
+        // different periods, and noise moves each of them by a few hundredths.
+        let delay_like = f.pooled.a <= ONE_STEP_POLE;
         if delay_like || m == MAX_MRAC_DIVIDER {
             chosen = Some((m, f));
             break;
@@ -579,10 +774,15 @@ fn identify_general_process(
     Ok((fit, divider, run))
 }
 
+/// Further identification records the velocity-loop model is verified on
+/// (the paper: four).
+const VALIDATION_RECORDS: u64 = 4;
+
 /// Largest MRAC divider `reproduce` tries (100 ms at 1 kHz).
 const MAX_MRAC_DIVIDER: usize = 100;
 
-/// `|a|` below which the identified process counts as a one-step delay.
+/// Pole `a` (of the fit without split) below which the identified process
+/// counts as a one-step delay.
 const ONE_STEP_POLE: f64 = 0.05;
 
 /// Runs `ispkit reproduce`.
@@ -595,7 +795,9 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
             experiments: 3,
             duration: 9.0,
             settle: 3.0,
-            identification_duration: 6.0,
+            identification_duration: 12.0,
+            fit_evaluations: 1500,
+            fit_polish_iterations: 20,
         }
     } else {
         Plan::full(&platform)
@@ -628,6 +830,8 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         rmse: fo.rmse,
         b0: fo.b0,
         s0: fo.s0,
+        mrac_period_ms: divider as f64 * platform.timing.ts * 1e3,
+        a_pooled: fo.pooled.a,
     };
     // 4. Section III.D.
     say("4/6 tracking simulation (Section III.D) ...");
@@ -640,15 +844,18 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     let tr_rls = Experiment::new(&track_rls, &base)
         .map_err(BadInput::new)?
         .run(0, true);
-    let (t_pa, e_pa) = tracking_error(&tr_pa)?;
-    let (t_rls, e_rls) = tracking_error(&tr_rls)?;
+    let (m_pa, sig_pa) = model_tracking(&track_pa, model, vl_report.delay, &base)?;
+    let (m_rls, sig_rls) = model_tracking(&track_rls, model, vl_report.delay, &base)?;
+    let (t_pa, e_pa) = tracking_error(&sig_pa)?;
+    let (t_rls, e_rls) = tracking_error(&sig_rls)?;
     let (peak_pa, conv_pa) = convergence(&t_pa, &e_pa);
     let (peak_rls, conv_rls) = convergence(&t_rls, &e_rls);
     let tracking = Tracking {
-        pa_isolation_percent: tr_pa.isolation_percent,
-        rls_isolation_percent: tr_rls.isolation_percent,
+        pa_isolation_percent: m_pa,
+        rls_isolation_percent: m_rls,
         initial_error_deg_s: [peak_pa, peak_rls],
         convergence_ms: [conv_pa, conv_rls],
+        platform_isolation_percent: [tr_pa.isolation_percent, tr_rls.isolation_percent],
     };
     // 5. The experiments.
     say("5/6 ten experiments per controller (Sections II.B, IV) ...");
@@ -678,7 +885,52 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     let fig10 = Experiment::new(&rows_s[3].1, &base)
         .map_err(BadInput::new)?
         .run(best(rls), true);
+    let diagnosis = if pa.isolation_percent > nffcs.isolation_percent
+        && rls.isolation_percent > nffcs.isolation_percent
+    {
+        say("   MRAC does not improve on PI+NFFCS: the same campaigns with ideal resolvers ...");
+        let pa_w = campaign(
+            &ideal_resolvers(&rows_s[2].1),
+            &base,
+            plan.experiments,
+            a.threads,
+            false,
+        )?;
+        let rls_w = campaign(
+            &ideal_resolvers(&rows_s[3].1),
+            &base,
+            plan.experiments,
+            a.threads,
+            false,
+        )?;
+        let (rate_err, gyro_err) = measurement_errors(&fig9)?;
+        let helps = pa_w.isolation_percent < nffcs.isolation_percent
+            || rls_w.isolation_percent < nffcs.isolation_percent;
+        Some(Diagnosis {
+            change: "noise-free 24-bit resolvers on every gimbal (what-if, not a prediction)"
+                .into(),
+            pa_isolation_percent: pa_w.isolation_percent,
+            rls_isolation_percent: rls_w.isolation_percent,
+            finding: if helps {
+                format!(
+                    "The MRAC loop is closed on the IAG's rate relative to the carrier, which comes from the resolvers' converter tracking loops: its error is {rate_err:.4} deg/s rms against the gyro's {gyro_err:.4} deg/s that the PI + NFFCS loop uses ({:.0} times more); that noise, and the observer's, enter the line of sight at the velocity loop's bandwidth and set the peaks of Eq. (1). With noise-free resolvers the same MRAC gives PA {:.2} % and RLS {:.2} % against PI + NFFCS {:.2} %: in this model the adaptation helps, and the rate measurement is what limits it.",
+                    rate_err / gyro_err,
+                    pa_w.isolation_percent,
+                    rls_w.isolation_percent,
+                    nffcs.isolation_percent
+                )
+            } else {
+                format!(
+                    "Even with noise-free resolvers the MRAC gives PA {:.2} % and RLS {:.2} % against PI + NFFCS {:.2} %: the limit is not the rate measurement; the MRAC's period (its held command) and the inner loop's dynamics beyond Eq. (19)'s first order remain.",
+                    pa_w.isolation_percent, rls_w.isolation_percent, nffcs.isolation_percent
+                )
+            },
+        })
+    } else {
+        None
+    };
     let reproduction = Reproduction {
+        diagnosis,
         velocity_loop: vl_report,
         table1,
         tracking_simulation: tracking,
@@ -700,7 +952,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         &crate::reproduce_report::Runs {
             identification: &id_run,
             general_process: &fo_run,
-            tracking: [&tr_pa, &tr_rls],
+            tracking: [&sig_pa, &sig_rls],
             fig9: &fig9,
             fig10: &fig10,
             campaigns: [pi, nffcs, pa, rls],

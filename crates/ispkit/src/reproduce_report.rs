@@ -19,8 +19,9 @@ pub struct Runs<'a> {
     pub identification: &'a SimResult,
     /// Step 3's identification run.
     pub general_process: &'a SimResult,
-    /// Step 4's tracking runs, PA and RLS.
-    pub tracking: [&'a SimResult; 2],
+    /// Step 4's tracking simulations on the identified model, PA and RLS
+    /// (columns `t`, `w`, `w2`, ...).
+    pub tracking: [&'a ispkit_sim::Table; 2],
     /// The PA-MRAC experiment of Fig. 9.
     pub fig9: &'a SimResult,
     /// The RLS-MRAC experiment of Fig. 10.
@@ -96,6 +97,15 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
         &["parameter (SI, deg/s, V)", "value", "95 % interval"],
         &rows,
     );
+    let checks: Vec<String> = vl.validation_rmse_deg_s.iter().map(|v| f(*v)).collect();
+    rep.paragraph(&format!(
+        "Fitted by the closed-loop replay of the reference through the known PI and notch (input delay {} period(s), {} evaluations, {:.1} s). Intervals: {}. Verified, as the paper, on four further records, each with its own noise and environment draw: closed-loop RMSE {} deg/s.",
+        vl.delay,
+        vl.evaluations,
+        vl.seconds,
+        vl.ci_method,
+        checks.join(", ")
+    ));
     let id = runs.identification;
     let (t, w, u) = (col(id, "t")?, col(id, "w1_gyro")?, col(id, "u")?);
     let file = csv(
@@ -178,6 +188,13 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
     // Section III.D, Fig. 4.
     rep.heading("Section III.D: the tracking simulation (Fig. 4)");
     let tr = &r.tracking_simulation;
+    rep.paragraph(&format!(
+        "As the paper, the tracking system of Fig. 3 is simulated with the identified velocity-loop model as the plant (its input delay {} period(s)), the NFFCS built from the same model with gamma halved, and the MRAC at the period of Table I ({:.0} ms). The same system on the simulated platform gives PA {:.2} %, RLS {:.2} % (a prediction).",
+        r.velocity_loop.delay,
+        r.table1.mrac_period_ms,
+        tr.platform_isolation_percent[0],
+        tr.platform_isolation_percent[1]
+    ));
     rep.table(
         &["", "paper", "ispkit"],
         &[
@@ -211,9 +228,9 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
     let mut cols_t = Vec::new();
     let mut cols_e = Vec::new();
     for (name, run) in [("PA", runs.tracking[0]), ("RLS", runs.tracking[1])] {
-        let t = col(run, "t")?;
-        let w = col(run, "w")?;
-        let w2 = col(run, "w2")?;
+        let t = run.column("t")?;
+        let w = run.column("w")?;
+        let w2 = run.column("w2")?;
         let n = t.iter().take_while(|t| **t < 0.06).count();
         let tm: Vec<f64> = t[..n].iter().map(|t| t * 1e3).collect();
         let e: Vec<f64> = w2[..n].iter().zip(&w[..n]).map(|(a, b)| a + b).collect();
@@ -275,6 +292,12 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
         "Improvement of PI+NFFCS over PI: paper 41.76 %, ispkit {:.2} %. Over PI+NFFCS: PA paper 32.01 %, ispkit {:.2} %; RLS paper 27.76 %, ispkit {:.2} %.",
         r.nffcs_improvement_percent, r.improvement_over_nffcs_percent[0], r.improvement_over_nffcs_percent[1]
     ));
+    if let Some(d) = &r.diagnosis {
+        rep.paragraph(&format!(
+            "In this model MRAC does not improve on PI+NFFCS. Diagnosis ({}): {}",
+            d.change, d.finding
+        ));
+    }
     let mut series = Vec::new();
     let mut table_cols: Vec<Vec<f64>> = Vec::new();
     for (name, c) in ["PI", "PI+NFFCS", "PA-MRAC", "RLS-MRAC"]
