@@ -175,8 +175,7 @@ fn model_tracking(
     let mut table = ispkit_sim::Table::with_columns(&["t", "w", "w2", "u", "v", "s0"]);
     table.reserve(n);
     let (mut wm, mut th) = (0.0, s.plant.initial_angle_deg);
-    let mut ring = [0.0f64; 8];
-    let delay = delay.min(ring.len() - 1);
+    let mut late = ispkit_ident::velocity_loop::InputDelay::new(delay);
     for k in 0..n {
         let t = k as f64 * ts;
         let w = profile.rate(t) / RAD_PER_DEG;
@@ -191,13 +190,7 @@ fn model_tracking(
         };
         let out = ctl.update(&m, Some(w));
         table.push_row(&[t, w, wm, out.u, out.v, out.s0]);
-        ring[k % ring.len()] = out.v;
-        let v = if k >= delay {
-            ring[(k - delay) % ring.len()]
-        } else {
-            0.0
-        };
-        let next = model.step_with_stiction(wm, v, th);
+        let next = model.step_with_stiction(wm, late.push(out.v), th);
         th += ts * wm;
         wm = next;
     }

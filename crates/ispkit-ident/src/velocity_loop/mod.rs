@@ -51,8 +51,8 @@ use crate::optimize::{Bounds, Budget, Executor, NelderMead, Problem};
 
 mod simulation;
 pub use simulation::{
-    KnownLoop, SimulationFit, SimulationObjective, SimulationSettings, closed_loop_response,
-    closed_loop_rmse, fit_simulation,
+    InputDelay, KnownLoop, SimulationFit, SimulationObjective, SimulationSettings,
+    closed_loop_response, closed_loop_rmse, fit_simulation,
 };
 
 /// A record of the velocity loop: voltage, rate and angle, one sample per period.
@@ -593,40 +593,20 @@ mod tests {
     /// A record of a known model in closed loop with a PI controller
     /// tracking the Eq. (20) signal, with optional noise on the measured rate.
     fn record(model: &VelocityLoopModel, noise: f64) -> VelocityLoopData {
-        let pi = ispkit_core::pi::PiParams::default()
-            .try_build(1e-3)
-            .unwrap();
-        let mut ctl = ispkit_core::pi::Pi::new(pi);
-        let n = 12_000;
-        let (mut w, mut th) = (0.0, 0.5);
-        let mut data = VelocityLoopData {
-            v: vec![],
-            w: vec![],
-            theta: vec![],
-            ke: model.ke(),
-            ts: 1e-3,
-        };
-        let mut s: u64 = 7;
-        for k in 0..n {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let e = ((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * noise;
-            let v = ctl.update(crate::signal::eq20(k as f64 * 1e-3) - (w + e), 0.0);
-            data.v.push(v);
-            data.w.push(w + e);
-            data.theta.push(th);
-            let next = model.step(w, v, th);
-            th += 1e-3 * w;
-            w = next;
-        }
-        data
+        record_with(model, noise, 0, false, 7)
     }
 
-    /// A record of `model` (integrated with stiction) in closed loop with
-    /// the default PI tracking Eq. (20), whose rate measurement is `lag`
-    /// periods late and noisy.
-    fn record_lagged(model: &VelocityLoopModel, noise: f64, lag: usize) -> VelocityLoopData {
+    /// A record of `model` (integrated literally, or with stiction) in
+    /// closed loop with the default PI tracking Eq. (20), whose rate
+    /// measurement is `lag` periods late and carries uniform noise of
+    /// width `noise` (a seeded LCG).
+    fn record_with(
+        model: &VelocityLoopModel,
+        noise: f64,
+        lag: usize,
+        stiction: bool,
+        seed: u64,
+    ) -> VelocityLoopData {
         let pi = ispkit_core::pi::PiParams::default()
             .try_build(1e-3)
             .unwrap();
@@ -640,7 +620,7 @@ mod tests {
             ke: model.ke(),
             ts: 1e-3,
         };
-        let mut s: u64 = 11;
+        let mut s = seed;
         for k in 0..12_000 {
             s = s
                 .wrapping_mul(6364136223846793005)
@@ -652,7 +632,11 @@ mod tests {
             data.v.push(v);
             data.w.push(measured);
             data.theta.push(th);
-            let next = model.step_with_stiction(w, v, th);
+            let next = if stiction {
+                model.step_with_stiction(w, v, th)
+            } else {
+                model.step(w, v, th)
+            };
             th += 1e-3 * w;
             w = next;
         }
@@ -719,7 +703,7 @@ mod tests {
         let m = truth();
         // The loop measures the rate one period late (a sensor lag): the fit
         // must find d = 1.
-        let data = record_lagged(&m, 0.02, 1);
+        let data = record_with(&m, 0.02, 1, true, 11);
         let known = known_loop(data.w.len());
         let settings = SimulationSettings {
             evaluations: 4000,

@@ -250,6 +250,42 @@ impl SimulationProblem<'_> {
     }
 }
 
+/// The model's input delay: the voltage of period `k - d` at period `k`
+/// (0 V before the record starts), `d` at most [`InputDelay::MAX`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InputDelay {
+    ring: [f64; 8],
+    delay: usize,
+    k: usize,
+}
+
+impl InputDelay {
+    /// Largest delay, periods.
+    pub const MAX: usize = 7;
+
+    /// A delay of `delay` periods (clamped to [`MAX`](Self::MAX)), at rest.
+    pub fn new(delay: usize) -> Self {
+        InputDelay {
+            ring: [0.0; 8],
+            delay: delay.min(Self::MAX),
+            k: 0,
+        }
+    }
+
+    /// Takes this period's voltage; returns the one `d` periods old.
+    pub fn push(&mut self, v: f64) -> f64 {
+        let n = self.ring.len();
+        self.ring[self.k % n] = v;
+        let out = if self.k >= self.delay {
+            self.ring[(self.k - self.delay) % n]
+        } else {
+            0.0
+        };
+        self.k = self.k.wrapping_add(1);
+        out
+    }
+}
+
 /// The closed-loop replay: residuals `w_model(k) - w(k)`.
 fn replay(
     model: &VelocityLoopModel,
@@ -263,9 +299,7 @@ fn replay(
     let mut notch = known.notch.map(Notch::new);
     let mut wm = w.first().copied().unwrap_or(0.0);
     let mut th = known.theta0;
-    // The voltages of the last `delay + 1` periods (a ring).
-    let mut ring = [0.0f64; 8];
-    let delay = delay.min(ring.len() - 1);
+    let mut late = InputDelay::new(delay);
     for (k, (r, wk)) in known.reference.iter().zip(w).enumerate() {
         if let Some(o) = out.get_mut(k) {
             *o = wm - wk;
@@ -275,13 +309,7 @@ fn replay(
             Some(n) => n.update(e),
             None => e,
         };
-        let v = pi.update(e, 0.0);
-        ring[k % ring.len()] = v;
-        let vd = if k >= delay {
-            ring[(k - delay) % ring.len()]
-        } else {
-            0.0
-        };
+        let vd = late.push(pi.update(e, 0.0));
         let next = model.step_with_stiction(wm, vd, th);
         th += ts * wm;
         wm = next;
@@ -747,5 +775,58 @@ fn identifiable_intervals(
         ),
         warnings,
         evaluations: DIM as u64 + 1,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn input_delay_returns_the_voltage_d_periods_old() {
+        let mut d = InputDelay::new(2);
+        let out: Vec<f64> = [1.0, 2.0, 3.0, 4.0, 5.0].map(|v| d.push(v)).to_vec();
+        assert_eq!(out, [0.0, 0.0, 1.0, 2.0, 3.0]);
+        let mut d = InputDelay::new(0);
+        assert_eq!(d.push(7.0), 7.0);
+        let mut d = InputDelay::new(100);
+        for _ in 0..InputDelay::MAX {
+            assert_eq!(d.push(1.0), 0.0);
+        }
+        assert_eq!(d.push(2.0), 1.0, "clamped to MAX = 7 periods");
+    }
+
+    #[test]
+    fn the_search_coordinates_map_to_the_24_parameters_and_back() {
+        let x: Vec<f64> = (0..DIM).map(|i| 0.01 * (i as f64 + 1.0)).collect();
+        let p = to_parameters(&x);
+        assert_eq!(p[0], 1.0);
+        assert!((p[1] - 10f64.powf(0.01)).abs() < 1e-15);
+        // pos_left (left half-plane): Coulomb x1, static x1 + x3.
+        assert_eq!(p[2], x[1]);
+        assert!((p[3] - (x[1] + x[3])).abs() < 1e-15);
+        // neg_right (right half-plane): Coulomb x2, static x2 + x6.
+        assert_eq!(p[17], x[2]);
+        assert!((p[18] - (x[2] + x[6])).abs() < 1e-15);
+        let back = to_coordinates(&p);
+        for (a, b) in back.iter().zip(&x) {
+            assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+        }
+        // The map's Jacobian against central differences.
+        let jm = map_jacobian(&x);
+        for i in 0..DIM {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[i] += 1e-6;
+            xm[i] -= 1e-6;
+            let (pp, pm) = (to_parameters(&xp), to_parameters(&xm));
+            for j in 0..24 {
+                let fd = (pp[j] - pm[j]) / 2e-6;
+                assert!(
+                    (fd - jm[j][i]).abs() < 1e-6,
+                    "d p{j} / d x{i}: {fd} vs {}",
+                    jm[j][i]
+                );
+            }
+        }
     }
 }
