@@ -779,6 +779,7 @@ fn identifiable_intervals(
 }
 
 #[cfg(test)]
+#[allow(clippy::float_cmp)] // the values compared are copies, not computations
 mod tests {
     use super::*;
 
