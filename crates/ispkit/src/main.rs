@@ -22,6 +22,12 @@ use clap::{Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "ispkit", version, about, long_about = None)]
 struct Cli {
+    /// Say what is being done on standard error: files read, settings, timings.
+    #[arg(short, long, global = true)]
+    verbose: bool,
+    /// No progress bars or status lines; only results and errors.
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -54,11 +60,12 @@ enum Command {
     ///
     /// Example: ispkit merge part0/ part1/ --out summary.json
     Merge(run::MergeArgs),
-    /// Plot columns of any CSV file as an SVG line chart.
+    /// Plot columns of any CSV file as a line chart (SVG or PNG).
     ///
     /// Example: ispkit plot out/experiment-0000.csv --x t --y w,w1 --out w1.svg
     Plot(plot::PlotArgs),
-    /// Write an HTML report (tables, inline SVG figures) of a run's output folder.
+    /// Write an HTML report (tables, inline SVG figures) of the output folder
+    /// of run, sweep or identify.
     ///
     /// Example: ispkit run scenarios/cb1-pa.toml --out out && ispkit report out
     Report(report::ReportArgs),
@@ -69,6 +76,7 @@ enum Command {
 
 fn main() -> std::process::ExitCode {
     let cli = Cli::parse();
+    progress::set_verbosity(cli.quiet, u8::from(cli.verbose));
     let result = match cli.command {
         Command::Replay(cmd) => replay::run(cmd),
         Command::Run(a) => run::run(&a),

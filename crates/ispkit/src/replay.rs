@@ -124,9 +124,18 @@ pub fn run(cmd: ReplayCommand) -> anyhow::Result<()> {
 fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
     use ispkit_core::controller::{Measurements, Mode};
     use ispkit_sim::scenario::{CompensatorParams, Scenario, validate_controller};
+    crate::verbose!("reading scenario {}", a.scenario.display());
     let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
     let base = a.scenario.parent().unwrap_or(Path::new("."));
     let ts = scenario.timing.ts;
+    crate::verbose!(
+        "controller: mode {:?}, ts {ts} s, compensator {}",
+        scenario.controller.mode,
+        match &scenario.compensator {
+            CompensatorParams::Curve(_) => "curve in the scenario".to_owned(),
+            CompensatorParams::File(f) => format!("file {}", base.join(f).display()),
+        }
+    );
     let curve = match &scenario.compensator {
         CompensatorParams::Curve(c) => *c,
         CompensatorParams::File(f) => {
@@ -141,7 +150,7 @@ fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
         .controller
         .try_build(ts, model)
         .map_err(|e| BadInput::new(format!("{}: {e}", a.scenario.display())))?;
-    let log = Table::read_csv(&a.log)?;
+    let log = read_log(&a.log)?;
     let mrac = scenario.controller.mode == Mode::Mrac;
     let (w1, w2, theta2) = (log.column("w1")?, log.column("w2")?, log.column("theta2")?);
     let geometry = if mrac {
@@ -186,7 +195,7 @@ fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
 }
 
 fn adaptive_law(a: &AdaptiveLawArgs) -> anyhow::Result<()> {
-    let table = Table::read_csv(&a.input)?;
+    let table = read_log(&a.input)?;
     let w2 = table.column("w2")?;
     let u = table.column("u")?;
     if !a.b0.is_finite() || a.b0 == 0.0 {
@@ -243,7 +252,7 @@ pub fn replay_adaptive_law(
 }
 
 fn observer(a: &ObserverArgs) -> anyhow::Result<()> {
-    let table = Table::read_csv(&a.input)?;
+    let table = read_log(&a.input)?;
     let cols = ["w1", "w2", "theta_e", "theta_E", "w2A"];
     let mut data = Vec::with_capacity(cols.len());
     for c in cols {
@@ -283,9 +292,27 @@ fn flag_error(e: ispkit_core::Error) -> BadInput {
     BadInput::new(format!("invalid adaptive-law settings: {e}"))
 }
 
+/// Reads a log, saying so with `-v`.
+fn read_log(path: &Path) -> anyhow::Result<Table> {
+    let started = std::time::Instant::now();
+    let table = Table::read_csv(path)?;
+    crate::verbose!(
+        "read {}: {} row(s), columns {} ({:.3} s)",
+        path.display(),
+        table.rows(),
+        table.names().join(","),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(table)
+}
+
 fn write_table(table: &Table, out: Option<&Path>) -> anyhow::Result<()> {
     match out {
-        Some(path) => table.write_csv_file(path).map_err(anyhow::Error::from),
+        Some(path) => {
+            table.write_csv_file(path)?;
+            crate::verbose!("wrote {} ({} row(s))", path.display(), table.rows());
+            Ok(())
+        }
         None => {
             let stdout = std::io::stdout();
             let mut lock = stdout.lock();

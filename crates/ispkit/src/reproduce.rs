@@ -72,9 +72,6 @@ pub struct ReproduceArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
-    /// No progress output.
-    #[arg(long, short)]
-    quiet: bool,
 }
 
 /// The identification signal of Eq. (20), t in seconds, deg/s.
@@ -533,7 +530,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         }
     };
     let say = |m: &str| {
-        if !a.quiet && !a.json {
+        if !crate::progress::quiet() && !a.json {
             eprintln!("{m}");
         }
     };

@@ -34,9 +34,6 @@ pub struct RunArgs {
     /// Print the summary as JSON on standard output.
     #[arg(long)]
     json: bool,
-    /// No progress bar.
-    #[arg(long, short)]
-    quiet: bool,
 }
 
 /// Arguments of `ispkit merge`.
@@ -52,6 +49,7 @@ pub struct MergeArgs {
 
 /// Loads and builds a scenario file, with the overrides of the command line.
 pub fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Experiment> {
+    crate::verbose!("reading scenario {}", path.display());
     let mut scenario = Scenario::read(path).map_err(BadInput::new)?;
     if let Some(s) = seed {
         scenario.experiments.seed = s;
@@ -75,16 +73,36 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         None => Shard::WHOLE,
     };
     let count = shard.indices(n).len() as u64;
-    let bar = crate::progress::bar(count, "experiments", a.quiet || a.json);
+    let s = experiment.scenario();
+    crate::verbose!(
+        "scenario {}: {:?}, mode {:?}, ts {} s, {} periods ({} s), isolation from {} s",
+        s.name,
+        s.topology,
+        s.controller.mode,
+        s.timing.ts,
+        experiment.periods(),
+        s.timing.duration,
+        s.metric.settle
+    );
+    crate::verbose!(
+        "running {count} of {n} experiment(s), base seed {}, threads {}",
+        s.experiments.seed,
+        a.threads
+            .map_or_else(|| "one per core".to_owned(), |t| t.to_string())
+    );
+    let started = std::time::Instant::now();
+    let bar = crate::progress::bar(count, "experiments", a.json);
     let result = run_campaign(&experiment, n, shard, a.threads, a.out.is_some(), &|_| {
         bar.inc(1)
     })?;
     bar.finish_and_clear();
+    crate::verbose!("simulated in {:.3} s", started.elapsed().as_secs_f64());
     if let Some(dir) = &a.out {
         write_out(dir, &result)?;
         let path = dir.join("scenario.toml");
         std::fs::write(&path, experiment.scenario().to_toml()?)
             .with_context(|| format!("writing {}", path.display()))?;
+        crate::verbose!("wrote {}", path.display());
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&result)?);
@@ -100,11 +118,13 @@ fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
         if let Some(sig) = &r.signals {
             let path = dir.join(format!("experiment-{:04}.csv", r.index));
             sig.table().write_csv_file(&path)?;
+            crate::verbose!("wrote {}", path.display());
         }
     }
     let path = dir.join("summary.json");
     std::fs::write(&path, serde_json::to_string_pretty(result)?)
         .with_context(|| format!("writing {}", path.display()))?;
+    crate::verbose!("wrote {}", path.display());
     Ok(())
 }
 
@@ -138,6 +158,7 @@ pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
         } else {
             p.clone()
         };
+        crate::verbose!("reading {}", file.display());
         let text = std::fs::read_to_string(&file)
             .map_err(|e| BadInput::new(format!("{}: {e}", file.display())))?;
         let part: CampaignResult = serde_json::from_str(&text).map_err(|e| {

@@ -39,9 +39,6 @@ pub struct SweepArgs {
     /// Print the results as JSON.
     #[arg(long)]
     json: bool,
-    /// No progress bar.
-    #[arg(long, short)]
-    quiet: bool,
 }
 
 /// Parses a value specification.
@@ -114,6 +111,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| parse_values(s))
         .collect::<Result<_, _>>()?;
+    crate::verbose!("reading scenario {}", a.scenario.display());
     let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
     let base = a.scenario.parent().unwrap_or(Path::new("."));
     // The grid, first key slowest.
@@ -134,9 +132,19 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         .experiments
         .unwrap_or(u64::from(scenario.experiments.count))
         .max(1);
-    let bar = crate::progress::bar(grid.len() as u64, "points", a.quiet || a.json);
+    for (key, axis) in a.key.iter().zip(&axes) {
+        crate::verbose!("{key}: {} value(s) {axis:?}", axis.len());
+    }
+    crate::verbose!(
+        "{} point(s), {n} experiment(s) each, base seed {}",
+        grid.len(),
+        scenario.experiments.seed
+    );
+    let started = std::time::Instant::now();
+    let bar = crate::progress::bar(grid.len() as u64, "points", a.json);
     let mut points = Vec::with_capacity(grid.len());
     for values in grid {
+        let point_started = std::time::Instant::now();
         let mut s = scenario.clone();
         for (key, v) in a.key.iter().zip(&values) {
             s = s.with_value(key, *v).map_err(BadInput::new)?;
@@ -144,6 +152,14 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         let e = Experiment::new(&s, base)
             .map_err(|e| BadInput::new(format!("at {}: {e}", describe(&a.key, &values))))?;
         let r = run_campaign(&e, n, Shard::WHOLE, a.threads, false, &|_| {})?;
+        bar.suspend(|| {
+            crate::verbose!(
+                "{}: isolation {:.4} % ({:.3} s)",
+                describe(&a.key, &values),
+                r.isolation_percent,
+                point_started.elapsed().as_secs_f64()
+            );
+        });
         points.push(Point {
             values,
             isolation_percent: r.isolation_percent,
@@ -153,6 +169,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         bar.inc(1);
     }
     bar.finish_and_clear();
+    crate::verbose!("swept in {:.3} s", started.elapsed().as_secs_f64());
     let mut names: Vec<&str> = a.key.iter().map(String::as_str).collect();
     names.extend(["isolation_percent", "isolation_std", "rms_percent"]);
     let mut table = Table::with_columns(&names);
@@ -172,6 +189,10 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
             dir.join("sweep.svg"),
             chart(a, &axes, &points).to_svg(900, 500)?,
         )?;
+        crate::verbose!(
+            "wrote sweep.csv, sweep.json and sweep.svg in {}",
+            dir.display()
+        );
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&points)?);
