@@ -128,23 +128,51 @@ mod tests {
 /// Arguments of `ispkit report`.
 #[derive(Debug, clap::Args)]
 pub struct ReportArgs {
-    /// A folder written by `ispkit run --out` (holding `summary.json`).
+    /// An output folder of `ispkit run --out` (holding `summary.json`),
+    /// `ispkit sweep --out` (`sweep.csv`) or `ispkit identify --out`
+    /// (`report.json`).
     dir: std::path::PathBuf,
 }
 
-/// Runs `ispkit report`: `DIR/index.html` from the run's outputs.
+/// Runs `ispkit report`: `DIR/index.html` from the outputs found in `DIR`.
 pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
-    use crate::plot::{Chart, Series};
     use anyhow::Context;
+    let dir = &a.dir;
+    crate::verbose!("report: reading {}", dir.display());
+    let r = if dir.join("summary.json").exists() {
+        run_report(dir)?
+    } else if dir.join("sweep.csv").exists() {
+        sweep_report(dir)?
+    } else if dir.join("report.json").exists() {
+        identify_report(dir)?
+    } else {
+        return Err(crate::exit::BadInput::new(format!(
+            "{}: no summary.json, sweep.csv or report.json (expected the output folder of `ispkit run --out`, `ispkit sweep --out` or `ispkit identify --out`)",
+            dir.display()
+        ))
+        .into());
+    };
+    let out = dir.join("index.html");
+    std::fs::write(&out, r.to_html()).with_context(|| format!("writing {}", out.display()))?;
+    crate::status!("wrote {}", out.display());
+    Ok(())
+}
+
+fn read_text(path: &std::path::Path) -> anyhow::Result<String> {
+    std::fs::read_to_string(path)
+        .map_err(|e| crate::exit::BadInput::new(format!("{}: {e}", path.display())).into())
+}
+
+fn versions(r: &mut Report) {
+    r.paragraph(&format!("ispkit {}", env!("CARGO_PKG_VERSION")));
+}
+
+fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
+    use crate::plot::{Chart, Series};
     use ispkit_sim::campaign::CampaignResult;
 
-    let summary = a.dir.join("summary.json");
-    let text = std::fs::read_to_string(&summary).map_err(|e| {
-        crate::exit::BadInput::new(format!(
-            "{}: {e} (expected the output folder of `ispkit run --out`)",
-            summary.display()
-        ))
-    })?;
+    let summary = dir.join("summary.json");
+    let text = read_text(&summary)?;
     let result: CampaignResult = serde_json::from_str(&text).map_err(|e| {
         crate::exit::BadInput::new(format!(
             "{}: not a campaign summary: {e}",
@@ -160,12 +188,12 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
         result.isolation_std,
         result.rms_percent
     ));
-    let scenario_file = a.dir.join("scenario.toml");
+    let scenario_file = dir.join("scenario.toml");
     if let Ok(text) = std::fs::read_to_string(&scenario_file) {
         r.heading("Scenario");
         r.code(&text);
     }
-    r.paragraph(&format!("ispkit {}", env!("CARGO_PKG_VERSION")));
+    versions(&mut r);
     r.heading("Isolation per experiment");
     let rows: Vec<Vec<String>> = result
         .experiments
@@ -209,13 +237,14 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
         "Isolation (Eq. 1) of each experiment.",
         None,
     );
-    for e in &result.experiments {
-        let name = format!("experiment-{:04}.csv", e.index);
-        let path = a.dir.join(&name);
-        if !path.exists() {
-            continue;
-        }
-        let table = ispkit_sim::Table::read_csv(&path)?;
+    // The first experiment whose signals were written.
+    if let Some((e, name)) = result
+        .experiments
+        .iter()
+        .map(|e| (e, format!("experiment-{:04}.csv", e.index)))
+        .find(|(_, name)| dir.join(name).exists())
+    {
+        let table = ispkit_sim::Table::read_csv(&dir.join(&name))?;
         let t = table.column("t")?;
         let chart = Chart {
             title: format!("Experiment {}: turbulence and residual rate", e.index),
@@ -231,10 +260,84 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
             &format!("Experiment {}.", e.index),
             Some(&name),
         );
-        break;
     }
-    let out = a.dir.join("index.html");
-    std::fs::write(&out, r.to_html()).with_context(|| format!("writing {}", out.display()))?;
-    eprintln!("wrote {}", out.display());
-    Ok(())
+    Ok(r)
+}
+
+/// The folder of `ispkit sweep --out`: the table and the curve.
+fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
+    let table = ispkit_sim::Table::read_csv(&dir.join("sweep.csv"))?;
+    let results = ["isolation_percent", "isolation_std", "rms_percent"];
+    let keys: Vec<&str> = table
+        .names()
+        .iter()
+        .map(String::as_str)
+        .filter(|c| !results.contains(c))
+        .collect();
+    let mut r = Report::new(&format!("ispkit sweep: {}", keys.join(" x ")));
+    r.paragraph(&format!(
+        "{} point(s) over {}; isolation (Eq. 1) is the mean over each point's experiments.",
+        table.rows(),
+        keys.join(", ")
+    ));
+    versions(&mut r);
+    let svg = dir.join("sweep.svg");
+    if svg.exists() {
+        r.figure(
+            &read_text(&svg)?,
+            "Isolation against the swept keys.",
+            Some("sweep.csv"),
+        );
+    }
+    r.heading("Points");
+    let header: Vec<&str> = table.names().iter().map(String::as_str).collect();
+    let columns: Vec<&[f64]> = header
+        .iter()
+        .map(|c| table.column(c))
+        .collect::<Result<_, _>>()?;
+    let rows: Vec<Vec<String>> = (0..table.rows())
+        .map(|i| columns.iter().map(|c| format!("{}", c[i])).collect())
+        .collect();
+    r.table(&header, &rows);
+    Ok(r)
+}
+
+/// The folder of `ispkit identify --out`: parameters with their intervals,
+/// the friction curve and the model file.
+fn identify_report(dir: &std::path::Path) -> anyhow::Result<Report> {
+    let path = dir.join("report.json");
+    let v: serde_json::Value = serde_json::from_str(&read_text(&path)?).map_err(|e| {
+        crate::exit::BadInput::new(format!("{}: not a fit report: {e}", path.display()))
+    })?;
+    let model = v["model"].as_str().unwrap_or("?");
+    let mut r = Report::new(&format!("ispkit identify: {model}"));
+    r.paragraph(&format!(
+        "RMSE {}, {} samples, {} evaluations.",
+        v["rmse"], v["samples"], v["evaluations"]
+    ));
+    versions(&mut r);
+    r.heading("Parameters");
+    let mut rows = Vec::new();
+    if let Some(p) = v["parameters"].as_object() {
+        for (name, value) in p {
+            let ci = &v["ci95"][name.as_str()];
+            rows.push(vec![
+                name.clone(),
+                format!("{:.6e}", value.as_f64().unwrap_or(f64::NAN)),
+                format!("{}", ci[0]),
+                format!("{}", ci[1]),
+            ]);
+        }
+    }
+    r.table(&["parameter", "value", "95 % low", "95 % high"], &rows);
+    let svg = dir.join("friction.svg");
+    if svg.exists() {
+        r.figure(&read_text(&svg)?, "The identified friction curve.", None);
+    }
+    let model_file = dir.join("model.toml");
+    if model_file.exists() {
+        r.heading("Model file");
+        r.code(&read_text(&model_file)?);
+    }
+    Ok(r)
 }
