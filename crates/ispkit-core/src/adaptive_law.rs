@@ -75,6 +75,7 @@ pub trait AdaptiveLaw {
     derive(serde::Serialize, serde::Deserialize),
     serde(deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct Safeguards {
     /// Run exactly the paper's recursion (its `P` update form included) and
     /// ignore every other field; only non-finite inputs and results are held.
@@ -339,6 +340,7 @@ macro_rules! law_wrapper {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ProjectionParams {
     /// Forgetting factor `lambda_PA`, in `(0, 1]`; the paper recommends
     /// `[0.9, 0.999]` and uses 0.99.
@@ -497,6 +499,7 @@ law_wrapper!(
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct RlsParams {
     /// Forgetting factor `lambda_RLS`, in `(0, 1]`; the paper recommends
     /// `[0.9, 0.999]` and uses 0.95.
@@ -686,6 +689,7 @@ law_wrapper!(Rls, RlsConfig, RlsState, p, "`P`, (deg/s)^-2.");
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case", deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum LawParams {
     /// The improved projection algorithm, Eqs. (10)-(11).
     Projection(ProjectionParams),

@@ -37,6 +37,7 @@ use crate::supervisor::{Supervisor, SupervisorParams};
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum Mode {
     /// The original PI control system (Fig. 1 without compensation).
     Pi,
@@ -54,6 +55,7 @@ pub enum Mode {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ControllerParams {
     /// Which controller runs.
     pub mode: Mode,

@@ -30,6 +30,7 @@ use crate::status::Status;
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct NffcsParams {
     /// Attenuation factor `gamma`, in `(0, 1]` (the paper's simulation of
     /// Section III.D halves the compensation: 0.5).

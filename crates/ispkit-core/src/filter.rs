@@ -27,6 +27,7 @@ const TWO_PI: f64 = 2.0 * core::f64::consts::PI;
     derive(serde::Serialize, serde::Deserialize),
     serde(deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct NotchParams {
     /// Centre frequency, Hz; below the Nyquist frequency `1 / (2 ts)`.
     pub center_hz: f64,
@@ -201,6 +202,7 @@ impl Notch {
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case", deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum SmoothingParams {
     /// The smoothing factor itself, in `(0, 1]` (1 = no smoothing).
     Alpha(f64),

@@ -73,6 +73,7 @@ const STRIBECK_FIELDS: [&str; 5] = [
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct StribeckParams {
     /// Coulomb friction `Tc`, N m; `>= 0`.
     pub coulomb: f64,
@@ -282,6 +283,7 @@ impl FrictionModel for StribeckConfig {
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum HalfPlane {
     /// `theta <= 0`.
     Left,
@@ -314,6 +316,7 @@ impl HalfPlane {
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum SubMovement {
     /// Positive direction (left to right, `w >= 0`), left half-plane.
     PosLeft,
@@ -418,6 +421,7 @@ const NEG_RIGHT_FIELDS: [&str; 5] = five(17);
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ImprovedStribeckParams {
     /// Positive direction, left half-plane.
     pub pos_left: StribeckParams,
@@ -586,6 +590,7 @@ impl StribeckCurve for ImprovedStribeckConfig {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct VelocityLoopParams {
     /// Pole of the linear part, in `[-1, 1]` (1: a pure integrator).
     pub a: f64,
@@ -858,6 +863,7 @@ impl VelocityLoopModel {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct LuGreParams {
     /// Bristle stiffness `sigma0`, N m/rad; `> 0`.
     pub stiffness: f64,

@@ -64,6 +64,7 @@ pub fn isolation_reference(u_ref: f64, w_obs: f64) -> f64 {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct MracParams {
     /// Input gain `b0 = r0` of the first-order process, (deg/s)/(deg/s);
     /// finite, `|b0| >= B0_MIN`. The paper identifies 0.9827; CB-1 uses 1.

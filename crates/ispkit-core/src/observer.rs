@@ -83,6 +83,7 @@ fn build_filter(
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ObserverParams {
     /// Filter on the gyro rate `w1`.
     pub w1_filter: SmoothingParams,

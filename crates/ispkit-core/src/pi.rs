@@ -24,6 +24,7 @@ use crate::status::Status;
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case", deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum AntiWindup {
     /// The integrator always integrates (the paper's and CB-1's plain PI).
     None,
@@ -45,6 +46,7 @@ pub enum AntiWindup {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct PiParams {
     /// Proportional gain, V/(deg/s).
     pub kp: f64,

@@ -27,6 +27,7 @@ use crate::status::Status;
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct SupervisorParams {
     /// Whether the supervisor acts (off: MRAC always, as the paper runs it).
     pub enabled: bool,

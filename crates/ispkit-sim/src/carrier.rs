@@ -74,6 +74,7 @@ fn default_rate_column() -> String {
 
 /// One sine of a multisine: `amplitude · sin(2π f t + phase)`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct SineComponent {
     /// Amplitude of the rate, deg/s (any finite value).
@@ -111,6 +112,7 @@ impl SineComponent {
 
 /// A rate profile about one carrier axis, as set in a scenario (rates in deg/s).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ProfileParams {
     /// No motion about this axis.
@@ -768,6 +770,7 @@ impl Profile {
 
 /// The carrier's angular rate about its own x, y and z axes (`w_B` of Eq. (14)).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct CarrierParams {
     /// Rate about the carrier's x axis (roll), deg/s. Default: zero.
@@ -1079,6 +1082,7 @@ impl<const L: usize> CarrierLanes<L> {
 
 /// A gimbal angle over time, as set in a scenario (deg, Hz).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum AngleProfileParams {
     /// A constant angle.
@@ -1200,6 +1204,7 @@ impl AngleProfile {
 /// is not restricted (the observer bounds its denominator), see
 /// [`Elevation::observer_denominator_bound`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct ElevationParams {
     /// Outer elevation gimbal angle `theta_E`, deg. Default fixed 0.

@@ -56,6 +56,7 @@ pub const MIN_DRIFT_FACTOR: f64 = 0.05;
 /// How much each experiment's environment varies. Every default is 0/false:
 /// the nominal plant exactly.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct EnvironmentParams {
     /// Relative std of the factor on every Coulomb and static (breakaway)

@@ -25,6 +25,7 @@ use crate::error::SimError;
 
 /// What kind of model a file holds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(rename_all = "kebab-case")]
 pub enum ModelKind {
     /// The 24-parameter velocity-loop model (first-order part + improved Stribeck).
@@ -37,6 +38,7 @@ pub enum ModelKind {
 
 /// The first-order linear part of a velocity-loop model (Section II.A).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct LinearPart {
     /// Pole `a` of `w(k) = a w(k-1) + b [v(k-1) - Tf / Ke]`.
@@ -49,6 +51,7 @@ pub struct LinearPart {
 
 /// A model file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct ModelFile {
     /// What the file holds.

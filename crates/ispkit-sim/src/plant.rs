@@ -68,6 +68,7 @@ use crate::error::{SimError, finite, in_range, non_negative, positive};
 
 /// How the true friction behaves near zero velocity.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum FrictionTruthParams {
     /// The static improved Stribeck curve with a bare sign function (CB-1). Not
@@ -106,6 +107,7 @@ impl FrictionTruthParams {
 
 /// First-order current loop of the amplifier.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct CurrentLoopParams {
     /// Closed-loop bandwidth, Hz (typically 1-3 kHz).
@@ -114,6 +116,7 @@ pub struct CurrentLoopParams {
 
 /// Motor electrical constants, for the back-EMF voltage limit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct MotorParams {
     /// Torque constant `Kt`, N m/A (equals the back-EMF constant in V s/rad, SI).
@@ -126,6 +129,7 @@ pub struct MotorParams {
 
 /// The first structural mode, as a two-mass model between shaft and payload.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields)]
 pub struct StructuralModeParams {
     /// Resonance frequency of the locked-shaft-free mode, Hz (50-300 Hz).
@@ -138,6 +142,7 @@ pub struct StructuralModeParams {
 
 /// Settings of the plant, SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantParams {
     /// Moment of inertia about the azimuth axis, kg m^2 (all of the IAG).

@@ -18,6 +18,7 @@ use crate::sensors::{GyroParams, RateEstimatorParams, ResolverParams};
 
 /// Which of the paper's closed loops the experiment runs (DESIGN §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum Topology {
     /// The carrier turbulence moves the platform; the controller isolates it
@@ -33,6 +34,7 @@ pub enum Topology {
 
 /// Timing of the digital controller and the integration.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct TimingParams {
     /// Velocity-loop (control) period, s.
@@ -56,6 +58,7 @@ impl Default for TimingParams {
 
 /// The window over which isolation (Eq. 1) is measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct MetricParams {
     /// Start of stable operation: samples with `t >= settle` are measured, s.
@@ -76,6 +79,7 @@ impl Default for MetricParams {
 
 /// The sensors of the platform.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct SensorParams {
     /// Rate gyro on the IAG (gives `w1`).
@@ -99,6 +103,7 @@ pub struct SensorParams {
 
 /// The friction model the compensator (NFFCS) uses: never the plant's truth.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum CompensatorParams {
     /// A model given in the scenario, SI.
@@ -117,6 +122,7 @@ impl Default for CompensatorParams {
 
 /// How many experiments, and from which seed.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct ExperimentsParams {
     /// Number of experiments of a campaign (each its own seed and environment).
@@ -133,6 +139,7 @@ impl Default for ExperimentsParams {
 
 /// A whole experiment.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct Scenario {
     /// Short name, used in reports.

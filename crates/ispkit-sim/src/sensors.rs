@@ -128,6 +128,7 @@ fn validate_timing(prefix: &str, ts: f64, substeps: u32) -> Result<f64, SimError
 /// The default is the ideal gyro (no dynamics, no noise, bias or
 /// quantization), the CB-1 sensor; scenarios choose a real one.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct GyroParams {
     /// Bandwidth of the gyro's first-order response, Hz; `None` (key absent):
@@ -416,6 +417,7 @@ impl Gyro {
 /// The ideal resolver (the default) returns `theta / RAD_PER_DEG` exactly for
 /// angles in `(-pi, pi]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct ResolverParams {
     /// Resolution, bits per turn: 0 = not quantized, else 8 to 24.
@@ -579,6 +581,7 @@ fn default_difference_cutoff() -> f64 {
 
 /// Which signal of the tracking loop is its velocity output.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum TrackingOutput {
     /// The loop integrator `I`: the true rate through the second-order
@@ -598,6 +601,7 @@ pub enum TrackingOutput {
 /// How the relative rate `w2_hat` (deg/s) is obtained from the measured
 /// resolver angle, once per control period.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum RateEstimatorParams {
     /// The true relative rate (CB-1's `w2m = w1m - omega`); not what a real

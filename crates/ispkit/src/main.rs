@@ -13,6 +13,7 @@ mod reproduce;
 mod reproduce_report;
 mod run;
 mod scenario_cmd;
+mod scenario_keys;
 mod sweep;
 
 use clap::{Parser, Subcommand};

@@ -20,6 +20,19 @@ pub enum ScenarioCommand {
         /// The scenario (TOML).
         file: PathBuf,
     },
+    /// Print the JSON Schema of scenario files (types, defaults, descriptions).
+    ///
+    /// Example: ispkit scenario schema > scenario.schema.json
+    Schema,
+    /// Print every scenario key with its type, default, accepted range and
+    /// description (units included), generated from the code.
+    ///
+    /// Example: ispkit scenario keys --markdown > docs/scenario.md
+    Keys {
+        /// Markdown tables, one per TOML table (the text of docs/scenario.md).
+        #[arg(long)]
+        markdown: bool,
+    },
 }
 
 /// Runs a scenario command.
@@ -27,6 +40,20 @@ pub fn run(cmd: &ScenarioCommand) -> anyhow::Result<()> {
     match cmd {
         ScenarioCommand::Default => {
             print!("{}", Scenario::default().to_toml()?);
+            Ok(())
+        }
+        ScenarioCommand::Keys { markdown } => {
+            let reference = crate::scenario_keys::Reference::generate()?;
+            if *markdown {
+                print!("{}", reference.to_markdown());
+            } else {
+                print!("{}", reference.to_text());
+            }
+            Ok(())
+        }
+        ScenarioCommand::Schema => {
+            let schema = schemars::schema_for!(Scenario);
+            println!("{}", serde_json::to_string_pretty(&schema)?);
             Ok(())
         }
         ScenarioCommand::Check { file } => {
