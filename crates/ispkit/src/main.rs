@@ -24,10 +24,10 @@ use clap::{Parser, Subcommand};
 #[command(name = "ispkit", version, about, long_about = None)]
 struct Cli {
     /// Say what is being done on standard error: files read, settings, timings.
-    #[arg(short, long, global = true)]
+    #[arg(short, long, global = true, help_heading = "Global options")]
     verbose: bool,
     /// No progress bars or status lines; only results and errors.
-    #[arg(short, long, global = true)]
+    #[arg(short, long, global = true, help_heading = "Global options")]
     quiet: bool,
     #[command(subcommand)]
     command: Command,
