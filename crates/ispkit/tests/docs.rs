@@ -34,3 +34,55 @@ fn docs_scenario_md_is_what_the_code_generates() {
         );
     }
 }
+
+/// Every column ispkit writes in a run's signals and a controller replay is
+/// described in docs/formats.md.
+#[test]
+fn docs_formats_md_describes_every_column_written() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let formats = std::fs::read_to_string(root.join("docs/formats.md")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("short.toml");
+    std::fs::write(
+        &scenario,
+        std::fs::read_to_string(root.join("scenarios/cb1-pa.toml"))
+            .unwrap()
+            .replace("duration = 12.0", "duration = 0.5")
+            .replace("settle = 6.0", "settle = 0.1"),
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    let status = Command::new(env!("CARGO_BIN_EXE_ispkit"))
+        .args([
+            "run",
+            scenario.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(status.status.success());
+    let csv = std::fs::read_to_string(out.join("experiment-0000.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert_eq!(header.split(',').count(), 13, "{header}");
+    for column in header.split(',') {
+        assert!(
+            formats.contains(&format!("| `{column}` |")),
+            "docs/formats.md does not describe the run column `{column}`"
+        );
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for field in summary.as_object().unwrap().keys() {
+        assert!(
+            formats.contains(&format!("`{field}`")),
+            "summary field {field}"
+        );
+    }
+    for field in summary["experiments"][0].as_object().unwrap().keys() {
+        assert!(
+            formats.contains(&format!("{field}`")),
+            "experiment field {field}"
+        );
+    }
+}
