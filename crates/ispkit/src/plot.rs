@@ -120,63 +120,101 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// The font of every figure: DejaVu Sans (Bitstream Vera license, see
+/// `assets/DejaVuSans-LICENSE.txt`), built in so that PNG text renders on a
+/// machine without fonts and SVG labels are laid out with real metrics.
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+fn register_font() -> anyhow::Result<()> {
+    static REGISTERED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *REGISTERED.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow::anyhow!("the built-in font could not be loaded"))
+    }
+}
+
 impl Chart {
     /// Renders the chart as an SVG document of `width` × `height` pixels.
     pub fn to_svg(&self, width: u32, height: u32) -> anyhow::Result<String> {
+        register_font()?;
         let mut svg = String::new();
         {
             let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
-            let all = || self.series.iter().flat_map(|s| s.points.iter());
-            let (x0, x1) = range(all().map(|p| p.0));
-            let (y0, y1) = range(all().map(|p| p.1));
-            let mut chart = ChartBuilder::on(&root)
-                .caption(&self.title, ("sans-serif", 18))
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(64)
-                .build_cartesian_2d(x0..x1, y0..y1)
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            chart
-                .configure_mesh()
-                .x_desc(&self.x_label)
-                .y_desc(&self.y_label)
-                .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            for (i, s) in self.series.iter().enumerate() {
-                let color = PALETTE[i % PALETTE.len()];
-                let pts: Vec<(f64, f64)> = envelope(
-                    s.points
-                        .iter()
-                        .copied()
-                        .filter(|p| p.0.is_finite() && p.1.is_finite()),
-                    MAX_POINTS,
-                );
-                let anno = match s.style {
-                    Style::Line => chart
-                        .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                        .map_err(|e| anyhow::anyhow!("{e}"))?,
-                    Style::Points => chart
-                        .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-                        .map_err(|e| anyhow::anyhow!("{e}"))?,
-                };
-                anno.label(&s.name).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-                });
-            }
-            if self.series.len() > 1 || self.series.iter().any(|s| !s.name.is_empty()) {
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(|e| anyhow::anyhow!("{e}"))?;
-            }
-            root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+            self.draw(&root)?;
         }
         Ok(svg)
+    }
+
+    /// Renders the chart as a PNG image of `width` × `height` pixels.
+    pub fn write_png(&self, path: &std::path::Path, width: u32, height: u32) -> anyhow::Result<()> {
+        register_font()?;
+        let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
+        self.draw(&root)
+            .with_context(|| format!("writing {}", path.display()))
+    }
+
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &DrawingArea<DB, plotters::coord::Shift>,
+    ) -> anyhow::Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e}");
+        root.fill(&WHITE).map_err(fail)?;
+        let all = || self.series.iter().flat_map(|s| s.points.iter());
+        let (x0, x1) = range(all().map(|p| p.0));
+        let (y0, y1) = range(all().map(|p| p.1));
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(fail)?;
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(fail)?;
+        for (i, s) in self.series.iter().enumerate() {
+            let color = PALETTE[i % PALETTE.len()];
+            let pts: Vec<(f64, f64)> = envelope(
+                s.points
+                    .iter()
+                    .copied()
+                    .filter(|p| p.0.is_finite() && p.1.is_finite()),
+                MAX_POINTS,
+            );
+            let anno = match s.style {
+                Style::Line => chart
+                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                    .map_err(fail)?,
+                Style::Points => chart
+                    .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+                    .map_err(fail)?,
+            };
+            anno.label(&s.name).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
+            });
+        }
+        if self.series.len() > 1 || self.series.iter().any(|s| !s.name.is_empty()) {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .position(SeriesLabelPosition::UpperRight)
+                .draw()
+                .map_err(fail)?;
+        }
+        root.present().map_err(fail)?;
+        Ok(())
     }
 }
 
@@ -194,14 +232,39 @@ pub struct PlotArgs {
     /// Title (default: the file name).
     #[arg(long)]
     title: Option<String>,
-    /// Output SVG file (default: FILE with `.svg`).
+    /// Output file, SVG or PNG by its extension (default: FILE with `.svg`).
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Size of the figure in pixels, WIDTHxHEIGHT.
+    #[arg(long, default_value = "900x500", value_parser = parse_size)]
+    size: (u32, u32),
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("{s:?} is not WIDTHxHEIGHT in pixels (for example 900x500)");
+    let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h): (u32, u32) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if !(64..=10_000).contains(&w) || !(64..=10_000).contains(&h) {
+        return Err(format!(
+            "{s:?}: width and height must be 64 to 10000 pixels"
+        ));
+    }
+    Ok((w, h))
 }
 
 /// Runs `ispkit plot`.
 pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
     let table = Table::read_csv(&a.file)?;
+    crate::verbose!(
+        "read {}: {} row(s), columns {}",
+        a.file.display(),
+        table.rows(),
+        table.names().join(",")
+    );
     let x = table.column(&a.x)?;
     let mut series = Vec::new();
     for name in &a.y {
@@ -211,16 +274,22 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
         .out
         .clone()
         .unwrap_or_else(|| a.file.with_extension("svg"));
-    match out.extension().and_then(|e| e.to_str()) {
-        Some("svg") => {}
+    let png = match out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("svg") => false,
+        Some("png") => true,
         _ => {
             return Err(BadInput::new(format!(
-                "{}: only SVG output is supported (use a .svg name)",
+                "{}: the output must be an .svg or a .png file",
                 out.display()
             ))
             .into());
         }
-    }
+    };
     let chart = Chart {
         title: a.title.clone().unwrap_or_else(|| {
             a.file
@@ -231,9 +300,21 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
         y_label: a.y.join(", "),
         series,
     };
-    std::fs::write(&out, chart.to_svg(900, 500)?)
-        .with_context(|| format!("writing {}", out.display()))?;
-    eprintln!("wrote {}", out.display());
+    let (width, height) = a.size;
+    if png {
+        chart.write_png(&out, width, height)?;
+    } else {
+        std::fs::write(&out, chart.to_svg(width, height)?)
+            .with_context(|| format!("writing {}", out.display()))?;
+    }
+    crate::verbose!(
+        "{} x {} px, {} series, in {:.3} s",
+        width,
+        height,
+        chart.series.len(),
+        started.elapsed().as_secs_f64()
+    );
+    crate::status!("wrote {}", out.display());
     Ok(())
 }
 

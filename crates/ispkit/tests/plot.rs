@@ -1,0 +1,126 @@
+//! `ispkit plot` to SVG and PNG, as a user runs it.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers: a failure is the test failing
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn ispkit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ispkit"))
+        .args(args)
+        .output()
+        .expect("the ispkit binary runs")
+}
+
+/// A log with a sine and a ramp.
+fn log(dir: &Path) -> std::path::PathBuf {
+    let mut text = String::from("t,w,w1\n");
+    for k in 0..2000 {
+        let t = f64::from(k) * 1e-3;
+        text.push_str(&format!(
+            "{t},{},{}\n",
+            (std::f64::consts::TAU * 2.0 * t).sin(),
+            t - 1.0
+        ));
+    }
+    let p = dir.join("log.csv");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// RGB pixels of a PNG, with its size.
+fn decode(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
+    let decoder = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.bit_depth, png::BitDepth::Eight);
+    let channels = match info.color_type {
+        png::ColorType::Rgb => 3,
+        png::ColorType::Rgba => 4,
+        other => panic!("unexpected colour type {other:?}"),
+    };
+    let pixels = buf[..info.buffer_size()]
+        .chunks(channels)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    (info.width, info.height, pixels)
+}
+
+#[test]
+fn png_figures_have_their_size_series_colours_and_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = log(dir.path());
+    let out = dir.path().join("w.png");
+    let o = ispkit(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--x",
+        "t",
+        "--y",
+        "w,w1",
+        "--size",
+        "640x400",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("wrote"));
+    let (w, h, pixels) = decode(&out);
+    assert_eq!((w, h), (640, 400));
+    assert_eq!(pixels.len(), 640 * 400);
+    let count = |c: [u8; 3]| pixels.iter().filter(|p| **p == c).count();
+    // The first two series' colours (Okabe-Ito blue and vermillion): each
+    // line is hundreds of pixels long and 2 px wide.
+    let blue = count([0, 114, 178]);
+    let vermillion = count([213, 94, 0]);
+    assert!(blue > 500, "blue pixels: {blue}");
+    assert!(vermillion > 500, "vermillion pixels: {vermillion}");
+    // Mostly white background, not blank, not filled.
+    let white = count([255, 255, 255]);
+    assert!(
+        white > pixels.len() / 2 && white < pixels.len() - 2000,
+        "{white}"
+    );
+    // Text was drawn with the built-in font: dark pixels in the title band
+    // (top 30 rows, where no axis or series is).
+    let title_ink = pixels[..640 * 30]
+        .iter()
+        .filter(|p| p.iter().all(|c| *c < 100))
+        .count();
+    assert!(title_ink > 50, "title pixels: {title_ink}");
+}
+
+#[test]
+fn svg_is_the_default_and_other_extensions_are_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = log(dir.path());
+    let o = ispkit(&["plot", csv.to_str().unwrap(), "--x", "t", "--y", "w"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(dir.path().join("log.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("<polyline") && svg.contains(">\nt\n</text>"));
+    let bad = dir.path().join("w.jpg");
+    let o = ispkit(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--x",
+        "t",
+        "--y",
+        "w",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains(".svg or a .png"));
+    let o = ispkit(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--x",
+        "t",
+        "--y",
+        "w",
+        "--size",
+        "10x10",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}
