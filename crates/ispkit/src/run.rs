@@ -129,6 +129,14 @@ fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
 }
 
 fn print_table(r: &CampaignResult) {
+    // Eq. (1) divides by the turbulence: on a still carrier there is none.
+    let percent = |v: f64, width: usize| {
+        if v.is_finite() {
+            format!("{v:>width$.4}")
+        } else {
+            format!("{:>width$}", "-")
+        }
+    };
     println!("scenario {}  (base seed {})", r.scenario, r.base_seed);
     println!(
         "{:>6} {:>20} {:>14} {:>10} {:>12}",
@@ -136,9 +144,20 @@ fn print_table(r: &CampaignResult) {
     );
     for e in &r.experiments {
         println!(
-            "{:>6} {:>20} {:>14.4} {:>10.4} {:>12.5}",
-            e.index, e.seed, e.isolation_percent, e.rms_percent, e.max_residual_deg_s
+            "{:>6} {:>20} {} {} {:>12.5}",
+            e.index,
+            e.seed,
+            percent(e.isolation_percent, 14),
+            percent(e.rms_percent, 10),
+            e.max_residual_deg_s
         );
+    }
+    if r.experiments.iter().all(|e| e.max_turbulence_deg_s == 0.0) {
+        println!(
+            "{} experiment(s) on a still carrier: no turbulence, so no isolation (Eq. 1)",
+            r.experiments.len()
+        );
+        return;
     }
     println!(
         "mean over {} experiment(s): isolation {:.4} % (std {:.4}), rms {:.4} %",
