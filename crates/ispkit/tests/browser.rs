@@ -180,6 +180,7 @@ fn assert_clean(page: &Page, what: &str) {
 }
 
 /// What a figure must show.
+#[derive(Clone, Copy)]
 struct Expect<'a> {
     /// Texts that must be drawn (title, axis labels, legend entries).
     texts: &'a [&'a str],
@@ -406,4 +407,35 @@ fn identify_reports_render_in_a_browser() {
     assert!(
         source.contains("<td>coulomb</td>") && source.contains("kind = &quot;rigid-body&quot;")
     );
+}
+
+#[test]
+fn the_reproduce_report_renders_in_a_browser() {
+    let Some(browser) = chromium() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("reproduce");
+    let scenario = repo().join("scenarios/paper-platform.toml");
+    ispkit(&[
+        "reproduce",
+        "--quick",
+        "--scenario",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let html = out.join("index.html");
+    let page = load(&browser, &html);
+    assert_clean(&page, "reproduce report");
+    let source = std::fs::read_to_string(&html).unwrap();
+    let n = source.matches("<svg").count();
+    assert!(n >= 4, "{n} figures");
+    // Its figures change with the report; each must be drawn with axes,
+    // ticks and a series.
+    let any = Expect {
+        texts: &[],
+        polylines: 0,
+        circles: 0,
+    };
+    assert_figures(&page, &html, &vec![any; n]);
 }
