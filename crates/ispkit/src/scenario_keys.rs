@@ -52,30 +52,67 @@ pub struct Reference {
     pub sections: Vec<Section>,
 }
 
+/// A scenario with every optional table set and the variants the default
+/// does not use (LuGre, RLS with safeguards, notch, current loop, motor,
+/// structural mode, tracking-loop and filtered-difference rates,
+/// back-calculation, time-constant smoothing), so that their keys can be
+/// probed. Its values only need to be valid.
+const EVERY_TABLE: &str = r#"
+[plant]
+current_loop = { bandwidth_hz = 2000.0 }
+motor = { torque_constant = 0.339, resistance = 4.5, supply_voltage = 28.0 }
+structural_mode = { frequency_hz = 180.0, damping = 0.02, payload_fraction = 0.6 }
+
+[plant.friction]
+kind = "lu_gre"
+bristles = { stiffness = 3540.0, damping = 0.02 }
+
+[plant.friction.curve]
+pos_left = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
+pos_right = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
+neg_left = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
+neg_right = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
+
+[sensors]
+gyro = { bandwidth_hz = 150.0 }
+iag_rate = { kind = "tracking_loop", bandwidth_hz = 50.0 }
+oag_rate = { kind = "filtered_difference", cutoff_hz = 50.0 }
+
+[controller]
+mode = "mrac"
+
+[controller.pi]
+anti_windup = { back_calculation = { tracking_time = 0.1 } }
+
+[controller.notch]
+center_hz = 150.0
+width_hz = 40.0
+depth_db = 20.0
+
+[controller.nffcs]
+smoothing = { time_constant = 0.01 }
+
+[controller.mrac]
+b0 = 1.0
+u_bound = 100.0
+
+[controller.law.rls]
+lambda = 0.95
+p0 = 1000.0
+s0_init = 0.0
+safeguards = { pure = false, p_max = 1e6, rho_min = 1e-3 }
+
+[controller.observer]
+w1_filter = { cutoff_hz = 50.0 }
+"#;
+
 /// Scenarios in which keys are probed, in order; the first that holds a key
-/// is used: the default scenario, then shipped ones, for the keys of variants
-/// the default does not use (LuGre, RLS, notch, tracking loops). They are
-/// built into the program, so its output does not depend on the folder it runs in.
+/// is used: the default scenario, then [`EVERY_TABLE`]. Both are built into
+/// the program, so its output does not depend on the folder it runs in.
 fn probe_bases() -> Vec<Scenario> {
-    use ispkit_sim::scenario::CompensatorParams;
-    let shipped = [
-        (
-            "cb1-rls.toml",
-            include_str!("../../../scenarios/cb1-rls.toml"),
-        ),
-        (
-            "paper-platform.toml",
-            include_str!("../../../scenarios/paper-platform.toml"),
-        ),
-    ];
     let mut bases = vec![Scenario::default()];
-    for (name, text) in shipped {
-        if let Ok(mut s) = Scenario::from_toml(text, Path::new(name)) {
-            // The compensator is probed in the default scenario; a model file
-            // is not at hand here.
-            s.compensator = CompensatorParams::default();
-            bases.push(s);
-        }
+    if let Ok(s) = Scenario::from_toml(EVERY_TABLE, Path::new("every-table.toml")) {
+        bases.push(s);
     }
     bases
 }
@@ -701,7 +738,8 @@ impl Reference {
              `ispkit scenario default` (`absent`: the key is not set). *Accepted* is what \
              validation accepts, read from the errors it gives (`[a, b]` closed, `(a, b)` \
              open; `any finite`: only NaN and infinities are rejected; `-`: not a number, \
-             or not present in any shipped scenario to probe). Units are in the \
+             or not probed). A range that depends on other keys is the one at the \
+             probed scenario: `ts` = 1 ms, a notch at 150 Hz. Units are in the \
              descriptions: SI for the plant, the paper's deg/s at the controller.\n\n\
              Tables with variants list each variant; choose one (for example \
              `kind = \"sine\"`) and set its keys.\n",
