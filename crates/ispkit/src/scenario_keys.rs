@@ -558,6 +558,27 @@ impl Walker<'_> {
             // share one table: the key takes one of them.
             let mut shared: Option<usize> = None;
             let mut choices: Vec<String> = Vec::new();
+            // One-key variants: a scalar or a table each.
+            let (mut scalars, mut tables) = (0, Vec::new());
+            for props in one_of
+                .iter()
+                .filter_map(|v| v.get("properties").and_then(Value::as_object))
+                .filter(|p| p.len() == 1)
+            {
+                for (name, inner) in props {
+                    let (_, r) = self.resolve(inner);
+                    if self.scalar_kind(r, inner).is_some() {
+                        scalars += 1;
+                    } else {
+                        tables.push(format!("`[{}]`", join(path, name)));
+                    }
+                }
+            }
+            let alternative = if scalars > 1 {
+                "one of the keys here".to_owned()
+            } else {
+                format!("instead of {}", tables.join(" or "))
+            };
             for v in one_of {
                 let props = v.get("properties").and_then(Value::as_object);
                 let tag = props.and_then(|p| {
@@ -604,7 +625,7 @@ impl Walker<'_> {
                             let default = self.default_at(&sub).map_or("absent".to_owned(), show);
                             self.sections[at].keys.push(Key {
                                 path: sub,
-                                kind: format!("{kind}, one of the keys here"),
+                                kind: format!("{kind}, {alternative}"),
                                 default,
                                 accepted,
                                 description: first_paragraph(&description(&v)),
