@@ -40,6 +40,7 @@ use crate::supervisor::{Supervisor, SupervisorParams};
     derive(serde::Serialize, serde::Deserialize),
     serde(rename_all = "snake_case")
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum Mode {
     /// The original PI control system (Fig. 1 without compensation).
     Pi,
@@ -57,6 +58,7 @@ pub enum Mode {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ControllerParams {
     /// Which controller runs.
     pub mode: Mode,

@@ -72,9 +72,6 @@ pub struct ReproduceArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
-    /// No progress output.
-    #[arg(long, short)]
-    quiet: bool,
 }
 
 /// The identification signal of Eq. (20), t in seconds, deg/s.
@@ -670,7 +667,20 @@ pub(crate) fn identify_velocity_loop(
         polish_iterations: plan.fit_polish_iterations,
         ..SimulationSettings::default()
     };
+    crate::verbose!(
+        "velocity-loop fit: closed-loop replay of {} periods, delays 0..={}, {} evaluations, {} LM iterations per delay",
+        data.w.len(),
+        settings.max_delay,
+        settings.evaluations,
+        settings.polish_iterations
+    );
     let sim_fit = vl::fit_simulation(&data, Some(&known), None, &settings)?;
+    crate::verbose!(
+        "velocity-loop fit: RMSE {:.4} deg/s, delay {}, {:.2} s",
+        sim_fit.rmse,
+        sim_fit.delay,
+        started.elapsed().as_secs_f64()
+    );
     let rmse = sim_fit.rmse;
     let fit = sim_fit.fit;
     // Verification on four further records (the paper's four other data
@@ -764,6 +774,12 @@ fn identify_general_process(
         }
     }
     let (divider, fit) = chosen.context("no MRAC period was tried")?;
+    crate::verbose!(
+        "Eq. (19): MRAC divider {divider} (pole without split {:.4}), b0 {:.4}, s0 {:.4}",
+        fit.pooled.a,
+        fit.b0,
+        fit.s0
+    );
     Ok((fit, divider, run))
 }
 
@@ -782,6 +798,7 @@ const ONE_STEP_POLE: f64 = 0.05;
 pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let mut platform = Scenario::read(&a.scenario).map_err(BadInput::new)?;
+    crate::verbose!("read {}", a.scenario.display());
     let base = a.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
     let plan = if a.quick {
         Plan {
@@ -796,7 +813,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         Plan::full(&platform)
     };
     let say = |m: &str| {
-        if !a.quiet && !a.json {
+        if !crate::progress::quiet() && !a.json {
             eprintln!("{m}");
         }
     };
@@ -853,8 +870,15 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     // 5. The experiments.
     say("5/6 ten experiments per controller (Sections II.B, IV) ...");
     let mut results = Vec::new();
-    for (_, s) in &rows_s {
+    for (name, s) in &rows_s {
+        let t = std::time::Instant::now();
         results.push(campaign(s, &base, plan.experiments, a.threads, false)?);
+        crate::verbose!(
+            "{name}: {} experiments of {} s, {:.2} s",
+            plan.experiments,
+            plan.duration,
+            t.elapsed().as_secs_f64()
+        );
     }
     let [pi, nffcs, pa, rls] = [0, 1, 2, 3].map(|i| &results[i]);
     let rows = Rows {
