@@ -56,9 +56,6 @@ pub struct CalibrateArgs {
     /// Print the result as JSON on standard output.
     #[arg(long)]
     json: bool,
-    /// No progress output.
-    #[arg(long, short)]
-    quiet: bool,
 }
 
 /// One evaluation of the two rows.
@@ -168,6 +165,7 @@ fn solve2(j: [[f64; 2]; 2], r: [f64; 2]) -> Option<[f64; 2]> {
 pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let base = Scenario::read(&a.scenario).map_err(BadInput::new)?;
+    crate::verbose!("read {}", a.scenario.display());
     let dir = a.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
     if !(a.pi > 0.0 && a.pi_nffcs > 0.0 && a.tolerance > 0.0) {
         return Err(BadInput::new("--pi, --pi-nffcs and --tolerance must be positive").into());
@@ -184,7 +182,7 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
     }
     let targets = [a.pi, a.pi_nffcs];
     let say = |m: &str| {
-        if !a.quiet && !a.json {
+        if !crate::progress::quiet() && !a.json {
             eprintln!("{m}");
         }
     };

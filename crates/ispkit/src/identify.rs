@@ -165,6 +165,12 @@ fn parse_bounds(spec: &str, names: &[&str]) -> Result<Vec<(String, f64, f64)>, B
 pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
     let started = Instant::now();
     let table = Table::read_csv(&a.data)?;
+    crate::verbose!(
+        "read {}: {} rows, columns {}",
+        a.data.display(),
+        table.rows(),
+        table.names().join(", ")
+    );
     let input = table.column(&a.input)?;
     let output = table.column(&a.output)?;
     let (report, svg, model_toml) = match a.model {
