@@ -76,6 +76,7 @@ use crate::error::{SimError, finite, positive};
 
 /// Which resolver a glitch hits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(rename_all = "snake_case")]
 pub enum ResolverId {
     /// The inner azimuth gimbal's (`theta2_hat`).
@@ -103,6 +104,7 @@ fn default_elevation_sum() -> f64 {
 /// One timed fault, as the scenario's `[[faults]]` tables give it. Times in
 /// s; `duration` absent: to the end of the run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum FaultParams {
     /// The gyro reads NaN, or (`hold`) keeps its reading at the fault's onset.

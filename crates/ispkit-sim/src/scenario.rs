@@ -171,7 +171,12 @@ pub struct Scenario {
     pub environment: EnvironmentParams,
     /// Campaign size and seed.
     pub experiments: ExperimentsParams,
-    /// Timed faults (`[[faults]]` tables; see [`crate::faults`]): none by default.
+    /// Timed faults, none by default: `[[faults]]` tables, each with a `kind`
+    /// (`gyro_dropout`, `gyro_spikes`, `stuck_gyro`, `resolver_glitch`,
+    /// `loss_of_excitation`, `plant_change`, `long_saturation`,
+    /// `observer_singularity`), a `start` and a `duration` (s; absent: to
+    /// the end) and the kind's own keys, as the module `ispkit_sim::faults`
+    /// lists them with their units.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<crate::faults::FaultParams>,
 }
