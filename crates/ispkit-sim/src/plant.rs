@@ -252,10 +252,11 @@ impl PlantParams {
     /// integration steps per period; errors name `prefix.field`.
     pub fn try_build(&self, prefix: &str, ts: f64, substeps: u32) -> Result<PlantConfig, SimError> {
         let key = |f: &str| format!("{prefix}.{f}");
-        let ts = positive(&key("ts"), ts)?;
+        // The period and its substeps are the scenario's `[timing]`.
+        let ts = positive("timing.ts", ts)?;
         if substeps == 0 || substeps > 1000 {
             return Err(SimError::invalid(
-                key("substeps"),
+                "timing.substeps",
                 format!("{substeps} is outside the accepted range [1, 1000]"),
             ));
         }
