@@ -237,6 +237,23 @@ pub struct PlantScales {
     pub inertia: f64,
 }
 
+/// [`PlantConfig::step_lanes`], compiled twice: for the baseline x86-64 and
+/// for x86-64 with AVX2 (four lanes per instruction instead of two), the one
+/// the processor supports chosen at run time. No FMA: the compiler does not
+/// contract `a * b + c` without it, so both versions round alike and a run
+/// gives the same bits on any x86-64 machine.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn step_lanes_versioned<const L: usize>(
+    plant: &PlantConfig,
+    state: &mut PlantLanes<L>,
+    c: &PlantLaneConstants<L>,
+    v: &[f64; L],
+    inp: &LaneInputs<'_, L>,
+    on_substep: impl FnMut(&[f64; L]),
+) {
+    plant.step_dispatch(state, c, v, inp, on_substep);
+}
+
 impl PlantScales {
     /// The nominal plant.
     pub const NOMINAL: PlantScales = PlantScales {
@@ -996,7 +1013,7 @@ impl PlantConfig {
         inp: &LaneInputs<'_, L>,
         on_substep: impl FnMut(&[f64; L]),
     ) {
-        self.step_dispatch(state, c, v, inp, on_substep);
+        step_lanes_versioned(self, state, c, v, inp, on_substep);
     }
 
     #[inline(always)]
