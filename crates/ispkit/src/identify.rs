@@ -173,6 +173,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
     );
     let input = table.column(&a.input)?;
     let output = table.column(&a.output)?;
+    let mut extra_svgs: Vec<(&'static str, String)> = Vec::new();
     let (report, svg, model_toml) = match a.model {
         ModelArg::VelocityLoop => {
             let (report, model, svgs) = velocity_loop(a, &table, input, output)?;
@@ -278,12 +279,71 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 (-200..=200).map(|i| f64::from(i) / 200.0 * top).collect()
             };
             let tf: Vec<f64> = ws.iter().map(|w| p.friction(*w)).collect();
+            // The band: the envelope of the curves with each parameter at an
+            // end of its 95 % interval, one at a time.
+            let problem = rigid_body::SimulationError::new(
+                &data,
+                form,
+                objective,
+                bounds.clone(),
+                settings.substeps,
+                p,
+            )?;
+            let x: Vec<f64> = fit.report.parameters.iter().map(|(_, v)| *v).collect();
+            let (mut lo, mut hi) = (tf.clone(), tf.clone());
+            for (i, (_, ci)) in fit.report.ci95.iter().enumerate() {
+                for end in ci {
+                    let mut xe = x.clone();
+                    xe[i] = *end;
+                    let q = problem.params(&xe);
+                    for (k, w) in ws.iter().enumerate() {
+                        let f = q.friction(*w);
+                        lo[k] = lo[k].min(f);
+                        hi[k] = hi[k].max(f);
+                    }
+                }
+            }
             let chart = Chart {
-                title: "Identified friction curve".into(),
+                title: "Identified friction curve with its 95 % band".into(),
                 x_label: format!("{} (column units)", a.output),
                 y_label: "friction (torque units)".into(),
-                series: vec![Series::line("fit", &ws, &tf)],
+                series: vec![
+                    Series::line("fit", &ws, &tf),
+                    Series::line("95 % low", &ws, &lo),
+                    Series::line("95 % high", &ws, &hi),
+                ],
             };
+            // The objective's model rate against the measured one.
+            let residual = problem.residuals_at(&p);
+            let measured = data.velocity();
+            let t: Vec<f64> = (0..residual.len()).map(|k| k as f64 * a.ts).collect();
+            let model_rate: Vec<f64> = residual.iter().zip(measured).map(|(r, w)| r + w).collect();
+            extra_svgs.push((
+                "fit.svg",
+                Chart {
+                    title: format!(
+                        "Model ({}) against the measured rate",
+                        settings.objective.label()
+                    ),
+                    x_label: "t (s)".into(),
+                    y_label: format!("{} (column units)", a.output),
+                    series: vec![
+                        Series::line("measured", &t, &measured[..t.len().min(measured.len())]),
+                        Series::line("model", &t, &model_rate),
+                    ],
+                }
+                .to_svg(900, 420)?,
+            ));
+            extra_svgs.push((
+                "residuals.svg",
+                Chart {
+                    title: "Residuals of the fit".into(),
+                    x_label: "t (s)".into(),
+                    y_label: "model - measured".into(),
+                    series: vec![Series::line("residual", &t, &residual)],
+                }
+                .to_svg(900, 320)?,
+            ));
             // For a scenario's compensator: SI (the rate column is taken as deg/s).
             let to_rad = 180.0 / std::f64::consts::PI;
             let curve = |tc: f64, ts: f64, bv: f64| ispkit_core::friction::StribeckParams {
@@ -337,6 +397,9 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         )?;
         if let Some(svg) = &svg {
             std::fs::write(dir.join("friction.svg"), svg)?;
+        }
+        for (name, svg) in &extra_svgs {
+            std::fs::write(dir.join(name), svg)?;
         }
         if let Some(m) = &model_toml {
             m.write(&dir.join("model.toml"))?;
@@ -491,7 +554,7 @@ fn velocity_loop(
             ],
         };
         let residual_chart = Chart {
-            title: format!("Residuals (RMSE {rmse:.4} deg/s)"),
+            title: "Residuals of the fit".into(),
             x_label: "t (s)".into(),
             y_label: "model - measured (deg/s)".into(),
             series: vec![Series::line("residual", &t, &residual)],

@@ -330,9 +330,18 @@ fn identify_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         }
     }
     r.table(&["parameter", "value", "95 % low", "95 % high"], &rows);
-    let svg = dir.join("friction.svg");
-    if svg.exists() {
-        r.figure(&read_text(&svg)?, "The identified friction curve.", None);
+    for (file, caption) in [
+        (
+            "friction.svg",
+            "The identified friction curve with its 95 % band.",
+        ),
+        ("fit.svg", "The fitted model against the measurement."),
+        ("residuals.svg", "The residuals of the fit."),
+    ] {
+        let svg = dir.join(file);
+        if svg.exists() {
+            r.figure(&read_text(&svg)?, caption, None);
+        }
     }
     let model_file = dir.join("model.toml");
     if model_file.exists() {

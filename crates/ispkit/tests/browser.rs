@@ -397,11 +397,31 @@ fn identify_reports_render_in_a_browser() {
     assert_figures(
         &page,
         &html,
-        &[Expect {
-            texts: &["Identified friction curve", "fit"],
-            polylines: 2,
-            circles: 0,
-        }],
+        &[
+            Expect {
+                texts: &[
+                    "Identified friction curve with its 95 % band",
+                    "fit",
+                    "95 % low",
+                ],
+                polylines: 4,
+                circles: 0,
+            },
+            Expect {
+                texts: &[
+                    "Model (segmented(50)) against the measured rate",
+                    "measured",
+                    "model",
+                ],
+                polylines: 3,
+                circles: 0,
+            },
+            Expect {
+                texts: &["Residuals of the fit", "residual"],
+                polylines: 2,
+                circles: 0,
+            },
+        ],
     );
     let source = std::fs::read_to_string(&html).unwrap();
     assert!(

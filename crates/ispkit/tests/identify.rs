@@ -77,7 +77,12 @@ fn ident1_from_the_command_line_meets_its_targets() {
     assert!(v["rmse"].as_f64().unwrap() < 0.0170025);
     assert!(v["evaluations"].as_u64().unwrap() > 0 && v["seconds"].as_f64().is_some());
     assert_eq!(v["model"].as_str(), Some("rigid-body"));
-    assert!(dir.path().join("model.toml").exists() && dir.path().join("friction.svg").exists());
+    for f in ["model.toml", "friction.svg", "fit.svg", "residuals.svg"] {
+        let text = std::fs::read_to_string(dir.path().join(f)).unwrap();
+        assert!(!text.is_empty(), "{f}");
+    }
+    let band = std::fs::read_to_string(dir.path().join("friction.svg")).unwrap();
+    assert!(band.contains("95 % low") && band.contains("95 % high"));
 }
 
 #[test]
