@@ -103,3 +103,24 @@ fn calibrate_rejects_bad_targets_with_exit_code_2() {
     );
     assert!(String::from_utf8_lossy(&out.stderr).contains("must be positive"));
 }
+
+#[test]
+fn the_shipped_platform_meets_its_two_calibration_targets() {
+    // `calibrate` evaluates the shipped values first: one evaluation must
+    // already be within 0.25 points of both targets (the paper's 23.01 % and
+    // 13.40 %), else the calibration in the file is stale.
+    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
+        .current_dir(root())
+        .args(["calibrate", "--max-evaluations", "1", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["converged"], true);
+    let e = &j["evaluations"][0];
+    let pi = e["pi_percent"].as_f64().unwrap();
+    let nffcs = e["pi_nffcs_percent"].as_f64().unwrap();
+    assert!((pi - 23.01).abs() <= 0.25, "PI {pi}");
+    assert!((nffcs - 13.40).abs() <= 0.25, "PI+NFFCS {nffcs}");
+    assert!((e["friction_level"].as_f64().unwrap() - 1.0).abs() < 1e-12);
+}
