@@ -114,7 +114,11 @@ fn the_shipped_platform_meets_its_two_calibration_targets() {
         .args(["calibrate", "--max-evaluations", "1", "--json"])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(j["converged"], true);
     let e = &j["evaluations"][0];
