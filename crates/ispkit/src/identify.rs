@@ -501,8 +501,13 @@ fn velocity_loop(
                 evaluations: a.evaluations,
                 ..SimulationSettings::default()
             };
-            let f = vl::fit_simulation(&data, known.as_ref(), None, &settings)
+            let bar = crate::progress::bar(1000, "fit", a.json);
+            let f =
+                vl::fit_simulation_observed(&data, known.as_ref(), None, &settings, &mut |done| {
+                    bar.set_position((done * 1000.0) as u64)
+                })
                 .map_err(|e| bad(e.to_string()))?;
+            bar.finish_and_clear();
             let name = match objective {
                 SimulationObjective::ClosedLoop => "closed-loop".to_owned(),
                 SimulationObjective::Segmented { length } => format!("segmented({length})"),

@@ -674,7 +674,11 @@ pub(crate) fn identify_velocity_loop(
         settings.evaluations,
         settings.polish_iterations
     );
-    let sim_fit = vl::fit_simulation(&data, Some(&known), None, &settings)?;
+    let bar = crate::progress::bar(1000, "fit", false);
+    let sim_fit = vl::fit_simulation_observed(&data, Some(&known), None, &settings, &mut |done| {
+        bar.set_position((done * 1000.0) as u64)
+    })?;
+    bar.finish_and_clear();
     crate::verbose!(
         "velocity-loop fit: RMSE {:.4} deg/s, delay {}, {:.2} s",
         sim_fit.rmse,

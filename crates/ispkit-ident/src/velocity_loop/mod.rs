@@ -52,7 +52,7 @@ use crate::optimize::{Bounds, Budget, Executor, NelderMead, Problem};
 mod simulation;
 pub use simulation::{
     InputDelay, KnownLoop, SimulationFit, SimulationObjective, SimulationSettings,
-    closed_loop_response, closed_loop_rmse, fit_simulation,
+    closed_loop_response, closed_loop_rmse, fit_simulation, fit_simulation_observed,
 };
 
 /// A record of the velocity loop: voltage, rate and angle, one sample per period.

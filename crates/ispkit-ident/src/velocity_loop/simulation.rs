@@ -420,6 +420,18 @@ pub fn fit_simulation(
     start: Option<&VelocityLoopModel>,
     settings: &SimulationSettings,
 ) -> Result<SimulationFit, IdentError> {
+    fit_simulation_observed(data, known, start, settings, &mut |_| {})
+}
+
+/// [`fit_simulation`], telling `progress` the fraction of the global
+/// searches done (0 to 1) as it goes (for a progress bar).
+pub fn fit_simulation_observed(
+    data: &VelocityLoopData,
+    known: Option<&KnownLoop>,
+    start: Option<&VelocityLoopModel>,
+    settings: &SimulationSettings,
+    progress: &mut dyn FnMut(f64),
+) -> Result<SimulationFit, IdentError> {
     super::check_data(data)?;
     if let Some(k) = known
         && k.reference.len() != data.w.len()
@@ -473,7 +485,9 @@ pub fn fit_simulation(
     // current-to-best, a small population: the cost is smooth enough away
     // from the optimum's neighbourhood) and a Levenberg-Marquardt polish,
     // so that the delays are compared at their optima.
-    let search = |delay: usize, evaluations: u64, start: Option<Vec<f64>>| {
+    let total = settings.evaluations.max(1) as f64;
+    let mut done = 0u64;
+    let mut search = |delay: usize, evaluations: u64, start: Option<Vec<f64>>| {
         let p = problem_at(delay);
         let de = DifferentialEvolution {
             seed: settings.seed.wrapping_add(delay as u64),
@@ -481,11 +495,19 @@ pub fn fit_simulation(
             strategy: DeStrategy::CurrentToBest1Bin,
             ..DifferentialEvolution::default()
         };
-        let mut ex = Executor::new(&p, de).budget(Budget::evaluations(evaluations));
+        let before = done;
+        let observer = |pr: &crate::optimize::Progress<'_>| {
+            progress(((before + pr.evaluations) as f64 / total).min(1.0));
+            crate::optimize::Control::Continue
+        };
+        let mut ex = Executor::new(&p, de)
+            .budget(Budget::evaluations(evaluations))
+            .observe(1, observer);
         if let Some(s) = start {
             ex = ex.start(s);
         }
         let g = ex.run()?;
+        done += evaluations;
         let lm = Executor::new(&p, LevenbergMarquardt::default())
             .start(g.x.clone())
             .budget(Budget::iterations(settings.polish_iterations))
