@@ -2,15 +2,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
 
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn ispkit(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
-        .output()
-        .expect("ispkit runs")
-}
 
 /// IDENT-1's bounds (SI) converted to the columns' units (N m, deg/s).
 const BOUNDS: &str = "inertia=0.000174533:0.00349066,coulomb=0:0.2,static=0:0.3,\

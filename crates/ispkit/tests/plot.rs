@@ -2,15 +2,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers: a failure is the test failing
 
+mod common;
+use common::*;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn ispkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
-        .output()
-        .expect("the ispkit binary runs")
-}
 
 /// A log with a sine and a ramp.
 fn log(dir: &Path) -> std::path::PathBuf {

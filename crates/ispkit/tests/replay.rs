@@ -2,15 +2,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
 
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn ispkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
-        .output()
-        .expect("the ispkit binary runs")
-}
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))

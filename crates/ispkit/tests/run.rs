@@ -2,19 +2,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
 
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn ispkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
-        .output()
-        .expect("the ispkit binary runs")
-}
-
-fn scenarios() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios")
-}
+use std::process::Output;
 
 /// CB-1 PA with noise, drift and a drawn environment, 3 s long: every
 /// experiment differs, so determinism is tested for real.

@@ -3,15 +3,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
 
+mod common;
+use common::*;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn ispkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
-        .output()
-        .expect("the ispkit binary runs")
-}
+use std::process::Output;
 
 fn stderr(o: &Output) -> String {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
