@@ -266,15 +266,7 @@ pub fn hac_covariance(cols: &[Vec<f64>], y: &[f64], c: &[f64], lags: usize) -> V
     let e: Vec<f64> = (0..m)
         .map(|t| cols.iter().zip(c).map(|(col, ci)| col[t] * ci).sum::<f64>() - y[t])
         .collect();
-    let mut xtx = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..=i {
-            let s: f64 = cols[i].iter().zip(&cols[j]).map(|(a, b)| a * b).sum();
-            xtx[i * p + j] = s;
-            xtx[j * p + i] = s;
-        }
-    }
-    let Some(inv) = spd_inverse(&xtx, p) else {
+    let Some(inv) = spd_inverse(&gram(cols), p) else {
         return vec![f64::NAN; p * p];
     };
     let u: Vec<Vec<f64>> = (0..m)
@@ -299,19 +291,7 @@ pub fn hac_covariance(cols: &[Vec<f64>], y: &[f64], c: &[f64], lags: usize) -> V
             }
         }
     }
-    let mut tmp = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..p {
-            tmp[i * p + j] = (0..p).map(|k| inv[i * p + k] * s[k * p + j]).sum();
-        }
-    }
-    let mut cov = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..p {
-            cov[i * p + j] = (0..p).map(|k| tmp[i * p + k] * inv[k * p + j]).sum();
-        }
-    }
-    cov
+    sandwich(&inv, &s, p, 1.0)
 }
 
 /// Cluster-robust covariance of linear least-squares coefficients `c` of
@@ -321,15 +301,7 @@ pub fn hac_covariance(cols: &[Vec<f64>], y: &[f64], c: &[f64], lags: usize) -> V
 pub fn cluster_covariance(cols: &[Vec<f64>], y: &[f64], c: &[f64], cluster: &[usize]) -> Vec<f64> {
     let p = cols.len();
     let m = y.len();
-    let mut xtx = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..=i {
-            let s: f64 = cols[i].iter().zip(&cols[j]).map(|(a, b)| a * b).sum();
-            xtx[i * p + j] = s;
-            xtx[j * p + i] = s;
-        }
-    }
-    let Some(inv) = spd_inverse(&xtx, p) else {
+    let Some(inv) = spd_inverse(&gram(cols), p) else {
         return vec![f64::NAN; p * p];
     };
     let groups = cluster.iter().max().map_or(0, |g| g + 1);
@@ -357,8 +329,27 @@ pub fn cluster_covariance(cols: &[Vec<f64>], y: &[f64], c: &[f64], cluster: &[us
     sandwich(&inv, &meat, p, factor)
 }
 
+/// `XᵀX` of the columns `X`, row-major `p × p`.
+pub(crate) fn gram<C: AsRef<[f64]>>(cols: &[C]) -> Vec<f64> {
+    let p = cols.len();
+    let mut xtx = vec![0.0; p * p];
+    for i in 0..p {
+        for j in 0..=i {
+            let s: f64 = cols[i]
+                .as_ref()
+                .iter()
+                .zip(cols[j].as_ref())
+                .map(|(a, b)| a * b)
+                .sum();
+            xtx[i * p + j] = s;
+            xtx[j * p + i] = s;
+        }
+    }
+    xtx
+}
+
 /// `factor × A B A` for symmetric `p × p` matrices.
-fn sandwich(a: &[f64], b: &[f64], p: usize, factor: f64) -> Vec<f64> {
+pub(crate) fn sandwich(a: &[f64], b: &[f64], p: usize, factor: f64) -> Vec<f64> {
     let mut tmp = vec![0.0; p * p];
     for i in 0..p {
         for j in 0..p {

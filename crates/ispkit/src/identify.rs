@@ -290,19 +290,11 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 p,
             )?;
             let x: Vec<f64> = fit.report.parameters.iter().map(|(_, v)| *v).collect();
-            let (mut lo, mut hi) = (tf.clone(), tf.clone());
-            for (i, (_, ci)) in fit.report.ci95.iter().enumerate() {
-                for end in ci {
-                    let mut xe = x.clone();
-                    xe[i] = *end;
-                    let q = problem.params(&xe);
-                    for (k, w) in ws.iter().enumerate() {
-                        let f = q.friction(*w);
-                        lo[k] = lo[k].min(f);
-                        hi[k] = hi[k].max(f);
-                    }
-                }
-            }
+            let intervals: Vec<[f64; 2]> = fit.report.ci95.iter().map(|(_, c)| *c).collect();
+            let (lo, hi) = band(&tf, &x, &intervals, |xe| {
+                let q = problem.params(xe);
+                Some(ws.iter().map(|w| q.friction(*w)).collect())
+            });
             let chart = Chart {
                 title: "Identified friction curve with its 95 % band".into(),
                 x_label: format!("{} (column units)", a.output),
@@ -586,19 +578,7 @@ fn velocity_loop(
             let Some(mid) = curve_of(&p, theta) else {
                 continue;
             };
-            let (mut lo, mut hi) = (mid.clone(), mid.clone());
-            for (j, ci) in fit.ci95.iter().enumerate() {
-                for end in ci {
-                    let mut q = p;
-                    q[j] = *end;
-                    if let Some(c) = curve_of(&q, theta) {
-                        for (k, v) in c.iter().enumerate() {
-                            lo[k] = lo[k].min(*v);
-                            hi[k] = hi[k].max(*v);
-                        }
-                    }
-                }
-            }
+            let (lo, hi) = band(&mid, &p, &fit.ci95, |q| curve_of(q.try_into().ok()?, theta));
             series.push(Series::line(&format!("{name}: fit"), &ws, &mid));
             series.push(Series::line(&format!("{name}: 95 % low"), &ws, &lo));
             series.push(Series::line(&format!("{name}: 95 % high"), &ws, &hi));
@@ -614,6 +594,32 @@ fn velocity_loop(
         svgs.push(("friction.svg", friction_chart.to_svg(900, 420)?));
     }
     Ok((report, file, svgs))
+}
+
+/// The envelope of `curve(x')` over the points `x'` that move one
+/// coordinate of `x` to an end of its interval, around `mid = curve(x)`: a
+/// friction curve's 95 % band, one parameter at a time (a point whose curve
+/// cannot be computed is skipped).
+fn band(
+    mid: &[f64],
+    x: &[f64],
+    intervals: &[[f64; 2]],
+    curve: impl Fn(&[f64]) -> Option<Vec<f64>>,
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut lo, mut hi) = (mid.to_vec(), mid.to_vec());
+    for (i, ci) in intervals.iter().enumerate() {
+        for end in ci {
+            let mut xe = x.to_vec();
+            xe[i] = *end;
+            if let Some(c) = curve(&xe) {
+                for (k, v) in c.iter().enumerate() {
+                    lo[k] = lo[k].min(*v);
+                    hi[k] = hi[k].max(*v);
+                }
+            }
+        }
+    }
+    (lo, hi)
 }
 
 /// The model's one-step predictions of the measured rate (delay `d`).

@@ -35,7 +35,7 @@ use crate::optimize::{
     LevenbergMarquardt, Problem,
 };
 use crate::optimize::{JacobianMethod, jacobian};
-use crate::uncertainty::t95;
+use crate::uncertainty::{gram, sandwich, t95};
 
 /// The loop a record was taken in: the velocity-loop controller (notch on
 /// the error ahead of the PI, as [`ispkit_core::controller`] does) and its
@@ -322,13 +322,9 @@ impl Problem for SimulationProblem<'_> {
     }
 
     fn cost(&self, x: &[f64]) -> f64 {
-        let Some(m) = self.model(x) else {
-            return f64::INFINITY;
-        };
-        let mut r = vec![0.0; self.data.w.len()];
-        self.simulate(&m, &mut r);
-        let ssr: f64 = r.iter().map(|e| e * e).sum();
-        let c = (ssr / r.len().max(1) as f64).sqrt();
+        let mut r = vec![0.0; self.residual_count()];
+        self.residuals(x, &mut r);
+        let c = self.cost_of_residuals(&r);
         if c.is_finite() { c } else { f64::INFINITY }
     }
 }
@@ -650,7 +646,7 @@ struct Identified {
 /// a curve without a Stribeck dip) is not identified by the record: both
 /// are reported with their whole search range, and the others' covariance
 /// is the sandwich `A^-1 B A^-1`, `A = J'J`, `B = sum_g (J_g' r_g)(J_g' r_g)'`
-/// over clusters `g` of serially correlated residuals, `G/(G-1)` (CR1),
+/// over clusters `g` of serially correlated residuals, times `G/(G-1)`,
 /// with Student's t on `G - 1` degrees of freedom. The columns are chosen by
 /// a Gram-Schmidt with pivoting on the scaled Jacobian (largest remaining
 /// norm first, stopping below 1e-6 of the largest).
@@ -730,14 +726,7 @@ fn identifiable_intervals(
     }
     let idx: Vec<usize> = (0..DIM).filter(|i| kept[*i]).collect();
     let m = idx.len();
-    let mut a = vec![0.0; m * m];
-    for (p, &i) in idx.iter().enumerate() {
-        for (q, &j) in idx.iter().enumerate().skip(p) {
-            let v: f64 = jac[i].iter().zip(&jac[j]).map(|(u, w)| u * w).sum();
-            a[p * m + q] = v;
-            a[q * m + p] = v;
-        }
-    }
+    let a = gram(&idx.iter().map(|&i| &jac[i][..]).collect::<Vec<_>>());
     let groups = clusters
         .iter()
         .filter(|g| **g != usize::MAX)
@@ -765,16 +754,10 @@ fn identifiable_intervals(
     let mut covariance = vec![0.0; DIM * DIM];
     match crate::least_squares::spd_inverse(&a, m) {
         Some(ai) => {
-            let mut tmp = vec![0.0; m * m];
-            for p in 0..m {
-                for q in 0..m {
-                    tmp[p * m + q] = (0..m).map(|k| ai[p * m + k] * bmat[k * m + q]).sum();
-                }
-            }
-            for p in 0..m {
-                for q in 0..m {
-                    let v: f64 = (0..m).map(|k| tmp[p * m + k] * ai[k * m + q]).sum();
-                    covariance[idx[p] * DIM + idx[q]] = v * g / (g - 1.0);
+            let cov = sandwich(&ai, &bmat, m, g / (g - 1.0));
+            for (p, &i) in idx.iter().enumerate() {
+                for (q, &j) in idx.iter().enumerate() {
+                    covariance[i * DIM + j] = cov[p * m + q];
                 }
             }
         }
@@ -792,7 +775,7 @@ fn identifiable_intervals(
         covariance,
         quantile: t95(g - 1.0),
         method: format!(
-            "Jacobian sandwich clustered over {groups} blocks of correlated residuals (CR1, t({})), {m} of {DIM} search coordinates identified (the others: their whole range), mapped to the 24 parameters by the delta method",
+            "Jacobian sandwich clustered over {groups} blocks of correlated residuals (factor G/(G-1), t({})), {m} of {DIM} search coordinates identified (the others: their whole range), mapped to the 24 parameters by the delta method",
             groups.saturating_sub(1)
         ),
         warnings,
