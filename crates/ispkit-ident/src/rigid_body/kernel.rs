@@ -347,14 +347,15 @@ impl Kernel {
 
     fn integrate(&self, g: &Group, c: &LaneCoefs, stribeck: bool, asym: bool) -> Vec<[f64; LANES]> {
         match (stribeck, asym) {
-            (true, false) => self.group::<true, false>(g, c),
-            (true, true) => self.group::<true, true>(g, c),
-            (false, false) => self.group::<false, false>(g, c),
-            (false, true) => self.group::<false, true>(g, c),
+            (true, false) => group_versioned::<true, false>(self, g, c),
+            (true, true) => group_versioned::<true, true>(self, g, c),
+            (false, false) => group_versioned::<false, false>(self, g, c),
+            (false, true) => group_versioned::<false, true>(self, g, c),
         }
     }
 
     /// Integrates one group; returns the residual per period and lane.
+    #[inline(always)]
     fn group<const STRIBECK: bool, const ASYM: bool>(
         &self,
         g: &Group,
@@ -396,6 +397,20 @@ impl Kernel {
         }
         out
     }
+}
+
+/// [`Kernel::group`], compiled twice: for the baseline x86-64 and for
+/// x86-64 with AVX2 (four lanes per instruction instead of two), the one the
+/// processor supports chosen at run time. No FMA: the compiler does not
+/// contract `a * b + c` without it, so both versions round alike and a fit
+/// gives the same bits on any x86-64 machine.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn group_versioned<const STRIBECK: bool, const ASYM: bool>(
+    kernel: &Kernel,
+    g: &Group,
+    c: &LaneCoefs,
+) -> Vec<[f64; LANES]> {
+    kernel.group::<STRIBECK, ASYM>(g, c)
 }
 
 /// `dw/dt` for every lane: `base - Tf(w)/J`, `base = (u - offset)/J`.
