@@ -2,8 +2,9 @@
 //! record: the CB-1 PI closed loop regenerated with fresh gyro-noise draws
 //! (seeds 1..=N), each replicate fitted as the shipped record is, counting
 //! how often each interval contains the truth. Also reports the estimator's
-//! bias and spread over the replicates, and the coverage of the other
-//! interval constructions (sandwich alone, bias-shifted).
+//! bias and spread over the replicates, the mean of the fit's own bias
+//! estimate, and the coverage of the other interval constructions (the
+//! Hessian sandwich alone, bias-shifted).
 //!
 //! `cargo run --release -p ispkit-ident --example ident1_coverage [N]`
 
@@ -26,6 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut hits = [[0u32; 6]; 4];
     let mut half = [[0.0f64; 6]; 4];
     let mut est: Vec<[f64; 6]> = Vec::new();
+    let mut bias_estimate = [0.0f64; 6];
     let mut seconds = Vec::new();
     let mut rmse = Vec::new();
     for seed in 1..=n {
@@ -53,6 +55,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 half[k][i] += (iv[1] - iv[0]) / 2.0 / truth[i] / n as f64;
             }
             e[i] = x / truth[i] - 1.0;
+            bias_estimate[i] += b[i] / truth[i] / n as f64;
         }
         rmse.push(r.rmse);
         seconds.push(r.seconds);
@@ -69,8 +72,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ident1::NOISE_STD
     );
     println!(
-        "{:>18}  {:>8} {:>8}   coverage (mean half-width) of the 95 % intervals",
-        "", "bias", "sd"
+        "{:>18}  {:>8} {:>8} {:>9}   coverage (mean half-width) of the 95 % intervals",
+        "", "bias", "sd", "est. bias"
     );
     for (i, name) in ident1::NAMES.iter().enumerate() {
         let m = est.iter().map(|e| e[i]).sum::<f64>() / n as f64;
@@ -86,9 +89,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         println!(
-            "{name:>18}: {:+7.3} % {:7.3} %   {}",
+            "{name:>18}: {:+7.3} % {:7.3} % {:+7.3} %   {}",
             100.0 * m,
             100.0 * sd,
+            100.0 * bias_estimate[i],
             cov.join("  ")
         );
     }

@@ -13,10 +13,27 @@
 //! Treating the segments as the independent units gives the cluster-robust
 //! ("sandwich") covariance `A⁻¹ (Σ_s g_s g_sᵀ) A⁻¹`, `A = JᵀJ`,
 //! `g_s = Σ_{k in s} J_kᵀ r_k`, with the usual small-sample factor
-//! ([`CiMethod::SegmentSandwich`], the default). It is the linearized form of
-//! a bootstrap over segments, at the cost of one Jacobian instead of
-//! hundreds of refits. Its coverage on simulated replicates of IDENT-1 is
-//! reported in the crate docs.
+//! ([`CiMethod::SegmentSandwich`]): the linearized form of a bootstrap over
+//! segments, at the cost of one Jacobian instead of hundreds of refits.
+//!
+//! Its bread `JᵀJ` is the Gauss–Newton Hessian. It is the objective's
+//! Hessian only where `Σ_k r_k ∇²r_k` is small against it, and on IDENT-1 it
+//! is not: the Coulomb–viscous trade-off is a flat, curved valley, and the
+//! estimator spreads along it about twice as far as `JᵀJ` says (on 40
+//! replicates: Coulomb sd 0.33 % against a Gauss–Newton standard error of
+//! 0.18 %, viscous 15 % against 7 %). The objective is also rough at small
+//! scales (a stick-slip segment breaks away one substep earlier or later),
+//! so its Hessian by small steps is no better (it sees the roughness: at 1 %
+//! steps Coulomb's interval shrinks further). [`CiMethod::HessianSandwich`]
+//! measures the full Hessian as a secant over the Gauss–Newton interval
+//! itself: second differences of `t` standard errors along the principal
+//! directions of the Gauss–Newton sandwich ([`curvature`], `2p + p(p-1)/2`
+//! residual vectors in one batch), then `H⁻¹ (Σ_s g_s g_sᵀ) H⁻¹`. On
+//! IDENT-1's replicates that matches the estimator's spread (Coulomb
+//! 0.33 %, viscous 14.7 %). [`CiMethod::BiasAware`], the default, adds the
+//! estimator's bias from the noise of the segment starts (see
+//! [`crate::rigid_body`]); its coverage on 40 replicates is 95 % or more for
+//! every IDENT-1 parameter.
 //!
 //! Equation-error (least-squares) fits use the Newey–West covariance
 //! ([`hac_covariance`]), because the low-pass filter correlates neighbouring
@@ -25,7 +42,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::IdentError;
-use crate::least_squares::spd_inverse;
+use crate::least_squares::{cholesky, spd_inverse};
 use crate::optimize::{JacobianMethod, LeastSquaresProblem, jacobian};
 
 /// The two-sided 95 % quantile of the standard normal.
@@ -53,7 +70,14 @@ pub enum CiMethod {
     Jacobian,
     /// `x ± t(G-1) sqrt(diag(A⁻¹ B A⁻¹))`, clustered by segment (`G` segments).
     SegmentSandwich,
-    /// The segment sandwich, shifted by the estimate's first-order bias
+    /// `x ± t(G-1) sqrt(diag(H⁻¹ B H⁻¹))`: the segment sandwich with the
+    /// objective's full Hessian `H = JᵀJ + Σ_k r_k ∇²r_k` as its bread,
+    /// measured as a secant over the Gauss–Newton interval ([`curvature`]
+    /// with `t` standard errors along the Gauss–Newton sandwich's Cholesky
+    /// factor). Falls back to `JᵀJ` (with a warning) where `H` is not
+    /// positive definite or the steps do not fit in the bounds.
+    HessianSandwich,
+    /// The Hessian sandwich, shifted by the estimate's first-order bias
     /// from the noise of the segment starts and widened by it:
     /// `x - bias ± t sqrt(se² + bias²)` (always contains `x`). See
     /// [`crate::rigid_body`] for the bias.
@@ -70,8 +94,9 @@ pub struct Intervals {
     pub standard_errors: Vec<f64>,
     /// Covariance, row-major `p × p`.
     pub covariance: Vec<f64>,
-    /// `(JᵀJ)⁻¹`, row-major (NaN if singular).
-    pub information_inverse: Vec<f64>,
+    /// The sandwich's bread: `(JᵀJ)⁻¹` or, for the Hessian methods, `H⁻¹`;
+    /// row-major (NaN if singular).
+    pub bread: Vec<f64>,
     /// The quantile the half-widths use.
     pub quantile: f64,
     /// Description for the report.
@@ -86,8 +111,8 @@ impl Intervals {
     /// Recomputes the intervals as `x - bias ± q sqrt(se² + bias²)`: centred
     /// on the bias-corrected estimate, and widened by the bias as by an error
     /// of its size (the first-order bias is an estimate too; on IDENT-1's
-    /// replicates it is about half the estimator's actual bias), clipped to
-    /// `bounds`. The interval always contains `x` (`q > 1`).
+    /// replicates it is about two thirds of the estimator's actual bias
+    /// on Coulomb and viscous), clipped to `bounds`. The interval always contains `x` (`q > 1`).
     pub fn widen_by_bias(&mut self, x: &[f64], bias: &[f64], bounds: &crate::optimize::Bounds) {
         for (i, iv) in self.intervals.iter_mut().enumerate() {
             let h = self.quantile * (self.standard_errors[i].powi(2) + bias[i].powi(2)).sqrt();
@@ -111,14 +136,16 @@ impl Intervals {
     }
 }
 
-/// The 95 % intervals of a least-squares problem at `x` by
-/// [`CiMethod::Jacobian`] or [`CiMethod::SegmentSandwich`]
-/// ([`CiMethod::BiasAware`] starts from the sandwich; the caller widens).
+/// The 95 % intervals of a least-squares problem at `x` by any
+/// [`CiMethod`] ([`CiMethod::BiasAware`] computes the Hessian sandwich; the
+/// caller shifts and widens).
 ///
 /// `clusters[i]` is the cluster (segment) of residual `i`, `usize::MAX` for
 /// a residual that is not scored (always 0). The Jacobian uses forward
-/// differences with `relative_step`. If `JᵀJ` is singular, every interval is
-/// the parameter's whole bound and a warning says so.
+/// differences with `relative_step` (`1 + p` evaluations); the Hessian
+/// methods then measure the curvature at the scale of that first sandwich
+/// ([`curvature`], `2p + p(p-1)/2` more). If `JᵀJ` is singular, every
+/// interval is the parameter's whole bound and a warning says so.
 pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
     problem: &P,
     x: &[f64],
@@ -136,8 +163,8 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
         });
     }
     let jac = jacobian(problem, x, &r, JacobianMethod::Forward { relative_step });
-    let evaluations = 1 + p as u64;
-    let (a, _) = crate::optimize::lm_normal_equations(&jac, &r);
+    let mut evaluations = 1 + p as u64;
+    let a = gram(&jac);
     let n = clusters
         .iter()
         .filter(|c| **c != usize::MAX)
@@ -151,7 +178,7 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
             intervals: (0..p).map(|i| [b.lower()[i], b.upper()[i]]).collect(),
             standard_errors: vec![f64::INFINITY; p],
             covariance: vec![f64::NAN; p * p],
-            information_inverse: vec![f64::NAN; p * p],
+            bread: vec![f64::NAN; p * p],
             quantile: f64::INFINITY,
             method: "none (singular information matrix)".to_owned(),
             evaluations,
@@ -169,55 +196,86 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
         let s2 = ssr / (n - p) as f64;
         ainv.iter().map(|v| v * s2).collect()
     };
-    let (cov, q, label) = match method {
-        CiMethod::Jacobian => (
+    let g = groups.len();
+    let (cov, bread, q, label) = if method == CiMethod::Jacobian {
+        (
             plain(&ainv),
+            ainv,
             t95((n - p) as f64),
             format!(
                 "jacobian: sigma^2 (J^T J)^-1, sigma^2 = SSR/(n-p), n = {n}, t({})",
                 n - p
             ),
-        ),
-        CiMethod::SegmentSandwich | CiMethod::BiasAware => {
-            let g = groups.len();
-            if g < 2 || g <= p {
-                warnings.push(format!("{g} segments are too few for the sandwich; the plain Jacobian covariance is used"));
+        )
+    } else if g < 2 || g <= p {
+        warnings.push(format!(
+            "{g} segments are too few for the sandwich; the plain Jacobian covariance is used"
+        ));
+        (
+            plain(&ainv),
+            ainv,
+            t95((n - p) as f64),
+            "jacobian (fallback)".to_owned(),
+        )
+    } else {
+        let gf = g as f64;
+        let factor = gf / (gf - 1.0) * (n as f64 - 1.0) / (n - p) as f64;
+        let meat = segment_meat(&jac, &r, clusters, groups.last().copied().unwrap_or(0));
+        let gauss_newton = sandwich(&ainv, &meat, p, factor);
+        let hessian = matches!(method, CiMethod::HessianSandwich | CiMethod::BiasAware);
+        let at_scale = if hessian {
+            // The secant curvature over the Gauss-Newton interval: steps of
+            // `t` standard errors along its principal directions.
+            let q2 = t95(gf - 1.0).powi(2);
+            let scaled: Vec<f64> = gauss_newton.iter().map(|v| v * q2).collect();
+            let c = cholesky(&scaled, p).and_then(|l| curvature(problem, x, &r, &l));
+            match &c {
+                Some(c) => evaluations += c.evaluations,
+                None => warnings.push("the objective's curvature could not be measured at the scale of the intervals (too close to a bound, or a degenerate covariance): the sandwich uses the Gauss-Newton J^T J".to_owned()),
+            }
+            c
+        } else {
+            None
+        };
+        let tail = format!("over {g} segments, CR1 factor, t({})", g - 1);
+        match at_scale.map(|c| {
+            let hinv = spd_inverse(&c.hessian, p);
+            (c, hinv)
+        }) {
+            Some((c, Some(hinv))) => {
+                let meat = segment_meat(
+                    &c.jacobian,
+                    &r,
+                    clusters,
+                    groups.last().copied().unwrap_or(0),
+                );
+                let l = &c.scale;
                 (
-                    plain(&ainv),
-                    t95((n - p) as f64),
-                    "jacobian (fallback)".to_owned(),
-                )
-            } else {
-                // Scores per cluster, in cluster-id order (deterministic).
-                let max_id = groups.last().copied().unwrap_or(0);
-                let mut scores = vec![vec![0.0; p]; max_id + 1];
-                for (i, c) in clusters.iter().enumerate() {
-                    if *c == usize::MAX {
-                        continue;
-                    }
-                    for (j, col) in jac.iter().enumerate() {
-                        scores[*c][j] += col[i] * r[i];
-                    }
-                }
-                let mut meat = vec![0.0; p * p];
-                for s in &scores {
-                    for i in 0..p {
-                        for j in 0..p {
-                            meat[i * p + j] += s[i] * s[j];
-                        }
-                    }
-                }
-                let gf = g as f64;
-                let factor = gf / (gf - 1.0) * (n as f64 - 1.0) / (n - p) as f64;
-                (
-                    sandwich(&ainv, &meat, p, factor),
+                    congruence(l, &sandwich(&hinv, &meat, p, factor), p),
+                    congruence(l, &hinv, p),
                     t95(gf - 1.0),
                     format!(
-                        "segment sandwich: A^-1 (sum_s g_s g_s^T) A^-1 over {g} segments, CR1 factor, t({})",
-                        g - 1
+                        "segment sandwich: H^-1 (sum_s g_s g_s^T) H^-1, H the objective's secant Hessian over the Gauss-Newton interval (second differences of t standard errors along the Cholesky factor of the Gauss-Newton sandwich), {tail}"
                     ),
                 )
             }
+            Some((_, None)) => {
+                warnings.push("the objective's Hessian at the scale of the intervals is not positive definite: the sandwich uses the Gauss-Newton J^T J".to_owned());
+                (
+                    gauss_newton,
+                    ainv,
+                    t95(gf - 1.0),
+                    format!(
+                        "segment sandwich: A^-1 (sum_s g_s g_s^T) A^-1, A = J^T J (Hessian not positive definite), {tail}"
+                    ),
+                )
+            }
+            None => (
+                gauss_newton,
+                ainv,
+                t95(gf - 1.0),
+                format!("segment sandwich: A^-1 (sum_s g_s g_s^T) A^-1, A = J^T J, {tail}"),
+            ),
         }
     };
     let names = b.names();
@@ -247,12 +305,182 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
         intervals,
         standard_errors: se,
         covariance: cov,
-        information_inverse: ainv,
+        bread,
         quantile: q,
         method: label,
         evaluations,
         warnings,
     })
+}
+
+/// The local quadratic model of a least-squares objective `½ Σ r_k²` in the
+/// coordinates `α` of `x + L α` (`L` lower triangular).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Curvature {
+    /// The factor `L` of the coordinates, row-major `p × p`.
+    pub scale: Vec<f64>,
+    /// Central-difference Jacobian columns `∂r/∂α_i`.
+    pub jacobian: Vec<Vec<f64>>,
+    /// `H = JᵀJ + Σ_k r_k ∇²r_k` in `α`, row-major `p × p`.
+    pub hessian: Vec<f64>,
+    /// Residual evaluations spent.
+    pub evaluations: u64,
+}
+
+/// The Jacobian and the full Hessian of `½ Σ r_k²` at `x` (residuals `r`
+/// there) in the coordinates `α` of `x + L α`, `l` = `L` lower triangular
+/// row-major: from the residuals at `x ± L e_i` and `x + L (e_i + e_j)`
+/// (`2p + p(p-1)/2` points, one batch), central first differences, the
+/// three-point second difference on the diagonal and the four-point mixed
+/// difference off it, all with unit steps in `α`.
+///
+/// With `L` the Cholesky factor of a covariance, the steps are one standard
+/// error along its principal directions: the curvature is measured at the
+/// scale the estimate actually varies on. A rough objective (a stick-slip
+/// segment breaks away one substep earlier or later) has a large curvature
+/// at small steps and the trend's at these; a valley that is flat and
+/// curved (IDENT-1's Coulomb–viscous trade-off, where `Σ r ∇²r` is not
+/// small against `JᵀJ`) is seen as it is. `L` is shrunk by a common factor
+/// (down to 1/4) so that every point lies in the bounds; `None` if that is
+/// not enough.
+pub fn curvature<P: LeastSquaresProblem + ?Sized>(
+    problem: &P,
+    x: &[f64],
+    r: &[f64],
+    l: &[f64],
+) -> Option<Curvature> {
+    let b = problem.bounds();
+    let p = x.len();
+    let column = |i: usize| -> Vec<f64> { (0..p).map(|m| l[m * p + i]).collect() };
+    let mut dirs: Vec<Vec<f64>> = (0..p).map(column).collect();
+    // The largest common shrink in (0, 1] that keeps every point in the box.
+    let room = |d: &[f64]| -> f64 {
+        let mut t: f64 = 1.0;
+        for m in 0..p {
+            if d[m] > 0.0 {
+                t = t.min((b.upper()[m] - x[m]) / d[m]);
+            } else if d[m] < 0.0 {
+                t = t.min((b.lower()[m] - x[m]) / d[m]);
+            }
+        }
+        t
+    };
+    let mut t: f64 = 1.0;
+    for i in 0..p {
+        let neg: Vec<f64> = dirs[i].iter().map(|v| -v).collect();
+        t = t.min(room(&dirs[i])).min(room(&neg));
+        for j in 0..i {
+            let sum: Vec<f64> = dirs[i].iter().zip(&dirs[j]).map(|(a, c)| a + c).collect();
+            t = t.min(room(&sum));
+        }
+    }
+    if t.is_nan() || t < 0.25 {
+        return None;
+    }
+    for d in &mut dirs {
+        for v in d.iter_mut() {
+            *v *= t;
+        }
+    }
+    let at = |d: &[f64], sign: f64| -> Vec<f64> {
+        let mut q: Vec<f64> = x.iter().zip(d).map(|(a, c)| a + sign * c).collect();
+        b.clamp(&mut q);
+        q
+    };
+    let mut pts = Vec::with_capacity(2 * p + p * p.saturating_sub(1) / 2);
+    for d in &dirs {
+        pts.push(at(d, 1.0));
+        pts.push(at(d, -1.0));
+    }
+    for i in 0..p {
+        for j in 0..i {
+            let sum: Vec<f64> = dirs[i].iter().zip(&dirs[j]).map(|(a, c)| a + c).collect();
+            pts.push(at(&sum, 1.0));
+        }
+    }
+    let rs = problem.residuals_many(&pts);
+    let up = |i: usize| &rs[2 * i];
+    let down = |i: usize| &rs[2 * i + 1];
+    let jac: Vec<Vec<f64>> = (0..p)
+        .map(|i| {
+            up(i)
+                .iter()
+                .zip(down(i))
+                .map(|(a, c)| 0.5 * (a - c))
+                .collect()
+        })
+        .collect();
+    let mut h = gram(&jac);
+    for i in 0..p {
+        let s: f64 = r
+            .iter()
+            .zip(up(i).iter().zip(down(i)))
+            .map(|(r0, (a, c))| r0 * (a - 2.0 * r0 + c))
+            .sum();
+        h[i * p + i] += s;
+    }
+    let mut k = 2 * p;
+    for i in 0..p {
+        for j in 0..i {
+            let rij = &rs[k];
+            k += 1;
+            let (ri, rj) = (up(i), up(j));
+            let s: f64 = (0..r.len())
+                .map(|m| r[m] * (rij[m] - ri[m] - rj[m] + r[m]))
+                .sum();
+            h[i * p + j] += s;
+            h[j * p + i] += s;
+        }
+    }
+    // Back to unit steps of `α` for the shrunk factor.
+    let scale: Vec<f64> = l.iter().map(|v| v * t).collect();
+    Some(Curvature {
+        scale,
+        jacobian: jac,
+        hessian: h,
+        evaluations: pts.len() as u64,
+    })
+}
+
+/// `Σ_s g_s g_sᵀ`, `g_s = Σ_{k in s} J_kᵀ r_k`, over clusters `0..=max_id`
+/// (cluster-id order, deterministic); row-major `p × p`.
+fn segment_meat(jac: &[Vec<f64>], r: &[f64], clusters: &[usize], max_id: usize) -> Vec<f64> {
+    let p = jac.len();
+    let mut scores = vec![vec![0.0; p]; max_id + 1];
+    for (i, c) in clusters.iter().enumerate() {
+        if *c == usize::MAX {
+            continue;
+        }
+        for (j, col) in jac.iter().enumerate() {
+            scores[*c][j] += col[i] * r[i];
+        }
+    }
+    let mut m = vec![0.0; p * p];
+    for g in &scores {
+        for i in 0..p {
+            for j in 0..p {
+                m[i * p + j] += g[i] * g[j];
+            }
+        }
+    }
+    m
+}
+
+/// `L M Lᵀ` for `p × p` row-major matrices.
+fn congruence(l: &[f64], m: &[f64], p: usize) -> Vec<f64> {
+    let mut lm = vec![0.0; p * p];
+    for i in 0..p {
+        for j in 0..p {
+            lm[i * p + j] = (0..p).map(|k| l[i * p + k] * m[k * p + j]).sum();
+        }
+    }
+    let mut out = vec![0.0; p * p];
+    for i in 0..p {
+        for j in 0..p {
+            out[i * p + j] = (0..p).map(|k| lm[i * p + k] * l[j * p + k]).sum();
+        }
+    }
+    out
 }
 
 /// Newey–West (HAC) covariance of linear least-squares coefficients `c` of
@@ -432,5 +660,188 @@ mod tests {
             .sum::<f64>()
             / (sxx * sxx);
         assert!((cov[3] - want).abs() < 1e-14, "{} vs {want}", cov[3]);
+    }
+
+    use crate::optimize::{Bounds, Problem};
+
+    /// `r_k(θ) = a_k θ0² + b_k θ0 θ1 + c_k θ1 + d_k`: quadratic in `θ`, so
+    /// central and second differences are exact at any step.
+    struct Quadratic {
+        bounds: Bounds,
+        rows: Vec<[f64; 4]>,
+    }
+
+    impl Quadratic {
+        fn new(lo: f64) -> Self {
+            let rows = (0..40)
+                .map(|k| {
+                    let t = f64::from(k) / 10.0;
+                    [
+                        0.3 * t.sin(),
+                        0.2 - 0.05 * t,
+                        1.0 + t,
+                        (1.7 * t).cos() - 1.3,
+                    ]
+                })
+                .collect();
+            Quadratic {
+                bounds: Bounds::trusted(&[("a", lo, 5.0), ("b", -5.0, 5.0)]),
+                rows,
+            }
+        }
+        fn r(&self, x: &[f64]) -> Vec<f64> {
+            self.rows
+                .iter()
+                .map(|[a, b, c, d]| a * x[0] * x[0] + b * x[0] * x[1] + c * x[1] + d)
+                .collect()
+        }
+        /// The closed-form `JᵀJ + Σ r ∇²r` in `x`.
+        fn hessian(&self, x: &[f64]) -> [f64; 4] {
+            let r = self.r(x);
+            let mut h = [0.0; 4];
+            for (row, rk) in self.rows.iter().zip(&r) {
+                let [a, b, c, _] = *row;
+                let j = [2.0 * a * x[0] + b * x[1], b * x[0] + c];
+                let d2 = [2.0 * a, b, b, 0.0];
+                for m in 0..2 {
+                    for n in 0..2 {
+                        h[m * 2 + n] += j[m] * j[n] + rk * d2[m * 2 + n];
+                    }
+                }
+            }
+            h
+        }
+    }
+
+    impl Problem for Quadratic {
+        fn bounds(&self) -> &Bounds {
+            &self.bounds
+        }
+        fn cost(&self, x: &[f64]) -> f64 {
+            self.r(x).iter().map(|v| v * v).sum()
+        }
+    }
+
+    impl LeastSquaresProblem for Quadratic {
+        fn residual_count(&self) -> usize {
+            self.rows.len()
+        }
+        fn residuals(&self, x: &[f64], out: &mut [f64]) {
+            out.copy_from_slice(&self.r(x));
+        }
+    }
+
+    #[test]
+    fn curvature_is_the_closed_form_hessian_of_a_quadratic_residual_at_any_scale() {
+        let q = Quadratic::new(-5.0);
+        let x = [0.7, -0.4];
+        let r = q.r(&x);
+        let want = q.hessian(&x);
+        // A non-diagonal factor with large steps: the differences are exact.
+        let l = [0.5, 0.0, -0.3, 0.8];
+        let c = curvature(&q, &x, &r, &l).unwrap();
+        assert_eq!(c.evaluations, 5);
+        assert_eq!(c.scale, l.to_vec());
+        // H in x from H in α = Lᵀ H_x L: compare Lᵀ want L.
+        let lt_h_l = |m: usize, n: usize| -> f64 {
+            (0..2)
+                .map(|i| {
+                    (0..2)
+                        .map(|k| l[i * 2 + m] * want[i * 2 + k] * l[k * 2 + n])
+                        .sum::<f64>()
+                })
+                .sum()
+        };
+        for m in 0..2 {
+            for n in 0..2 {
+                let (got, w) = (c.hessian[m * 2 + n], lt_h_l(m, n));
+                assert!(
+                    (got - w).abs() < 1e-12 * (1.0 + w.abs()),
+                    "H[{m}{n}] {got} vs {w}"
+                );
+            }
+        }
+        // The Gauss-Newton part alone would be wrong here (r is not small).
+        let gn: f64 = q.hessian(&x)[0]
+            - q.r(&x)
+                .iter()
+                .zip(&q.rows)
+                .map(|(rk, row)| rk * 2.0 * row[0])
+                .sum::<f64>();
+        assert!((gn - want[0]).abs() > 1e-3);
+    }
+
+    #[test]
+    fn curvature_shrinks_its_steps_into_the_bounds_and_gives_up_on_a_bound() {
+        let x = [0.7, -0.4];
+        let l = [0.5, 0.0, -0.3, 0.8];
+        // Lower bound of `a` at 0.5: room 0.2 of the step 0.5, t = 0.4.
+        let q = Quadratic::new(0.5);
+        let c = curvature(&q, &x, &q.r(&x), &l).unwrap();
+        for (got, want) in c.scale.iter().zip(l.iter().map(|v| 0.4 * v)) {
+            assert!((got - want).abs() < 1e-15, "{got} vs {want}");
+        }
+        let h = q.hessian(&x);
+        let t2 = 0.4 * 0.4 * l[0] * l[0];
+        // H_α[0][0] = t² (L e_0)ᵀ H (L e_0), L e_0 = (0.5, -0.3).
+        let want = 0.16 * (0.25 * h[0] - 2.0 * 0.15 * h[1] + 0.09 * h[3]);
+        assert!(
+            (c.hessian[0] - want).abs() < 1e-12 * want.abs().max(1.0),
+            "{} vs {want} ({t2})",
+            c.hessian[0]
+        );
+        // On the bound: no room at all.
+        let q = Quadratic::new(0.7);
+        assert!(curvature(&q, &x, &q.r(&x), &l).is_none());
+    }
+
+    #[test]
+    fn hessian_sandwich_of_a_linear_problem_is_the_gauss_newton_sandwich() {
+        // r = X θ - y: Σ r ∇²r = 0, so both breads agree.
+        struct Linear(Bounds);
+        impl Linear {
+            fn r(x: &[f64]) -> Vec<f64> {
+                (0..60)
+                    .map(|k| {
+                        let t = f64::from(k) * 0.1;
+                        x[0] + x[1] * t - (1.0 + 2.0 * t + 0.3 * (7.0 * t).sin())
+                    })
+                    .collect()
+            }
+        }
+        impl Problem for Linear {
+            fn bounds(&self) -> &Bounds {
+                &self.0
+            }
+            fn cost(&self, x: &[f64]) -> f64 {
+                Self::r(x).iter().map(|v| v * v).sum()
+            }
+        }
+        impl LeastSquaresProblem for Linear {
+            fn residual_count(&self) -> usize {
+                60
+            }
+            fn residuals(&self, x: &[f64], out: &mut [f64]) {
+                out.copy_from_slice(&Self::r(x));
+            }
+        }
+        let p = Linear(Bounds::trusted(&[("c", -10.0, 10.0), ("s", -10.0, 10.0)]));
+        let clusters: Vec<usize> = (0..60).map(|k| k / 5).collect();
+        // The least-squares point.
+        let t: Vec<f64> = (0..60).map(|k| f64::from(k) * 0.1).collect();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|t| 1.0 + 2.0 * t + 0.3 * (7.0 * t).sin())
+            .collect();
+        let fit =
+            crate::least_squares::least_squares(&[vec![1.0; 60], t], &y, &["c", "s"]).unwrap();
+        let x = fit.coefficients;
+        let gn = jacobian_intervals(&p, &x, CiMethod::SegmentSandwich, 1e-2, &clusters).unwrap();
+        let h = jacobian_intervals(&p, &x, CiMethod::HessianSandwich, 1e-2, &clusters).unwrap();
+        assert_eq!(h.evaluations, gn.evaluations + 5);
+        assert!(h.method.contains("H^-1"), "{}", h.method);
+        for (a, b) in gn.covariance.iter().zip(&h.covariance) {
+            assert!((a - b).abs() < 1e-9 * a.abs().max(1e-12), "{a} vs {b}");
+        }
     }
 }

@@ -147,3 +147,32 @@ fn open_loop_replay_is_chaotic_in_the_parameters() {
     assert!(o_worst > 0.1, "open loop moved by {o_worst}");
     assert!(s_worst < 1e-9, "segmented moved by {s_worst}");
 }
+
+#[test]
+#[cfg_attr(
+    debug_assertions,
+    ignore = "twenty IDENT-1 fits: run with `cargo test --release`"
+)]
+fn ident1_intervals_cover_the_truth_on_replicates() {
+    // The 95 % intervals' coverage on 20 records regenerated with fresh
+    // noise (seeds 1..=20, the first half of `examples/ident1_coverage.rs`'s
+    // 40): each interval contains the truth in at least 18 of 20 (these
+    // 20 give 20, 18, 19, 19, 18, 18; the example's 40 give 100, 95, 97.5,
+    // 97.5, 95, 95 %). With the Gauss-Newton bread instead of the secant
+    // Hessian, Coulomb and viscous fell to 14 and 11 of 20.
+    let truth = ident1::from_si(&ident1::TRUTH_SI);
+    let mut hits = [0u32; 6];
+    let n = 20;
+    for seed in 1..=n {
+        let fit = ident1::fit(&ident1::replicate(seed).unwrap()).unwrap();
+        for (i, (_, [lo, hi])) in fit.report.ci95.iter().enumerate() {
+            if *lo <= truth[i] && truth[i] <= *hi {
+                hits[i] += 1;
+            }
+        }
+    }
+    eprintln!("coverage of 20: {hits:?}");
+    for (name, h) in ident1::NAMES.iter().zip(hits) {
+        assert!(h >= 18, "{name}: {h} of {n}");
+    }
+}

@@ -2,15 +2,19 @@
 //! measured rates the segments start from.
 //!
 //! Every segment starts at a measured rate `w_s + e_s`. The estimate's
-//! first-order displacement from the truth is the Gauss–Newton step
-//! `δ = -(JᵀJ)⁻¹ Σ_k J_kᵀ r_k`, and both `J_k` and `r_k` depend on `e_s`, so
-//! `E[δ] = -(JᵀJ)⁻¹ Σ_k E[J_k(e_s)ᵀ (ŵ_k(e_s) - w_k)] ≠ 0`: the reset noise
+//! first-order displacement from the truth is the Newton step
+//! `δ = -H⁻¹ Σ_k J_kᵀ r_k` (`H` the objective's Hessian, or `JᵀJ` where it
+//! is not available: the caller passes the sandwich's bread), and both `J_k`
+//! and `r_k` depend on `e_s`, so
+//! `E[δ] = -H⁻¹ Σ_k E[J_k(e_s)ᵀ (ŵ_k(e_s) - w_k)] ≠ 0`: the reset noise
 //! biases the estimate (the noise of the scored samples does not, it is
-//! independent of `J`). The expectation over `e_s ~ N(0, σ²)` is taken by
-//! the two-point rule `E[g(e)] ≈ (g(σ) + g(-σ))/2`, exact in mean and
-//! variance, with the fitted model as the truth: its rate within each
-//! segment simulated from a clean start (the model's own prediction of it,
-//! from the previous segment's measured start). Cost: two pseudo-truth
+//! independent of `J`; on IDENT-1's replicates, noise on the scored samples
+//! alone spreads the estimate seven to eight times less than noise on the
+//! starts alone). The expectation over `e_s ~ N(0, σ²)`
+//! is taken by the two-point rule `E[g(e)] ≈ (g(σ) + g(-σ))/2`, exact in
+//! mean and variance, with the fitted model as the truth: its rate within
+//! each segment simulated from a clean start (the model's own prediction of
+//! it, from the previous segment's measured start). Cost: two pseudo-truth
 //! simulations and two Jacobians, `2 n + 4` evaluations.
 
 use super::SimulationError;
@@ -18,8 +22,8 @@ use super::kernel::Segment;
 use crate::optimize::{JacobianMethod, jacobian, lm_normal_equations};
 
 /// The first-order bias of the estimate `x` of `sim` (fitted parameters)
-/// from reset noise of std `sigma`, given `ainv = (JᵀJ)⁻¹`; and the number
-/// of evaluations spent.
+/// from reset noise of std `sigma`, given the inverse curvature `ainv`
+/// (`H⁻¹` or `(JᵀJ)⁻¹`); and the number of evaluations spent.
 pub(crate) fn reset_noise_bias(
     sim: &SimulationError,
     x: &[f64],

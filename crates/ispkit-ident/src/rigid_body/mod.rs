@@ -63,14 +63,19 @@
 //!
 //! # Intervals
 //!
-//! [`CiMethod::BiasAware`] (the default): the segment sandwich, shifted and
-//! widened by the first-order bias that the noise of the segment starts puts
-//! into the estimate (two-point rule over that noise in the fitted model). On
-//! 40 simulated replicates of IDENT-1 its coverage is 100 % (inertia), 75 %
-//! (Coulomb), 92.5 % (static), 95 % (Stribeck velocity), 90 % (exponent) and
-//! 65 % (viscous), against 55 % for Coulomb and viscous with the sandwich
-//! alone: the estimator's bias on Coulomb (+0.33 %) and viscous (-15 %) is
-//! about twice its first-order part.
+//! [`CiMethod::BiasAware`] (the default): the segment sandwich with the
+//! objective's secant Hessian over the Gauss–Newton interval as its bread
+//! (see [`crate::uncertainty`]: the Coulomb–viscous valley is flat and
+//! curved, and `JᵀJ` understates the spread along it by about half), shifted
+//! and widened by the first-order bias that the noise of the segment starts
+//! puts into the estimate (two-point rule over that noise in the fitted
+//! model). On 40 simulated replicates of IDENT-1 its coverage is 100 %
+//! (inertia), 95 % (Coulomb), 97.5 % (static), 97.5 % (Stribeck velocity),
+//! 95 % (exponent) and 95 % (viscous), against 75 % and 65 % for Coulomb and
+//! viscous with the Gauss–Newton bread. The bias estimate is about two
+//! thirds of the estimator's actual bias (Coulomb +0.23 % of +0.33 %,
+//! viscous -9.5 % of -15 %), which is why the interval is widened by it as
+//! well as shifted.
 
 mod bias;
 pub(crate) mod kernel;
@@ -1796,11 +1801,9 @@ pub fn fit(
         problem.clusters(),
     )?;
     let mut bias = None;
-    if settings.confidence == CiMethod::BiasAware
-        && ci.information_inverse.iter().all(|v| v.is_finite())
-    {
+    if settings.confidence == CiMethod::BiasAware && ci.bread.iter().all(|v| v.is_finite()) {
         let sigma = crate::filter::noise_std(&data.velocity);
-        let (b, ev) = bias::reset_noise_bias(&problem, &x, sigma, &ci.information_inverse, rel);
+        let (b, ev) = bias::reset_noise_bias(&problem, &x, sigma, &ci.bread, rel);
         evaluations += ev;
         ci.widen_by_bias(&x, &b, bounds);
         bias = Some(b);
