@@ -651,7 +651,10 @@ fn print_report(r: &serde_json::Value, file: &Path) {
             let interval = ci
                 .and_then(|c| c.get(name))
                 .and_then(|c| c.as_array())
-                .map(|c| format!("[{}, {}]", c[0], c[1]))
+                .map(|c| {
+                    let end = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+                    format!("[{:.6e}, {:.6e}]", end(&c[0]), end(&c[1]))
+                })
                 .unwrap_or_default();
             println!(
                 "  {name:<20} {:>14.6e}  95 % {interval}",
