@@ -93,6 +93,18 @@ pub fn in_range(key: &str, value: f64, min: f64, max: f64) -> Result<f64, SimErr
     }
 }
 
+/// `Err` unless `value` is finite and in `(min, max]`.
+pub fn in_half_open_range(key: &str, value: f64, min: f64, max: f64) -> Result<f64, SimError> {
+    if value.is_finite() && value > min && value <= max {
+        Ok(value)
+    } else {
+        Err(SimError::invalid(
+            key,
+            format!("{value} is outside the accepted range ({min}, {max}]"),
+        ))
+    }
+}
+
 /// `Err` unless `value` is finite and strictly positive.
 pub fn positive(key: &str, value: f64) -> Result<f64, SimError> {
     if value.is_finite() && value > 0.0 {

@@ -51,7 +51,7 @@ use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
-use crate::error::{SimError, finite, in_range, non_negative, positive};
+use crate::error::{SimError, finite, in_half_open_range, in_range, non_negative, positive};
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
@@ -718,12 +718,15 @@ impl RateEstimatorParams {
                 }
             }
             RateEstimatorParams::FilteredDifference { cutoff_hz } => {
-                let fc = in_range(&join(prefix, "cutoff_hz"), cutoff_hz, 0.0, 0.5 / ts)?;
+                let fc = in_half_open_range(&join(prefix, "cutoff_hz"), cutoff_hz, 0.0, 0.5 / ts)?;
                 let alpha = -(-TWO_PI * fc * ts).exp_m1();
                 if alpha.is_nan() || alpha <= 0.0 {
+                    // A cut-off so low that the pole rounds to 1.
                     return Err(SimError::invalid(
                         join(prefix, "cutoff_hz"),
-                        format!("{fc} Hz must be greater than 0"),
+                        format!(
+                            "{fc} Hz is too low for a sample time of {ts} s (the filter would never move)"
+                        ),
                     ));
                 }
                 Form::FilteredDifference { alpha }
@@ -1667,6 +1670,11 @@ mod tests {
                 .unwrap_err();
             assert!(e.to_string().starts_with("`p.cutoff_hz`"), "{e}");
         }
+        // 0 is refused by the range itself, which says so.
+        let e = RateEstimatorParams::FilteredDifference { cutoff_hz: 0.0 }
+            .try_build("p", TS)
+            .unwrap_err();
+        assert!(e.to_string().contains("range (0, 500]"), "{e}");
     }
 
     /// The error of `w2_hat` on CB-1's turbulence as a relative rate (pi deg/s
