@@ -251,8 +251,8 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
                 );
                 let l = &c.scale;
                 (
-                    congruence(l, &sandwich(&hinv, &meat, p, factor), p),
-                    congruence(l, &hinv, p),
+                    congruence(l, &sandwich(&hinv, &meat, p, factor), p, 1.0),
+                    congruence(l, &hinv, p, 1.0),
                     t95(gf - 1.0),
                     format!(
                         "segment sandwich: H^-1 (sum_s g_s g_s^T) H^-1, H the objective's secant Hessian over the Gauss-Newton interval (second differences of t standard errors along the Cholesky factor of the Gauss-Newton sandwich), {tail}"
@@ -466,8 +466,8 @@ fn segment_meat(jac: &[Vec<f64>], r: &[f64], clusters: &[usize], max_id: usize) 
     m
 }
 
-/// `L M Lᵀ` for `p × p` row-major matrices.
-fn congruence(l: &[f64], m: &[f64], p: usize) -> Vec<f64> {
+/// `factor × L M Lᵀ` for `p × p` row-major matrices.
+fn congruence(l: &[f64], m: &[f64], p: usize, factor: f64) -> Vec<f64> {
     let mut lm = vec![0.0; p * p];
     for i in 0..p {
         for j in 0..p {
@@ -477,7 +477,7 @@ fn congruence(l: &[f64], m: &[f64], p: usize) -> Vec<f64> {
     let mut out = vec![0.0; p * p];
     for i in 0..p {
         for j in 0..p {
-            out[i * p + j] = (0..p).map(|k| lm[i * p + k] * l[j * p + k]).sum();
+            out[i * p + j] = factor * (0..p).map(|k| lm[i * p + k] * l[j * p + k]).sum::<f64>();
         }
     }
     out
@@ -578,19 +578,7 @@ pub(crate) fn gram<C: AsRef<[f64]>>(cols: &[C]) -> Vec<f64> {
 
 /// `factor × A B A` for symmetric `p × p` matrices.
 pub(crate) fn sandwich(a: &[f64], b: &[f64], p: usize, factor: f64) -> Vec<f64> {
-    let mut tmp = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..p {
-            tmp[i * p + j] = (0..p).map(|k| a[i * p + k] * b[k * p + j]).sum();
-        }
-    }
-    let mut out = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..p {
-            out[i * p + j] = factor * (0..p).map(|k| tmp[i * p + k] * a[k * p + j]).sum::<f64>();
-        }
-    }
-    out
+    congruence(a, b, p, factor)
 }
 
 /// Cross-validation: the RMSE of fitted rigid-body parameters on held-out
