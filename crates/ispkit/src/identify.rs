@@ -59,6 +59,31 @@ pub enum OptimizerArg {
     Ga,
 }
 
+/// How the 95 % intervals of a simulation-error fit are computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum IntervalsArg {
+    /// sigma^2 (J^T J)^-1: independent residuals (not so for segments).
+    Jacobian,
+    /// Clustered by segment with the Gauss-Newton bread J^T J.
+    SegmentSandwich,
+    /// Clustered by segment with the objective's secant Hessian.
+    HessianSandwich,
+    /// The Hessian sandwich, shifted and widened by the reset-noise bias.
+    BiasAware,
+}
+
+impl From<IntervalsArg> for ispkit_ident::uncertainty::CiMethod {
+    fn from(a: IntervalsArg) -> Self {
+        use ispkit_ident::uncertainty::CiMethod;
+        match a {
+            IntervalsArg::Jacobian => CiMethod::Jacobian,
+            IntervalsArg::SegmentSandwich => CiMethod::SegmentSandwich,
+            IntervalsArg::HessianSandwich => CiMethod::HessianSandwich,
+            IntervalsArg::BiasAware => CiMethod::BiasAware,
+        }
+    }
+}
+
 /// Arguments of `ispkit identify`.
 #[derive(Debug, Args)]
 pub struct IdentifyArgs {
@@ -98,6 +123,10 @@ pub struct IdentifyArgs {
     /// Seed of the global optimizer.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// How the 95 % intervals are computed (rigid-body; the coverage of each
+    /// on IDENT-1's replicates is in crates/ispkit-ident/README.md).
+    #[arg(long, value_enum, default_value = "bias-aware")]
+    intervals: IntervalsArg,
     /// Bounds `name=LO:HI,...` in the units of the columns (default: from the data).
     #[arg(long)]
     bounds: Option<String>,
@@ -265,6 +294,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             let settings = rigid_body::FitSettings {
                 objective,
                 global,
+                confidence: a.intervals.into(),
                 ..rigid_body::FitSettings::default()
             };
             let fit = rigid_body::fit(&data, form, &bounds, &settings)

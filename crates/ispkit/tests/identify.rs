@@ -234,3 +234,51 @@ fn section2a_velocity_loop_from_the_command_line() {
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("--theta"));
 }
+
+#[test]
+fn the_interval_method_is_the_users_choice() {
+    // IDENT-1 with the Gauss-Newton segment sandwich instead of the default:
+    // the report names it, and its viscous interval is narrower than the
+    // default (the secant Hessian's spread along the Coulomb-viscous valley).
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv");
+    let run = |method: &str| -> serde_json::Value {
+        let out = ispkit(&[
+            "identify",
+            "--model",
+            "rigid-body",
+            "--input",
+            "v",
+            "--input-gain",
+            "0.6",
+            "--output",
+            "w",
+            "--bounds",
+            BOUNDS,
+            "--intervals",
+            method,
+            data.to_str().unwrap(),
+            "--json",
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).unwrap()
+    };
+    let width = |v: &serde_json::Value, name: &str| {
+        let c = v["ci95"][name].as_array().unwrap();
+        c[1].as_f64().unwrap() - c[0].as_f64().unwrap()
+    };
+    let gn = run("segment-sandwich");
+    let default = run("bias-aware");
+    let method = gn["ci_method"].as_str().unwrap();
+    assert!(method.contains("A = J^T J"), "{method}");
+    let method = default["ci_method"].as_str().unwrap();
+    assert!(
+        method.contains("secant Hessian") && method.contains("bias"),
+        "{method}"
+    );
+    assert_eq!(gn["parameters"], default["parameters"]);
+    assert!(width(&gn, "viscous") < width(&default, "viscous"));
+}
