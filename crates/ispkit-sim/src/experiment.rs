@@ -109,8 +109,10 @@ pub struct SimResult {
     /// The experiment's seed.
     pub seed: u64,
     /// Isolation, Eq. (1), in percent.
+    #[serde(deserialize_with = "crate::serde_nan::deserialize")]
     pub isolation_percent: f64,
     /// RMS ratio of the residual rate to the turbulence, percent.
+    #[serde(deserialize_with = "crate::serde_nan::deserialize")]
     pub rms_percent: f64,
     /// Largest residual rate in the window, deg/s.
     pub max_residual_deg_s: f64,

@@ -18,6 +18,7 @@ pub mod model;
 pub mod plant;
 pub mod scenario;
 pub mod sensors;
+pub mod serde_nan;
 
 pub use error::SimError;
 pub use table::{Table, TableError};

@@ -225,6 +225,36 @@ impl Scenario {
         Self::from_toml(&text, path)
     }
 
+    /// The scenario with every file it names (the compensator's model, the
+    /// recorded carrier and reference profiles) made absolute against
+    /// `base`, the folder its relative paths were resolved from: a copy
+    /// written elsewhere (`ispkit run --out`) runs as the original did.
+    pub fn with_absolute_files(&self, base: &Path) -> Scenario {
+        let absolute = |p: &Path| -> PathBuf {
+            if p.as_os_str().is_empty() || p.is_absolute() {
+                p.to_owned()
+            } else {
+                std::path::absolute(base.join(p)).unwrap_or_else(|_| base.join(p))
+            }
+        };
+        let profile = |p: &mut crate::carrier::ProfileParams| {
+            if let crate::carrier::ProfileParams::Recorded { file, .. } = p {
+                *file = absolute(file);
+            }
+        };
+        let mut s = self.clone();
+        if let CompensatorParams::File(f) = &mut s.compensator {
+            *f = absolute(f);
+        }
+        profile(&mut s.carrier.roll);
+        profile(&mut s.carrier.pitch);
+        profile(&mut s.carrier.yaw);
+        if let Some(r) = &mut s.reference {
+            profile(r);
+        }
+        s
+    }
+
     /// The scenario as TOML.
     pub fn to_toml(&self) -> Result<String, SimError> {
         toml::to_string(self).map_err(|e| SimError::invalid("", e))

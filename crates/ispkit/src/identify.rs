@@ -85,7 +85,7 @@ impl From<IntervalsArg> for ispkit_ident::uncertainty::CiMethod {
 }
 
 /// Arguments of `ispkit identify`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct IdentifyArgs {
     /// The model.
     #[arg(long, value_enum)]
@@ -102,8 +102,13 @@ pub struct IdentifyArgs {
     /// Whether the output is a rate or an angle (rigid-body).
     #[arg(long, value_enum, default_value = "velocity")]
     output_kind: OutputKindArg,
-    /// Sample period, s.
-    #[arg(long, default_value_t = 0.001)]
+    /// Sample period, s (default: the spacing of the log's `t` column, which
+    /// must agree with it when both are given; for first-order-pm without a
+    /// `t` column, 0.001, which only labels the plots' time axis).
+    #[arg(long = "ts")]
+    ts_flag: Option<f64>,
+    /// The sample period used: `--ts` or the `t` column's.
+    #[arg(skip)]
     ts: f64,
     /// Friction law (rigid-body).
     #[arg(long, value_enum, default_value = "stribeck")]
@@ -190,6 +195,34 @@ fn parse_bounds(spec: &str, names: &[&str]) -> Result<Vec<(String, f64, f64)>, B
     Ok(out)
 }
 
+/// The sample period: `--ts`, or the spacing of the log's `t` column (which
+/// must be increasing and even); both given, they must agree within 1 %.
+fn sample_time(a: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
+    let bad = |m: String| BadInput::new(format!("{}: {m}", a.data.display()));
+    let from_column = match table.column("t") {
+        Ok(t) => Some(ispkit_ident::error::sample_time_of("t", t).map_err(|e| bad(e.to_string()))?),
+        Err(_) => None,
+    };
+    match (a.ts_flag, from_column) {
+        (Some(ts), _) if !(ts.is_finite() && ts > 0.0) => Err(BadInput::new(format!(
+            "--ts {ts}: the sample period must be a positive number of seconds"
+        ))
+        .into()),
+        (Some(ts), Some(tc)) if (ts - tc).abs() > 0.01 * tc => Err(bad(format!(
+            "--ts {ts} s disagrees with the spacing of the `t` column, {tc} s: drop --ts or fix it"
+        ))
+        .into()),
+        (Some(ts), _) => Ok(ts),
+        (None, Some(tc)) => Ok(tc),
+        // Eq. (19) is a model per period: the period only labels the plots.
+        (None, None) if a.model == ModelArg::FirstOrderPm => Ok(1e-3),
+        (None, None) => Err(bad(
+            "the log has no `t` column: give the sample period with --ts SECONDS".to_owned(),
+        )
+        .into()),
+    }
+}
+
 /// Runs `ispkit identify`.
 pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
     let started = Instant::now();
@@ -200,6 +233,10 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         table.rows(),
         table.names().join(", ")
     );
+    let mut resolved = a.clone();
+    resolved.ts = sample_time(a, &table)?;
+    crate::verbose!("sample period {} s", resolved.ts);
+    let a = &resolved;
     let input = table.column(&a.input)?;
     let output = table.column(&a.output)?;
     let mut extra_svgs: Vec<(&'static str, String)> = Vec::new();
@@ -698,4 +735,11 @@ fn print_report(r: &serde_json::Value, file: &Path) {
         r["evaluations"],
         r["seconds"].as_f64().unwrap_or(f64::NAN)
     );
+    // What the fit could not tell (weakly identified, on a bound, biased):
+    // on the terminal too, not only in report.json.
+    for w in r["warnings"].as_array().into_iter().flatten() {
+        if let Some(w) = w.as_str() {
+            eprintln!("warning: {w}");
+        }
+    }
 }

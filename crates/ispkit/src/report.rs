@@ -180,14 +180,31 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         ))
     })?;
     let mut r = Report::new(&format!("ispkit run: {}", result.scenario));
-    r.paragraph(&format!(
-        "{} experiment(s), base seed {}: mean isolation (Eq. 1) {:.4} % (std {:.4}), mean RMS ratio {:.4} %.",
-        result.experiments.len(),
-        result.base_seed,
-        result.isolation_percent,
-        result.isolation_std,
-        result.rms_percent
-    ));
+    let still = result.isolation_percent.is_nan();
+    if still {
+        r.paragraph(&format!(
+            "{} experiment(s), base seed {}, on a still carrier: no turbulence, so no isolation (Eq. 1).",
+            result.experiments.len(),
+            result.base_seed,
+        ));
+    } else {
+        r.paragraph(&format!(
+            "{} experiment(s), base seed {}: mean isolation (Eq. 1) {:.4} % (std {:.4}), mean RMS ratio {:.4} %.",
+            result.experiments.len(),
+            result.base_seed,
+            result.isolation_percent,
+            result.isolation_std,
+            result.rms_percent
+        ));
+    }
+    // NaN (a still carrier) as a dash, as `ispkit run` prints it.
+    let num = |v: f64, digits: usize| {
+        if v.is_finite() {
+            format!("{v:.digits$}")
+        } else {
+            "-".to_owned()
+        }
+    };
     let scenario_file = dir.join("scenario.toml");
     if let Ok(text) = std::fs::read_to_string(&scenario_file) {
         r.heading("Scenario");
@@ -202,8 +219,8 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
             vec![
                 e.index.to_string(),
                 e.seed.to_string(),
-                format!("{:.4}", e.isolation_percent),
-                format!("{:.4}", e.rms_percent),
+                num(e.isolation_percent, 4),
+                num(e.rms_percent, 4),
                 format!("{:.5}", e.max_residual_deg_s),
                 format!("{:.2} - {:.2}", e.settle_s, e.window_end_s),
             ]
@@ -232,11 +249,13 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         y_label: "isolation (%)".into(),
         series: vec![Series::points("isolation", &k, &phi)],
     };
-    r.figure(
-        &chart.to_svg(800, 360)?,
-        "Isolation (Eq. 1) of each experiment.",
-        None,
-    );
+    if !still {
+        r.figure(
+            &chart.to_svg(800, 360)?,
+            "Isolation (Eq. 1) of each experiment.",
+            None,
+        );
+    }
     // The first experiment whose signals were written.
     if let Some((e, name)) = result
         .experiments

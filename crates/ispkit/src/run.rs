@@ -100,7 +100,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
         write_out(dir, &result)?;
         let path = dir.join("scenario.toml");
-        std::fs::write(&path, experiment.scenario().to_toml()?)
+        // Its files made absolute, so that the copy runs from the output folder.
+        let base = a.scenario.parent().unwrap_or(Path::new("."));
+        let saved = experiment.scenario().with_absolute_files(base);
+        std::fs::write(&path, saved.to_toml()?)
             .with_context(|| format!("writing {}", path.display()))?;
         crate::verbose!("wrote {}", path.display());
     }

@@ -282,3 +282,70 @@ fn the_interval_method_is_the_users_choice() {
     assert_eq!(gn["parameters"], default["parameters"]);
     assert!(width(&gn, "viscous") < width(&default, "viscous"));
 }
+
+#[test]
+fn the_sample_period_comes_from_the_logs_time_column() {
+    // IDENT-1's first 3 s with the time column stretched to 2 ms: `--ts
+    // 0.001` contradicts it (exit 2, both periods named); without `--ts` the
+    // column's 2 ms is used, and the inertia doubles (J w' = torque).
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv");
+    let text = std::fs::read_to_string(data).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, scale: f64| -> PathBuf {
+        let mut out = String::from("t,v,w\n");
+        for line in text.lines().skip(1).take(3000) {
+            let mut f = line.split(',');
+            let t: f64 = f.next().unwrap().parse().unwrap();
+            out.push_str(&format!(
+                "{},{},{}\n",
+                t * scale,
+                f.next().unwrap(),
+                f.next().unwrap()
+            ));
+        }
+        let p = dir.path().join(name);
+        std::fs::write(&p, out).unwrap();
+        p
+    };
+    let fit = |p: &Path, ts: Option<&str>| {
+        let mut args = vec![
+            "identify",
+            "--model",
+            "rigid-body",
+            "--input",
+            "v",
+            "--input-gain",
+            "0.6",
+            "--output",
+            "w",
+            "--bounds",
+            BOUNDS,
+            "--json",
+        ];
+        if let Some(ts) = ts {
+            args.extend(["--ts", ts]);
+        }
+        args.push(p.to_str().unwrap());
+        ispkit(&args)
+    };
+    let slow = write("slow.csv", 2.0);
+    let out = fit(&slow, Some("0.001"));
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("slow.csv") && err.contains("0.001") && err.contains("0.002"),
+        "{err}"
+    );
+    let inertia = |out: std::process::Output| -> f64 {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        v["parameters"]["inertia"].as_f64().unwrap()
+    };
+    let j2 = inertia(fit(&slow, None));
+    let j1 = inertia(fit(&write("plain.csv", 1.0), None));
+    assert!((j2 / j1 - 2.0).abs() < 0.05, "{j2} vs {j1}");
+}

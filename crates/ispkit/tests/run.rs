@@ -162,3 +162,59 @@ fn scenario_default_is_valid_and_check_names_bad_keys() {
         assert!(err.contains(message), "{text}: {err}");
     }
 }
+
+#[test]
+fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
+    // The paper platform (its compensator a model file next to it) on a
+    // still turntable, 1 s: no isolation, which `report` must show as such;
+    // and the `scenario.toml` that `run --out` saves names the model file
+    // so that it runs from the output folder as the original did.
+    let tmp = tempfile::tempdir().unwrap();
+    let src = tmp.path().join("src");
+    std::fs::create_dir(&src).unwrap();
+    std::fs::copy(
+        scenarios().join("paper-platform-model.toml"),
+        src.join("paper-platform-model.toml"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(scenarios().join("paper-platform.toml"))
+        .unwrap()
+        .replace("duration = 12.0", "duration = 1.0")
+        .replace("settle = 6.0", "settle = 0.5")
+        .replace("count = 10", "count = 1")
+        .replace(
+            "kind = \"sine\"   # the turntable's",
+            "kind = \"zero\"   # the turntable's",
+        )
+        .replace("amplitude = 3.141592653589793\n", "")
+        .replace("frequency_hz = 0.16666666666666666\n", "");
+    let scenario = src.join("still.toml");
+    std::fs::write(&scenario, text).unwrap();
+    let out_dir = tmp.path().join("out");
+    let first = json(&ispkit(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out_dir.to_str().unwrap(),
+        "--json",
+    ]));
+    assert!(first["isolation_percent"].is_null(), "{first}");
+    let report = ispkit(&["report", out_dir.to_str().unwrap()]);
+    assert!(
+        report.status.success(),
+        "{}",
+        String::from_utf8_lossy(&report.stderr)
+    );
+    let html = std::fs::read_to_string(out_dir.join("index.html")).unwrap();
+    assert!(html.contains("still carrier"));
+    // The saved copy, run from elsewhere, gives the same experiment.
+    let again = json(&ispkit(&[
+        "run",
+        out_dir.join("scenario.toml").to_str().unwrap(),
+        "--json",
+    ]));
+    assert_eq!(
+        first["experiments"][0]["max_residual_deg_s"],
+        again["experiments"][0]["max_residual_deg_s"]
+    );
+}
