@@ -24,7 +24,7 @@
 //! # Pure mode and safeguards
 //!
 //! With [`Safeguards::pure`] the laws run exactly the paper's recursion, in
-//! the operation order of the CB-1 benchmark (`bench/CB1.md`), so a CB-1 run
+//! the operation order of the CB-1 benchmark (`docs/benchmarks/CB1.md`), so a CB-1 run
 //! is reproduced bit for bit. With the [`Safeguards::default`] deployment
 //! settings the RLS covariance uses the cancellation-free `P / den` form and
 //! is bounded, the PA's `rho` has a floor, and `s0` is projected onto the set

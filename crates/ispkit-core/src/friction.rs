@@ -12,7 +12,7 @@
 //! torque, `J dw/dt = Ke v - Tf(w, theta)`, so `Tf` has the sign of `w`.
 //!
 //! Section II does not number its equations; the classic curve is exactly the
-//! one of the CB-1 benchmark (`bench/CB1.md`), and the tests name it so.
+//! one of the CB-1 benchmark (`docs/benchmarks/CB1.md`), and the tests name it so.
 
 use crate::error::{Error, finite, in_closed, non_negative, positive};
 use crate::math::{clamp, deg_to_rad, exp, powf, signum0};

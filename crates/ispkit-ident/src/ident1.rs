@@ -1,4 +1,4 @@
-//! IDENT-1, the identification benchmark (`bench/IDENT1.md`): the CB-1
+//! IDENT-1, the identification benchmark (`docs/benchmarks/IDENT1.md`): the CB-1
 //! plant in closed loop with the CB-1 PI on a still carrier, tracking the
 //! command of eq. (20) for 12 s; six unknowns of the friction integrator
 //! fitted by the segmented simulation error with `M = 50`.

@@ -1,4 +1,4 @@
-//! IDENT-1 (`bench/IDENT1.md`) on the shipped record: the objective's value
+//! IDENT-1 (`docs/benchmarks/IDENT1.md`) on the shipped record: the objective's value
 //! at the truth, the record's regeneration, and (release builds) the fit's
 //! accuracy targets and its independence of the thread count.
 

@@ -212,7 +212,7 @@ impl Scenario {
     pub fn from_toml(text: &str, name: &Path) -> Result<Scenario, SimError> {
         toml::from_str(text).map_err(|e| SimError::Parse {
             file: name.to_owned(),
-            message: e.to_string(),
+            message: unknown_key_line(text, &e).unwrap_or_else(|| e.to_string()),
         })
     }
 
@@ -273,6 +273,45 @@ impl Scenario {
         }
         Ok(n as usize)
     }
+}
+
+/// For an unknown key, the parser points at the table that holds it; this
+/// finds the key's own line in that table (a user misspelled it there) and
+/// says so: `line 39: `frequncy_hz = 0.17` in [carrier.yaw]: unknown field
+/// ...`. `None` for any other error, or if the key is not found.
+fn unknown_key_line(text: &str, e: &toml::de::Error) -> Option<String> {
+    let message = e.message();
+    let rest = message.strip_prefix("unknown field `")?;
+    let key = &rest[..rest.find('`')?];
+    let start = e.span()?.start;
+    // The table's header line (0-based), and the lines of that table.
+    let header = text.get(..start)?.matches('\n').count();
+    let lines: Vec<&str> = text.lines().collect();
+    let table = lines.get(header)?.trim();
+    let inner = format!("{}.", table.trim_end_matches(']'));
+    for (i, line) in lines.iter().enumerate().skip(header + 1) {
+        // Stop at the next table that is not one of this table's own
+        // (an untagged table reports the header of the outermost one).
+        let t = line.trim_start();
+        if t.starts_with('[') && !t.starts_with(&inner) {
+            break;
+        }
+        // `key =` at the line's start or inside an inline table.
+        let is_key = line.match_indices(key).any(|(at, _)| {
+            let before = line[..at].chars().next_back();
+            let after = line[at + key.len()..].trim_start();
+            !before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == '-')
+                && after.starts_with('=')
+        });
+        if is_key {
+            return Some(format!(
+                "line {}: `{}` in {table}: {message}",
+                i + 1,
+                line.trim()
+            ));
+        }
+    }
+    None
 }
 
 /// Validates each block of a controller under its own scenario path (so a
@@ -373,6 +412,33 @@ impl Scenario {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_misspelled_key_is_reported_on_its_own_line() {
+        // The parser points at the table; the message names the key's line,
+        // in a plain table and in an inline table of a sub-table.
+        let text = "[carrier.yaw]\nkind = \"sine\"\n\namplitude = 1.0\nfrequncy_hz = 0.5\n";
+        let e = Scenario::from_toml(text, Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 5: `frequncy_hz = 0.5` in [carrier.yaw]: unknown field `frequncy_hz`"),
+            "{e}"
+        );
+        let text = "[plant.friction]\nkind = \"static\"\n\n[plant.friction.curve]\npos_left = { coulomb = 0.04, stribeck_vel = 0.01 }\n";
+        let e = Scenario::from_toml(text, Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 5: ") && e.contains("unknown field `stribeck_vel`"),
+            "{e}"
+        );
+        // Other errors keep the parser's own message.
+        let e = Scenario::from_toml("[timing\n", Path::new("s.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 1"), "{e}");
+    }
 
     #[test]
     fn the_default_scenario_round_trips_through_toml() {

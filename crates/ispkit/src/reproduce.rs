@@ -823,14 +823,14 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     };
     std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     // 1-2. The velocity loop, and the compensator built from its fit.
-    say("1/6 identifying the velocity loop (Section II.A) ...");
+    say("1/5 identifying the velocity loop (Section II.A) and building its NFFCS ...");
     let (vl_fit, vl_report, id_run) = identify_velocity_loop(&platform, &base, &plan)?;
     let model = vl_fit.model.as_ref().context("the fit gives a model")?;
     let friction = ispkit_ident::velocity_loop::friction_params(model);
     model_file(model, vl_report.rmse_deg_s).write(&a.out.join("identified-model.toml"))?;
     platform.compensator = ispkit_sim::scenario::CompensatorParams::Curve(friction);
     // 3. The general controlled process.
-    say("3/6 identifying the general controlled process, Eq. (19) ...");
+    say("2/5 identifying the general controlled process, Eq. (19) ...");
     let (fo, divider, fo_run) = identify_general_process(&platform, &base, &plan)?;
     platform.controller.mrac_divider = divider as u32;
     use ispkit_ident::first_order::Class;
@@ -848,7 +848,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         a_pooled: fo.pooled.a,
     };
     // 4. Section III.D.
-    say("4/6 tracking simulation (Section III.D) ...");
+    say("3/5 tracking simulation (Section III.D) ...");
     let rows_s = controller_scenarios(&platform, &plan, fo.b0, fo.s0);
     let track_pa = tracking_scenario(&rows_s[2].1);
     let track_rls = tracking_scenario(&rows_s[3].1);
@@ -872,7 +872,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         platform_isolation_percent: [tr_pa.isolation_percent, tr_rls.isolation_percent],
     };
     // 5. The experiments.
-    say("5/6 ten experiments per controller (Sections II.B, IV) ...");
+    say("4/5 ten experiments per controller (Sections II.B, IV) ...");
     let mut results = Vec::new();
     for (name, s) in &rows_s {
         let t = std::time::Instant::now();
@@ -892,7 +892,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         rls_mrac: Row::of(rls, mean(&paper::RLS)),
     };
     // 6. s0 in the best experiment of each law, as the paper's Figs. 9-10.
-    say("6/6 s0 statistics (Section IV.F) ...");
+    say("5/5 s0 statistics (Section IV.F) ...");
     let best = |c: &CampaignResult| {
         c.experiments
             .iter()
