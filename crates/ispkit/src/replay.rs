@@ -31,7 +31,9 @@ pub enum ReplayCommand {
     ///
     /// LOG.csv: columns `w1`, `w2`, `theta2` (deg/s, deg) and, for the MRAC,
     /// `theta_e`, `theta_E`, `w2A`; an optional `w_obs` column replaces the
-    /// observer. Output: `k,v,u,ff,w_obs,s0,fallback,status`.
+    /// observer. A run's recorded signals (`ispkit run --out`) are read as
+    /// they are (`w1_gyro`, `w2_hat`, `w2a_hat`, `w_obs`). Output:
+    /// `k,v,u,ff,w_obs,s0,fallback,status`.
     ///
     /// Example: ispkit replay controller scenarios/cb1-pa.toml flight.csv --out commands.csv
     Controller(ControllerArgs),
@@ -152,17 +154,38 @@ fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
         .map_err(|e| BadInput::new(format!("{}: {e}", a.scenario.display())))?;
     let log = read_log(&a.log)?;
     let mrac = scenario.controller.mode == Mode::Mrac;
-    let (w1, w2, theta2) = (log.column("w1")?, log.column("w2")?, log.column("theta2")?);
-    let geometry = if mrac {
-        Some((
+    // The recorded signals of `ispkit run --out` replay as they are: what the
+    // controller measured (`w1_gyro`, `w2_hat`, `w2a_hat`) and the observer's
+    // output it used (`w_obs`), so the elevation angles are not needed.
+    let run_log = log.column("w1_gyro").is_ok() && log.column("w2_hat").is_ok();
+    let (w1, w2, theta2) = if run_log {
+        crate::status!(
+            "{}: a run's recorded signals: w1_gyro, w2_hat, w2a_hat and w_obs are the controller's inputs",
+            a.log.display()
+        );
+        (
+            log.column("w1_gyro")?,
+            log.column("w2_hat")?,
+            log.column("theta2")?,
+        )
+    } else {
+        (log.column("w1")?, log.column("w2")?, log.column("theta2")?)
+    };
+    let zeros = vec![0.0; log.rows()];
+    let geometry = match (mrac, run_log) {
+        (true, true) => Some((&zeros[..], &zeros[..], log.column("w2a_hat")?)),
+        (true, false) => Some((
             log.column("theta_e")?,
             log.column("theta_E")?,
             log.column("w2A")?,
-        ))
-    } else {
-        None
+        )),
+        (false, _) => None,
     };
-    let w_obs = log.column("w_obs").ok();
+    let w_obs = if run_log {
+        Some(log.column("w_obs")?)
+    } else {
+        log.column("w_obs").ok()
+    };
     let mut out = Table::with_columns(&["k", "v", "u", "ff", "w_obs", "s0", "fallback", "status"]);
     out.reserve(log.rows());
     let at = |c: &[f64], k: usize| c.get(k).copied().unwrap_or(f64::NAN);

@@ -347,3 +347,53 @@ fn controller_replay_of_a_simulated_run_gives_back_its_commands() {
         assert_eq!(a[5].to_bits(), b[col("s0")].to_bits());
     }
 }
+
+#[test]
+fn a_runs_own_log_replays_as_it_is_through_an_mrac_controller() {
+    // The paper platform with PA-MRAC (noisy gyro and resolvers, the real
+    // observer, the loop closed on w2_hat + w2a_hat), 2 s: `replay
+    // controller` reads the run's CSV directly and gives back its voltages
+    // and s0, bit for bit.
+    let dir = tempfile::tempdir().unwrap();
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    std::fs::copy(
+        src.join("paper-platform-model.toml"),
+        dir.path().join("paper-platform-model.toml"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(src.join("paper-platform.toml"))
+        .unwrap()
+        .replace("duration = 12.0", "duration = 2.0")
+        .replace("settle = 6.0", "settle = 1.0")
+        .replace("count = 10", "count = 1");
+    assert!(text.contains("\nmode = \"pi\""));
+    let text = text.replacen("\nmode = \"pi\"", "\nmode = \"mrac\"", 1);
+    let scenario = write(dir.path(), "mrac.toml", &text);
+    let out = dir.path().join("run");
+    let o = ispkit(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = out.join("experiment-0000.csv");
+    let (h, rows) = columns(&std::fs::read_to_string(&log).unwrap());
+    let col = |n: &str| h.iter().position(|x| x == n).unwrap();
+    let o = ispkit(&[
+        "replay",
+        "controller",
+        scenario.to_str().unwrap(),
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, replayed) = columns(&String::from_utf8(o.stdout).unwrap());
+    assert_eq!(replayed.len(), rows.len());
+    let s0_moves = rows.iter().any(|r| r[col("s0")] != rows[0][col("s0")]);
+    assert!(s0_moves, "the MRAC adapts in this run");
+    for (k, (a, b)) in replayed.iter().zip(&rows).enumerate() {
+        assert_eq!(a[1].to_bits(), b[col("v")].to_bits(), "v at k = {k}");
+        assert_eq!(a[5].to_bits(), b[col("s0")].to_bits(), "s0 at k = {k}");
+    }
+}
