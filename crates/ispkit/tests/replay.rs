@@ -390,7 +390,9 @@ fn a_runs_own_log_replays_as_it_is_through_an_mrac_controller() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (_, replayed) = columns(&String::from_utf8(o.stdout).unwrap());
     assert_eq!(replayed.len(), rows.len());
-    let s0_moves = rows.iter().any(|r| r[col("s0")] != rows[0][col("s0")]);
+    let s0_moves = rows
+        .iter()
+        .any(|r| r[col("s0")].to_bits() != rows[0][col("s0")].to_bits());
     assert!(s0_moves, "the MRAC adapts in this run");
     for (k, (a, b)) in replayed.iter().zip(&rows).enumerate() {
         assert_eq!(a[1].to_bits(), b[col("v")].to_bits(), "v at k = {k}");
