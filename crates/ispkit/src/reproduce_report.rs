@@ -108,10 +108,19 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs<'_>) -> anyhow::Result<()
     ));
     let id = runs.identification;
     let (t, w, u) = (col(id, "t")?, col(id, "w1_gyro")?, col(id, "u")?);
+    // Everything the fit used, so that `ispkit identify --model velocity-loop`
+    // refits this very record.
+    let (v, theta2) = (col(id, "v")?, col(id, "theta2")?);
     let file = csv(
         dir,
         "velocity-loop-identification",
-        &[("t", t), ("reference", u), ("w1_gyro", w)],
+        &[
+            ("t", t),
+            ("reference", u),
+            ("w1_gyro", w),
+            ("v", v),
+            ("theta2", theta2),
+        ],
     )?;
     let chart = Chart {
         title: "Identification run: Eq. (20) through the PI loop, still carrier".into(),
