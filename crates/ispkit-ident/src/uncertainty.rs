@@ -228,7 +228,7 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
             // `t` standard errors along its principal directions.
             let q2 = t95(gf - 1.0).powi(2);
             let scaled: Vec<f64> = gauss_newton.iter().map(|v| v * q2).collect();
-            let c = cholesky(&scaled, p).and_then(|l| curvature(problem, x, &r, &l));
+            let c = cholesky(&scaled, p).and_then(|l| curvature(problem, x, &r, &columns(&l, p)));
             match &c {
                 Some(c) => evaluations += c.evaluations,
                 None => warnings.push("the objective's curvature could not be measured at the scale of the intervals (too close to a bound, or a degenerate covariance): the sandwich uses the Gauss-Newton J^T J".to_owned()),
@@ -249,10 +249,10 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
                     clusters,
                     groups.last().copied().unwrap_or(0),
                 );
-                let l = &c.scale;
+                let d = &c.directions;
                 (
-                    congruence(l, &sandwich(&hinv, &meat, p, factor), p, 1.0),
-                    congruence(l, &hinv, p, 1.0),
+                    from_directions(d, &sandwich(&hinv, &meat, p, factor)),
+                    from_directions(d, &hinv),
                     t95(gf - 1.0),
                     format!(
                         "segment sandwich: H^-1 (sum_s g_s g_s^T) H^-1, H the objective's secant Hessian over the Gauss-Newton interval (second differences of t standard errors along the Cholesky factor of the Gauss-Newton sandwich), {tail}"
@@ -314,45 +314,48 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
 }
 
 /// The local quadratic model of a least-squares objective `½ Σ r_k²` in the
-/// coordinates `α` of `x + L α` (`L` lower triangular).
+/// coordinates `α` of `x + Σ_i α_i d_i` (`k` directions `d_i`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Curvature {
-    /// The factor `L` of the coordinates, row-major `p × p`.
-    pub scale: Vec<f64>,
+    /// The directions `d_i` (after any shrink into the bounds), each of
+    /// length `p`.
+    pub directions: Vec<Vec<f64>>,
     /// Central-difference Jacobian columns `∂r/∂α_i`.
     pub jacobian: Vec<Vec<f64>>,
-    /// `H = JᵀJ + Σ_k r_k ∇²r_k` in `α`, row-major `p × p`.
+    /// `H = JᵀJ + Σ_k r_k ∇²r_k` in `α`, row-major `k × k`.
     pub hessian: Vec<f64>,
     /// Residual evaluations spent.
     pub evaluations: u64,
 }
 
 /// The Jacobian and the full Hessian of `½ Σ r_k²` at `x` (residuals `r`
-/// there) in the coordinates `α` of `x + L α`, `l` = `L` lower triangular
-/// row-major: from the residuals at `x ± L e_i` and `x + L (e_i + e_j)`
-/// (`2p + p(p-1)/2` points, one batch), central first differences, the
-/// three-point second difference on the diagonal and the four-point mixed
-/// difference off it, all with unit steps in `α`.
+/// there) in the coordinates `α` of `x + Σ_i α_i d_i`: from the residuals at
+/// `x ± d_i` and `x + d_i + d_j` (`2k + k(k-1)/2` points, one batch), central
+/// first differences, the three-point second difference on the diagonal and
+/// the four-point mixed difference off it, all with unit steps in `α`.
 ///
-/// With `L` the Cholesky factor of a covariance, the steps are one standard
+/// With `d_i` the columns of the Cholesky factor of a covariance (or of a
+/// sub-block of it, embedded), the steps are one standard
 /// error along its principal directions: the curvature is measured at the
 /// scale the estimate actually varies on. A rough objective (a stick-slip
 /// segment breaks away one substep earlier or later) has a large curvature
 /// at small steps and the trend's at these; a valley that is flat and
 /// curved (IDENT-1's Coulomb–viscous trade-off, where `Σ r ∇²r` is not
-/// small against `JᵀJ`) is seen as it is. `L` is shrunk by a common factor
-/// (down to 1/4) so that every point lies in the bounds; `None` if that is
-/// not enough.
+/// small against `JᵀJ`) is seen as it is. The directions are shrunk by a
+/// common factor (down to 1/4) so that every point lies in the bounds;
+/// `None` if that is not enough.
 pub fn curvature<P: LeastSquaresProblem + ?Sized>(
     problem: &P,
     x: &[f64],
     r: &[f64],
-    l: &[f64],
+    directions: &[Vec<f64>],
 ) -> Option<Curvature> {
     let b = problem.bounds();
     let p = x.len();
-    let column = |i: usize| -> Vec<f64> { (0..p).map(|m| l[m * p + i]).collect() };
-    let mut dirs: Vec<Vec<f64>> = (0..p).map(column).collect();
+    let mut dirs: Vec<Vec<f64>> = directions.to_vec();
+    if dirs.iter().any(|d| d.len() != p) {
+        return None;
+    }
     // The largest common shrink in (0, 1] that keeps every point in the box.
     let room = |d: &[f64]| -> f64 {
         let mut t: f64 = 1.0;
@@ -365,8 +368,9 @@ pub fn curvature<P: LeastSquaresProblem + ?Sized>(
         }
         t
     };
+    let k = dirs.len();
     let mut t: f64 = 1.0;
-    for i in 0..p {
+    for i in 0..k {
         let neg: Vec<f64> = dirs[i].iter().map(|v| -v).collect();
         t = t.min(room(&dirs[i])).min(room(&neg));
         for j in 0..i {
@@ -387,12 +391,12 @@ pub fn curvature<P: LeastSquaresProblem + ?Sized>(
         b.clamp(&mut q);
         q
     };
-    let mut pts = Vec::with_capacity(2 * p + p * p.saturating_sub(1) / 2);
+    let mut pts = Vec::with_capacity(2 * k + k * k.saturating_sub(1) / 2);
     for d in &dirs {
         pts.push(at(d, 1.0));
         pts.push(at(d, -1.0));
     }
-    for i in 0..p {
+    for i in 0..k {
         for j in 0..i {
             let sum: Vec<f64> = dirs[i].iter().zip(&dirs[j]).map(|(a, c)| a + c).collect();
             pts.push(at(&sum, 1.0));
@@ -411,31 +415,29 @@ pub fn curvature<P: LeastSquaresProblem + ?Sized>(
         })
         .collect();
     let mut h = gram(&jac);
-    for i in 0..p {
+    for i in 0..k {
         let s: f64 = r
             .iter()
             .zip(up(i).iter().zip(down(i)))
             .map(|(r0, (a, c))| r0 * (a - 2.0 * r0 + c))
             .sum();
-        h[i * p + i] += s;
+        h[i * k + i] += s;
     }
-    let mut k = 2 * p;
-    for i in 0..p {
+    let mut at_pair = 2 * k;
+    for i in 0..k {
         for j in 0..i {
-            let rij = &rs[k];
-            k += 1;
+            let rij = &rs[at_pair];
+            at_pair += 1;
             let (ri, rj) = (up(i), up(j));
             let s: f64 = (0..r.len())
                 .map(|m| r[m] * (rij[m] - ri[m] - rj[m] + r[m]))
                 .sum();
-            h[i * p + j] += s;
-            h[j * p + i] += s;
+            h[i * k + j] += s;
+            h[j * k + i] += s;
         }
     }
-    // Back to unit steps of `α` for the shrunk factor.
-    let scale: Vec<f64> = l.iter().map(|v| v * t).collect();
     Some(Curvature {
-        scale,
+        directions: dirs,
         jacobian: jac,
         hessian: h,
         evaluations: pts.len() as u64,
@@ -466,18 +468,28 @@ fn segment_meat(jac: &[Vec<f64>], r: &[f64], clusters: &[usize], max_id: usize) 
     m
 }
 
-/// `factor × L M Lᵀ` for `p × p` row-major matrices.
-fn congruence(l: &[f64], m: &[f64], p: usize, factor: f64) -> Vec<f64> {
-    let mut lm = vec![0.0; p * p];
-    for i in 0..p {
-        for j in 0..p {
-            lm[i * p + j] = (0..p).map(|k| l[i * p + k] * m[k * p + j]).sum();
-        }
-    }
+/// The columns of a `p × p` row-major matrix, as directions.
+pub(crate) fn columns(l: &[f64], p: usize) -> Vec<Vec<f64>> {
+    (0..p)
+        .map(|i| (0..p).map(|m| l[m * p + i]).collect())
+        .collect()
+}
+
+/// `D M Dᵀ` for directions `D` (`k` of length `p`) and `M` `k × k`: a
+/// matrix in the directions' coordinates back in `x`'s (`p × p`).
+pub(crate) fn from_directions(dirs: &[Vec<f64>], m: &[f64]) -> Vec<f64> {
+    let k = dirs.len();
+    let p = dirs.first().map_or(0, Vec::len);
     let mut out = vec![0.0; p * p];
     for i in 0..p {
         for j in 0..p {
-            out[i * p + j] = factor * (0..p).map(|k| lm[i * p + k] * l[j * p + k]).sum::<f64>();
+            let mut v = 0.0;
+            for a in 0..k {
+                for b in 0..k {
+                    v += dirs[a][i] * m[a * k + b] * dirs[b][j];
+                }
+            }
+            out[i * p + j] = v;
         }
     }
     out
@@ -576,9 +588,17 @@ pub(crate) fn gram<C: AsRef<[f64]>>(cols: &[C]) -> Vec<f64> {
     xtx
 }
 
-/// `factor × A B A` for symmetric `p × p` matrices.
+/// `factor × A B A` for symmetric `p × p` matrices (`Aᵀ B A`, the rows of
+/// `A` as directions).
 pub(crate) fn sandwich(a: &[f64], b: &[f64], p: usize, factor: f64) -> Vec<f64> {
-    congruence(a, b, p, factor)
+    if p == 0 {
+        return Vec::new();
+    }
+    let rows: Vec<Vec<f64>> = a.chunks(p).map(<[f64]>::to_vec).collect();
+    from_directions(&rows, b)
+        .into_iter()
+        .map(|v| factor * v)
+        .collect()
 }
 
 /// Cross-validation: the RMSE of fitted rigid-body parameters on held-out
@@ -727,9 +747,9 @@ mod tests {
         let want = q.hessian(&x);
         // A non-diagonal factor with large steps: the differences are exact.
         let l = [0.5, 0.0, -0.3, 0.8];
-        let c = curvature(&q, &x, &r, &l).unwrap();
+        let c = curvature(&q, &x, &r, &columns(&l, 2)).unwrap();
         assert_eq!(c.evaluations, 5);
-        assert_eq!(c.scale, l.to_vec());
+        assert_eq!(c.directions, columns(&l, 2));
         // H in x from H in α = Lᵀ H_x L: compare Lᵀ want L.
         let lt_h_l = |m: usize, n: usize| -> f64 {
             (0..2)
@@ -765,8 +785,13 @@ mod tests {
         let l = [0.5, 0.0, -0.3, 0.8];
         // Lower bound of `a` at 0.5: room 0.2 of the step 0.5, t = 0.4.
         let q = Quadratic::new(0.5);
-        let c = curvature(&q, &x, &q.r(&x), &l).unwrap();
-        for (got, want) in c.scale.iter().zip(l.iter().map(|v| 0.4 * v)) {
+        let c = curvature(&q, &x, &q.r(&x), &columns(&l, 2)).unwrap();
+        for (got, want) in c
+            .directions
+            .iter()
+            .flatten()
+            .zip(columns(&l, 2).iter().flatten().map(|v| 0.4 * v))
+        {
             assert!((got - want).abs() < 1e-15, "{got} vs {want}");
         }
         let h = q.hessian(&x);
@@ -780,7 +805,7 @@ mod tests {
         );
         // On the bound: no room at all.
         let q = Quadratic::new(0.7);
-        assert!(curvature(&q, &x, &q.r(&x), &l).is_none());
+        assert!(curvature(&q, &x, &q.r(&x), &columns(&l, 2)).is_none());
     }
 
     #[test]
