@@ -56,7 +56,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = std::time::Instant::now();
     let first = fit_simulation(&data, Some(&known), None, &settings)?;
     let first_seconds = t0.elapsed().as_secs_f64();
-    let model = first.fit.model.clone().ok_or("the fit gives no model")?;
+    let model = first.fit.model.ok_or("the fit gives no model")?;
     let truth: Vec<(String, f64)> = first.fit.parameters.clone();
     let response = closed_loop_response(&model, &known, &data.w, ts, first.delay);
     let residual: Vec<f64> = data.w.iter().zip(&response).map(|(w, m)| w - m).collect();
@@ -88,7 +88,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             &SimulationSettings {
                 delay: Some(first.delay),
                 seed,
-                ..settings.clone()
+                ..settings
             },
         )?;
         seconds.push(t0.elapsed().as_secs_f64());
