@@ -445,16 +445,22 @@ pub fn curvature<P: LeastSquaresProblem + ?Sized>(
 }
 
 /// `Σ_s g_s g_sᵀ`, `g_s = Σ_{k in s} J_kᵀ r_k`, over clusters `0..=max_id`
-/// (cluster-id order, deterministic); row-major `p × p`.
-fn segment_meat(jac: &[Vec<f64>], r: &[f64], clusters: &[usize], max_id: usize) -> Vec<f64> {
+/// (cluster-id order, deterministic; `usize::MAX` or an id beyond `max_id`
+/// is not scored); row-major `p × p`.
+pub(crate) fn segment_meat(
+    jac: &[Vec<f64>],
+    r: &[f64],
+    clusters: &[usize],
+    max_id: usize,
+) -> Vec<f64> {
     let p = jac.len();
     let mut scores = vec![vec![0.0; p]; max_id + 1];
-    for (i, c) in clusters.iter().enumerate() {
-        if *c == usize::MAX {
+    for (i, (c, ri)) in clusters.iter().zip(r).enumerate() {
+        let Some(score) = scores.get_mut(*c) else {
             continue;
-        }
+        };
         for (j, col) in jac.iter().enumerate() {
-            scores[*c][j] += col[i] * r[i];
+            score[j] += col.get(i).copied().unwrap_or(0.0) * ri;
         }
     }
     let mut m = vec![0.0; p * p];

@@ -35,7 +35,7 @@ use crate::optimize::{
     LevenbergMarquardt, Problem,
 };
 use crate::optimize::{JacobianMethod, jacobian};
-use crate::uncertainty::{gram, sandwich, t95};
+use crate::uncertainty::{gram, sandwich, segment_meat, t95};
 
 /// The loop a record was taken in: the velocity-loop controller (notch on
 /// the error ahead of the PI, as [`ispkit_core::controller`] does) and its
@@ -551,10 +551,17 @@ pub fn fit_simulation_observed(
                         }
                     }
                 } else {
-                    let (l, h) = (bounds.lower()[a], bounds.upper()[a]);
-                    let (dl, dh) = (g[a] * (l - x[a]), g[a] * (h - x[a]));
-                    lo += dl.min(dh);
-                    hi += dl.max(dh);
+                    // The map at the coordinate's two bounds (it is monotone
+                    // in each coordinate), not its linearization: a log-scaled
+                    // Stribeck velocity reaches far more on one side.
+                    let at = |v: f64| {
+                        let mut y = x.clone();
+                        y[a] = v;
+                        to_parameters(&y)[j] - p[j]
+                    };
+                    let (dl, dh) = (at(bounds.lower()[a]), at(bounds.upper()[a]));
+                    lo += dl.min(dh).min(0.0);
+                    hi += dl.max(dh).max(0.0);
                 }
             }
             let h = iv.quantile * var.max(0.0).sqrt();
@@ -732,32 +739,17 @@ fn identifiable_intervals(
         .filter(|g| **g != usize::MAX)
         .max()
         .map_or(0, |g| g + 1);
-    let mut scores = vec![vec![0.0; m]; groups];
-    for t in 0..n.min(clusters.len()) {
-        let g = clusters[t];
-        if g == usize::MAX {
-            continue;
-        }
-        for (p, &i) in idx.iter().enumerate() {
-            scores[g][p] += jac[i][t] * r[t];
-        }
-    }
-    let mut bmat = vec![0.0; m * m];
-    for s in &scores {
-        for p in 0..m {
-            for q in 0..m {
-                bmat[p * m + q] += s[p] * s[q];
-            }
-        }
-    }
+    let kept_columns: Vec<Vec<f64>> = idx.iter().map(|&i| jac[i].clone()).collect();
+    let max_id = groups.saturating_sub(1);
+    let bmat = segment_meat(&kept_columns, &r, clusters, max_id);
     let g = groups.max(2) as f64;
     let mut covariance = vec![0.0; DIM * DIM];
     match crate::least_squares::spd_inverse(&a, m) {
         Some(ai) => {
-            let cov = sandwich(&ai, &bmat, m, g / (g - 1.0));
+            let gn = sandwich(&ai, &bmat, m, g / (g - 1.0));
             for (p, &i) in idx.iter().enumerate() {
                 for (q, &j) in idx.iter().enumerate() {
-                    covariance[i * DIM + j] = cov[p * m + q];
+                    covariance[i * DIM + j] = gn[p * m + q];
                 }
             }
         }
