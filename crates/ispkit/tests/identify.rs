@@ -10,6 +10,23 @@ use std::path::{Path, PathBuf};
 const BOUNDS: &str = "inertia=0.000174533:0.00349066,coulomb=0:0.2,static=0:0.3,\
 stribeck_velocity=0.0572958:5.72958,exponent=0.5:3,viscous=0:0.00174533";
 
+/// `identify` of a rigid body from IDENT-1's columns, with its bounds.
+fn ident1_rigid_body() -> Vec<&'static str> {
+    vec![
+        "identify",
+        "--model",
+        "rigid-body",
+        "--input",
+        "v",
+        "--input-gain",
+        "0.6",
+        "--output",
+        "w",
+        "--bounds",
+        BOUNDS,
+    ]
+}
+
 #[test]
 fn ident1_from_the_command_line_meets_its_targets() {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv");
@@ -242,23 +259,9 @@ fn the_interval_method_is_the_users_choice() {
     // default (the secant Hessian's spread along the Coulomb-viscous valley).
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv");
     let run = |method: &str| -> serde_json::Value {
-        let out = ispkit(&[
-            "identify",
-            "--model",
-            "rigid-body",
-            "--input",
-            "v",
-            "--input-gain",
-            "0.6",
-            "--output",
-            "w",
-            "--bounds",
-            BOUNDS,
-            "--intervals",
-            method,
-            data.to_str().unwrap(),
-            "--json",
-        ]);
+        let mut args = ident1_rigid_body();
+        args.extend(["--intervals", method, data.to_str().unwrap(), "--json"]);
+        let out = ispkit(&args);
         assert!(
             out.status.success(),
             "{}",
@@ -308,20 +311,8 @@ fn the_sample_period_comes_from_the_logs_time_column() {
         p
     };
     let fit = |p: &Path, ts: Option<&str>| {
-        let mut args = vec![
-            "identify",
-            "--model",
-            "rigid-body",
-            "--input",
-            "v",
-            "--input-gain",
-            "0.6",
-            "--output",
-            "w",
-            "--bounds",
-            BOUNDS,
-            "--json",
-        ];
+        let mut args = ident1_rigid_body();
+        args.push("--json");
         if let Some(ts) = ts {
             args.extend(["--ts", ts]);
         }

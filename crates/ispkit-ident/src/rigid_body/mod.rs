@@ -1047,18 +1047,8 @@ pub fn fit_linear(
             &design.cluster,
         ),
     };
-    let mut cov = vec![0.0; q * q];
-    for i in 0..q {
-        for j in 0..q {
-            let mut s = 0.0;
-            for a in 0..q {
-                for b in 0..q {
-                    s += g[i * q + a] * cov_theta[a * q + b] * g[j * q + b];
-                }
-            }
-            cov[i * q + j] = s;
-        }
-    }
+    // The delta method, G Σ Gᵀ: the columns of G as directions.
+    let cov = uncertainty::from_directions(&uncertainty::columns(&g, q), &cov_theta);
     // Parameters.
     let mut p = RigidBodyParams {
         inertia: phys[0],
