@@ -220,13 +220,15 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
     } else {
         let gf = g as f64;
         let factor = gf / (gf - 1.0) * (n as f64 - 1.0) / (n - p) as f64;
-        let meat = segment_meat(&jac, &r, clusters, groups.last().copied().unwrap_or(0));
+        let q = t95(gf - 1.0);
+        let max_id = groups.last().copied().unwrap_or(0);
+        let meat = segment_meat(&jac, &r, clusters, max_id);
         let gauss_newton = sandwich(&ainv, &meat, p, factor);
         let hessian = matches!(method, CiMethod::HessianSandwich | CiMethod::BiasAware);
         let at_scale = if hessian {
             // The secant curvature over the Gauss-Newton interval: steps of
             // `t` standard errors along its principal directions.
-            let q2 = t95(gf - 1.0).powi(2);
+            let q2 = q.powi(2);
             let scaled: Vec<f64> = gauss_newton.iter().map(|v| v * q2).collect();
             let c = cholesky(&scaled, p).and_then(|l| curvature(problem, x, &r, &columns(&l, p)));
             match &c {
@@ -243,17 +245,12 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
             (c, hinv)
         }) {
             Some((c, Some(hinv))) => {
-                let meat = segment_meat(
-                    &c.jacobian,
-                    &r,
-                    clusters,
-                    groups.last().copied().unwrap_or(0),
-                );
+                let meat = segment_meat(&c.jacobian, &r, clusters, max_id);
                 let d = &c.directions;
                 (
                     from_directions(d, &sandwich(&hinv, &meat, p, factor)),
                     from_directions(d, &hinv),
-                    t95(gf - 1.0),
+                    q,
                     format!(
                         "segment sandwich: H^-1 (sum_s g_s g_s^T) H^-1, H the objective's secant Hessian over the Gauss-Newton interval (second differences of t standard errors along the Cholesky factor of the Gauss-Newton sandwich), {tail}"
                     ),
@@ -264,7 +261,7 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
                 (
                     gauss_newton,
                     ainv,
-                    t95(gf - 1.0),
+                    q,
                     format!(
                         "segment sandwich: A^-1 (sum_s g_s g_s^T) A^-1, A = J^T J (Hessian not positive definite), {tail}"
                     ),
@@ -273,7 +270,7 @@ pub fn jacobian_intervals<P: LeastSquaresProblem + ?Sized>(
             None => (
                 gauss_newton,
                 ainv,
-                t95(gf - 1.0),
+                q,
                 format!("segment sandwich: A^-1 (sum_s g_s g_s^T) A^-1, A = J^T J, {tail}"),
             ),
         }
@@ -352,10 +349,23 @@ pub fn curvature<P: LeastSquaresProblem + ?Sized>(
 ) -> Option<Curvature> {
     let b = problem.bounds();
     let p = x.len();
-    let mut dirs: Vec<Vec<f64>> = directions.to_vec();
-    if dirs.iter().any(|d| d.len() != p) {
+    if directions.iter().any(|d| d.len() != p) {
         return None;
     }
+    // The displacements from `x`: `±d_i`, then `d_i + d_j` for `j < i`.
+    let displacements = |dirs: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        let mut out = Vec::with_capacity(2 * dirs.len() + dirs.len() * dirs.len() / 2);
+        for d in dirs {
+            out.push(d.clone());
+            out.push(d.iter().map(|v| -v).collect());
+        }
+        for i in 0..dirs.len() {
+            for j in 0..i {
+                out.push(dirs[i].iter().zip(&dirs[j]).map(|(a, c)| a + c).collect());
+            }
+        }
+        out
+    };
     // The largest common shrink in (0, 1] that keeps every point in the box.
     let room = |d: &[f64]| -> f64 {
         let mut t: f64 = 1.0;
@@ -368,44 +378,29 @@ pub fn curvature<P: LeastSquaresProblem + ?Sized>(
         }
         t
     };
-    let k = dirs.len();
-    let mut t: f64 = 1.0;
-    for i in 0..k {
-        let neg: Vec<f64> = dirs[i].iter().map(|v| -v).collect();
-        t = t.min(room(&dirs[i])).min(room(&neg));
-        for j in 0..i {
-            let sum: Vec<f64> = dirs[i].iter().zip(&dirs[j]).map(|(a, c)| a + c).collect();
-            t = t.min(room(&sum));
-        }
-    }
+    let t = displacements(directions)
+        .iter()
+        .fold(1.0f64, |t, d| t.min(room(d)));
     if t.is_nan() || t < 0.25 {
         return None;
     }
-    for d in &mut dirs {
-        for v in d.iter_mut() {
-            *v *= t;
-        }
-    }
-    let at = |d: &[f64], sign: f64| -> Vec<f64> {
-        let mut q: Vec<f64> = x.iter().zip(d).map(|(a, c)| a + sign * c).collect();
-        b.clamp(&mut q);
-        q
-    };
-    let mut pts = Vec::with_capacity(2 * k + k * k.saturating_sub(1) / 2);
-    for d in &dirs {
-        pts.push(at(d, 1.0));
-        pts.push(at(d, -1.0));
-    }
-    for i in 0..k {
-        for j in 0..i {
-            let sum: Vec<f64> = dirs[i].iter().zip(&dirs[j]).map(|(a, c)| a + c).collect();
-            pts.push(at(&sum, 1.0));
-        }
-    }
+    let dirs: Vec<Vec<f64>> = directions
+        .iter()
+        .map(|d| d.iter().map(|v| v * t).collect())
+        .collect();
+    let k = dirs.len();
+    let pts: Vec<Vec<f64>> = displacements(&dirs)
+        .iter()
+        .map(|d| {
+            let mut q: Vec<f64> = x.iter().zip(d).map(|(a, c)| a + c).collect();
+            b.clamp(&mut q);
+            q
+        })
+        .collect();
     let rs = problem.residuals_many(&pts);
     let up = |i: usize| &rs[2 * i];
     let down = |i: usize| &rs[2 * i + 1];
-    let jac: Vec<Vec<f64>> = (0..p)
+    let jac: Vec<Vec<f64>> = (0..k)
         .map(|i| {
             up(i)
                 .iter()
@@ -447,8 +442,8 @@ pub fn curvature<P: LeastSquaresProblem + ?Sized>(
 /// `Σ_s g_s g_sᵀ`, `g_s = Σ_{k in s} J_kᵀ r_k`, over clusters `0..=max_id`
 /// (cluster-id order, deterministic; `usize::MAX` or an id beyond `max_id`
 /// is not scored); row-major `p × p`.
-pub(crate) fn segment_meat(
-    jac: &[Vec<f64>],
+pub(crate) fn segment_meat<C: AsRef<[f64]>>(
+    jac: &[C],
     r: &[f64],
     clusters: &[usize],
     max_id: usize,
@@ -460,7 +455,7 @@ pub(crate) fn segment_meat(
             continue;
         };
         for (j, col) in jac.iter().enumerate() {
-            score[j] += col.get(i).copied().unwrap_or(0.0) * ri;
+            score[j] += col.as_ref().get(i).copied().unwrap_or(0.0) * ri;
         }
     }
     let mut m = vec![0.0; p * p];

@@ -85,7 +85,7 @@ impl From<IntervalsArg> for ispkit_ident::uncertainty::CiMethod {
 }
 
 /// Arguments of `ispkit identify`.
-#[derive(Debug, Clone, Args)]
+#[derive(Debug, Args)]
 pub struct IdentifyArgs {
     /// The model.
     #[arg(long, value_enum)]
@@ -105,11 +105,8 @@ pub struct IdentifyArgs {
     /// Sample period, s (default: the spacing of the log's `t` column, which
     /// must agree with it when both are given; for first-order-pm without a
     /// `t` column, 0.001, which only labels the plots' time axis).
-    #[arg(long = "ts")]
-    ts_flag: Option<f64>,
-    /// The sample period used: `--ts` or the `t` column's.
-    #[arg(skip)]
-    ts: f64,
+    #[arg(long)]
+    ts: Option<f64>,
     /// Friction law (rigid-body).
     #[arg(long, value_enum, default_value = "stribeck")]
     friction: FrictionArg,
@@ -203,7 +200,7 @@ fn sample_time(a: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
         Ok(t) => Some(ispkit_ident::error::sample_time_of("t", t).map_err(|e| bad(e.to_string()))?),
         Err(_) => None,
     };
-    match (a.ts_flag, from_column) {
+    match (a.ts, from_column) {
         (Some(ts), _) if !(ts.is_finite() && ts > 0.0) => Err(BadInput::new(format!(
             "--ts {ts}: the sample period must be a positive number of seconds"
         ))
@@ -233,16 +230,14 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         table.rows(),
         table.names().join(", ")
     );
-    let mut resolved = a.clone();
-    resolved.ts = sample_time(a, &table)?;
-    crate::verbose!("sample period {} s", resolved.ts);
-    let a = &resolved;
+    let ts = sample_time(a, &table)?;
+    crate::verbose!("sample period {ts} s");
     let input = table.column(&a.input)?;
     let output = table.column(&a.output)?;
     let mut extra_svgs: Vec<(&'static str, String)> = Vec::new();
     let (report, svg, model_toml) = match a.model {
         ModelArg::VelocityLoop => {
-            let (report, model, svgs) = velocity_loop(a, &table, input, output)?;
+            let (report, model, svgs) = velocity_loop(a, ts, &table, input, output)?;
             if let Some(dir) = &a.out {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
@@ -266,7 +261,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 OutputKindArg::Velocity => OutputKind::Velocity,
                 OutputKindArg::Position => OutputKind::Position,
             };
-            let data = RigidBodyData::from_columns(input, a.input_gain, output, kind, a.ts, 20.0)
+            let data = RigidBodyData::from_columns(input, a.input_gain, output, kind, ts, 20.0)
                 .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
             let friction = match (a.friction, a.asymmetric) {
                 (FrictionArg::Coulomb, false) => Friction::Coulomb,
@@ -375,7 +370,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             // The objective's model rate against the measured one.
             let residual = problem.residuals_at(&p);
             let measured = data.velocity();
-            let t: Vec<f64> = (0..residual.len()).map(|k| k as f64 * a.ts).collect();
+            let t: Vec<f64> = (0..residual.len()).map(|k| k as f64 * ts).collect();
             let model_rate: Vec<f64> = residual.iter().zip(measured).map(|(r, w)| r + w).collect();
             extra_svgs.push((
                 "fit.svg",
@@ -482,6 +477,7 @@ type VelocityLoopOutput = (
 /// The velocity-loop fit: its JSON report, the model file and the SVG plots.
 fn velocity_loop(
     a: &IdentifyArgs,
+    ts: f64,
     table: &Table,
     input: &[f64],
     output: &[f64],
@@ -503,7 +499,7 @@ fn velocity_loop(
         w: output.to_vec(),
         theta: table.column(theta_col)?.to_vec(),
         ke,
-        ts: a.ts,
+        ts,
     };
     let known = match a.objective {
         ObjectiveArg::ClosedLoop => {
@@ -515,11 +511,11 @@ fn velocity_loop(
             })?;
             let s = ispkit_sim::scenario::Scenario::read(path).map_err(BadInput::new)?;
             let pi =
-                s.controller.pi.try_build(a.ts).map_err(|e| {
+                s.controller.pi.try_build(ts).map_err(|e| {
                     BadInput::new(format!("{}: controller.pi: {e}", path.display()))
                 })?;
             let notch = match &s.controller.notch {
-                Some(n) => Some(n.try_build(a.ts).map_err(|e| {
+                Some(n) => Some(n.try_build(ts).map_err(|e| {
                     BadInput::new(format!("{}: controller.notch: {e}", path.display()))
                 })?),
                 None => None,
@@ -602,9 +598,9 @@ fn velocity_loop(
     });
     let mut svgs = Vec::new();
     if a.out.is_some() {
-        let t: Vec<f64> = (0..data.w.len()).map(|k| k as f64 * a.ts).collect();
+        let t: Vec<f64> = (0..data.w.len()).map(|k| k as f64 * ts).collect();
         let simulated = match &known {
-            Some(k) => vl::closed_loop_response(model, k, &data.w, a.ts, delay),
+            Some(k) => vl::closed_loop_response(model, k, &data.w, ts, delay),
             None => one_step_response(model, &data, delay),
         };
         let residual: Vec<f64> = simulated.iter().zip(&data.w).map(|(m, w)| m - w).collect();

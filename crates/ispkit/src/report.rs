@@ -197,14 +197,6 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
             result.rms_percent
         ));
     }
-    // NaN (a still carrier) as a dash, as `ispkit run` prints it.
-    let num = |v: f64, digits: usize| {
-        if v.is_finite() {
-            format!("{v:.digits$}")
-        } else {
-            "-".to_owned()
-        }
-    };
     let scenario_file = dir.join("scenario.toml");
     if let Ok(text) = std::fs::read_to_string(&scenario_file) {
         r.heading("Scenario");
@@ -219,8 +211,8 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
             vec![
                 e.index.to_string(),
                 e.seed.to_string(),
-                num(e.isolation_percent, 4),
-                num(e.rms_percent, 4),
+                crate::run::percent_or_dash(e.isolation_percent),
+                crate::run::percent_or_dash(e.rms_percent),
                 format!("{:.5}", e.max_residual_deg_s),
                 format!("{:.2} - {:.2}", e.settle_s, e.window_end_s),
             ]

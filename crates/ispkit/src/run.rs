@@ -47,6 +47,11 @@ pub struct MergeArgs {
     out: Option<PathBuf>,
 }
 
+/// The folder a scenario's relative file paths are resolved from.
+fn base_of(scenario: &Path) -> &Path {
+    scenario.parent().unwrap_or(Path::new("."))
+}
+
 /// Loads and builds a scenario file, with the overrides of the command line.
 pub fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Experiment> {
     crate::verbose!("reading scenario {}", path.display());
@@ -54,8 +59,7 @@ pub fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Experiment> {
     if let Some(s) = seed {
         scenario.experiments.seed = s;
     }
-    let base = path.parent().unwrap_or(Path::new("."));
-    Experiment::new(&scenario, base)
+    Experiment::new(&scenario, base_of(path))
         .map_err(|e| BadInput::new(format!("{}: {e}", path.display())).into())
 }
 
@@ -101,8 +105,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         write_out(dir, &result)?;
         let path = dir.join("scenario.toml");
         // Its files made absolute, so that the copy runs from the output folder.
-        let base = a.scenario.parent().unwrap_or(Path::new("."));
-        let saved = experiment.scenario().with_absolute_files(base);
+        let saved = experiment
+            .scenario()
+            .with_absolute_files(base_of(&a.scenario));
         std::fs::write(&path, saved.to_toml()?)
             .with_context(|| format!("writing {}", path.display()))?;
         crate::verbose!("wrote {}", path.display());
@@ -131,15 +136,18 @@ fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// A percentage with four decimals, or a dash where there is none (Eq. (1)
+/// divides by the turbulence: on a still carrier there is none).
+pub(crate) fn percent_or_dash(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.4}")
+    } else {
+        "-".to_owned()
+    }
+}
+
 fn print_table(r: &CampaignResult) {
-    // Eq. (1) divides by the turbulence: on a still carrier there is none.
-    let percent = |v: f64, width: usize| {
-        if v.is_finite() {
-            format!("{v:>width$.4}")
-        } else {
-            format!("{:>width$}", "-")
-        }
-    };
+    let percent = |v: f64, width: usize| format!("{:>width$}", percent_or_dash(v));
     println!("scenario {}  (base seed {})", r.scenario, r.base_seed);
     println!(
         "{:>6} {:>20} {:>14} {:>10} {:>12}",

@@ -301,13 +301,10 @@ fn a_log_with_sensor_faults_replays_to_finite_values() {
     assert!(rows.iter().all(|r| r.iter().all(|v| v.is_finite())));
 }
 
-#[test]
-fn controller_replay_of_a_simulated_run_gives_back_its_commands() {
-    // Record a CB-1 PA run, then replay its sensor signals through the same
-    // scenario's controller: the voltages must be the recorded ones, bit for bit.
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cb1-pa.toml");
-    let out = dir.path().join("run");
+/// Runs `scenario` with `--out dir/run`; the first experiment's CSV path,
+/// header and rows.
+fn recorded_run(scenario: &Path, dir: &Path) -> (PathBuf, Vec<String>, Vec<Vec<f64>>) {
+    let out = dir.join("run");
     let o = ispkit(&[
         "run",
         scenario.to_str().unwrap(),
@@ -315,8 +312,31 @@ fn controller_replay_of_a_simulated_run_gives_back_its_commands() {
         out.to_str().unwrap(),
         "-q",
     ]);
-    assert!(o.status.success());
-    let (h, rows) = columns(&std::fs::read_to_string(out.join("experiment-0000.csv")).unwrap());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = out.join("experiment-0000.csv");
+    let (h, rows) = columns(&std::fs::read_to_string(&log).unwrap());
+    (log, h, rows)
+}
+
+/// `replay controller scenario log`: the output's header and rows.
+fn replay_controller(scenario: &Path, log: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let o = ispkit(&[
+        "replay",
+        "controller",
+        scenario.to_str().unwrap(),
+        log.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    columns(&String::from_utf8(o.stdout).unwrap())
+}
+
+#[test]
+fn controller_replay_of_a_simulated_run_gives_back_its_commands() {
+    // Record a CB-1 PA run, then replay its sensor signals through the same
+    // scenario's controller: the voltages must be the recorded ones, bit for bit.
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cb1-pa.toml");
+    let (_, h, rows) = recorded_run(&scenario, dir.path());
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     let mut log = String::from("w1,w2,theta2,theta_e,theta_E,w2A,w_obs\n");
     for r in &rows {
@@ -329,14 +349,7 @@ fn controller_replay_of_a_simulated_run_gives_back_its_commands() {
         ));
     }
     let log_path = write(dir.path(), "log.csv", &log);
-    let o = ispkit(&[
-        "replay",
-        "controller",
-        scenario.to_str().unwrap(),
-        log_path.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (h2, replayed) = columns(&String::from_utf8(o.stdout).unwrap());
+    let (h2, replayed) = replay_controller(&scenario, &log_path);
     assert_eq!(
         h2,
         ["k", "v", "u", "ff", "w_obs", "s0", "fallback", "status"]
@@ -369,26 +382,9 @@ fn a_runs_own_log_replays_as_it_is_through_an_mrac_controller() {
     assert!(text.contains("\nmode = \"pi\""));
     let text = text.replacen("\nmode = \"pi\"", "\nmode = \"mrac\"", 1);
     let scenario = write(dir.path(), "mrac.toml", &text);
-    let out = dir.path().join("run");
-    let o = ispkit(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let log = out.join("experiment-0000.csv");
-    let (h, rows) = columns(&std::fs::read_to_string(&log).unwrap());
+    let (log, h, rows) = recorded_run(&scenario, dir.path());
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
-    let o = ispkit(&[
-        "replay",
-        "controller",
-        scenario.to_str().unwrap(),
-        log.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let (_, replayed) = columns(&String::from_utf8(o.stdout).unwrap());
+    let (_, replayed) = replay_controller(&scenario, &log);
     assert_eq!(replayed.len(), rows.len());
     let s0_moves = rows
         .iter()

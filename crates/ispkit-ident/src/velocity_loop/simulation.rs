@@ -533,6 +533,21 @@ pub fn fit_simulation_observed(
     let p = to_parameters(&x);
     let model = VelocityLoopModel::from_array(&p, data.ke)?;
     let jm = map_jacobian(&x);
+    // The 24 parameters with an unidentified coordinate at each of its two
+    // bounds (the map is monotone in each coordinate): the range it allows,
+    // exactly rather than by the map's linearization (a log-scaled Stribeck
+    // velocity reaches far more on one side).
+    let at_bounds: Vec<Option<[[f64; 24]; 2]>> = (0..DIM)
+        .map(|a| {
+            (!iv.kept[a]).then(|| {
+                [bounds.lower()[a], bounds.upper()[a]].map(|v| {
+                    let mut y = x.clone();
+                    y[a] = v;
+                    to_parameters(&y)
+                })
+            })
+        })
+        .collect();
     let ci95: Vec<[f64; 2]> = (0..24)
         .map(|j| {
             let g = &jm[j];
@@ -550,16 +565,8 @@ pub fn fit_simulation_observed(
                             var += g[a] * iv.covariance[a * DIM + b] * g[b];
                         }
                     }
-                } else {
-                    // The map at the coordinate's two bounds (it is monotone
-                    // in each coordinate), not its linearization: a log-scaled
-                    // Stribeck velocity reaches far more on one side.
-                    let at = |v: f64| {
-                        let mut y = x.clone();
-                        y[a] = v;
-                        to_parameters(&y)[j] - p[j]
-                    };
-                    let (dl, dh) = (at(bounds.lower()[a]), at(bounds.upper()[a]));
+                } else if let Some([low, high]) = &at_bounds[a] {
+                    let (dl, dh) = (low[j] - p[j], high[j] - p[j]);
                     lo += dl.min(dh).min(0.0);
                     hi += dl.max(dh).max(0.0);
                 }
@@ -733,23 +740,22 @@ fn identifiable_intervals(
     }
     let idx: Vec<usize> = (0..DIM).filter(|i| kept[*i]).collect();
     let m = idx.len();
-    let a = gram(&idx.iter().map(|&i| &jac[i][..]).collect::<Vec<_>>());
+    let kept_columns: Vec<&[f64]> = idx.iter().map(|&i| &jac[i][..]).collect();
+    let a = gram(&kept_columns);
     let groups = clusters
         .iter()
         .filter(|g| **g != usize::MAX)
         .max()
         .map_or(0, |g| g + 1);
-    let kept_columns: Vec<Vec<f64>> = idx.iter().map(|&i| jac[i].clone()).collect();
-    let max_id = groups.saturating_sub(1);
-    let bmat = segment_meat(&kept_columns, &r, clusters, max_id);
+    let bmat = segment_meat(&kept_columns, &r, clusters, groups.saturating_sub(1));
     let g = groups.max(2) as f64;
     let mut covariance = vec![0.0; DIM * DIM];
     match crate::least_squares::spd_inverse(&a, m) {
         Some(ai) => {
-            let gn = sandwich(&ai, &bmat, m, g / (g - 1.0));
+            let cov = sandwich(&ai, &bmat, m, g / (g - 1.0));
             for (p, &i) in idx.iter().enumerate() {
                 for (q, &j) in idx.iter().enumerate() {
-                    covariance[i * DIM + j] = gn[p * m + q];
+                    covariance[i * DIM + j] = cov[p * m + q];
                 }
             }
         }
