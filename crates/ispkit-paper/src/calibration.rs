@@ -10,15 +10,16 @@
 //! true friction curve). For a candidate pair [`evaluate`] runs the PI
 //! campaign, identifies the velocity loop exactly as the procedure does
 //! (step 1), builds the NFFCS from that fit and runs the PI + NFFCS
-//! campaign; [`calibrate`] drives both rows to their targets by Broyden's
-//! method on the logarithms of the two factors. Nothing here looks at an
-//! MRAC row.
+//! campaign; [`calibrate`] drives both rows to their targets by two nested
+//! one-dimensional solves (Brent's method on `ln kp` for the PI row inside
+//! Brent's method on the log friction level for the PI + NFFCS row).
+//! Nothing here looks at an MRAC row.
 
 use std::path::Path;
 
 use ispkit_core::controller::Mode;
 use ispkit_core::friction::{ImprovedStribeckParams, StribeckParams};
-use ispkit_ident::optimize::{BroydenSettings, RootTermination, broyden};
+use ispkit_ident::optimize::{BrentSettings, BrentTermination, bracket_and_solve};
 use ispkit_sim::model::ModelFile;
 use ispkit_sim::plant::FrictionTruthParams;
 use ispkit_sim::scenario::{CompensatorParams, Scenario};
@@ -41,6 +42,8 @@ pub struct Evaluation {
     pub pi_nffcs_percent: f64,
     /// RMSE of the velocity-loop fit, deg/s.
     pub fit_rmse_deg_s: f64,
+    /// PI campaigns the inner solve for `kp` ran at this level.
+    pub pi_campaigns: usize,
 }
 
 /// What [`calibrate`] found.
@@ -50,12 +53,14 @@ pub struct Calibration {
     pub targets: [f64; 2],
     /// `ki / kp`, kept.
     pub ki_ratio: f64,
-    /// Every evaluation, in order; the last is the result.
+    /// Every evaluation of the outer solve, in order.
     pub evaluations: Vec<Evaluation>,
+    /// The evaluation taken as the result (the closest to the targets).
+    pub result: Evaluation,
     /// Whether both rows are within the tolerance.
     pub converged: bool,
-    /// Why the search stopped.
-    pub termination: RootTermination,
+    /// Why the outer search stopped.
+    pub termination: BrentTermination,
     /// Wall time, s.
     pub seconds: f64,
 }
@@ -67,7 +72,8 @@ pub struct CalibrationSettings {
     pub targets: [f64; 2],
     /// Converged when both rows are within this many points.
     pub tolerance: f64,
-    /// Most evaluations of the two rows.
+    /// Most evaluations of the outer solve (the friction level), each with
+    /// its inner solve for `kp`.
     pub max_evaluations: usize,
 }
 
@@ -105,6 +111,28 @@ pub fn candidate(base: &Scenario, kp: f64, ratio: f64, f: f64) -> Scenario {
     s
 }
 
+/// The PI + NFFCS row at one candidate (friction level already applied to
+/// `s`): the velocity loop identified as step 1 does, the NFFCS built from
+/// that fit. Returns the row's mean isolation (%), the fit's RMSE (deg/s)
+/// and the compensator's model file.
+pub fn nffcs_row(
+    s: &Scenario,
+    dir: &Path,
+    plan: &Plan,
+    progress: &mut dyn Progress,
+) -> Result<(f64, f64, ModelFile), PaperError> {
+    let (fit, report, _) = identify_velocity_loop(s, dir, plan, progress)?;
+    let model = fit
+        .model
+        .as_ref()
+        .ok_or_else(|| PaperError::Failed("the velocity-loop fit gave no model".into()))?;
+    let file = model_file(model, report.rmse_deg_s);
+    let mut nffcs_s = with_mode(s, "pi-nffcs", Mode::PiNffcs);
+    nffcs_s.compensator = CompensatorParams::Curve(file.friction);
+    let nffcs = campaign(&nffcs_s, dir, plan.experiments, plan.threads, false)?;
+    Ok((nffcs.isolation_percent, report.rmse_deg_s, file))
+}
+
 /// Runs the two rows at one candidate (friction level `f` already applied
 /// to `s`); returns the evaluation and the compensator's model file.
 pub fn evaluate(
@@ -121,30 +149,78 @@ pub fn evaluate(
         plan.threads,
         false,
     )?;
-    let (fit, report, _) = identify_velocity_loop(s, dir, plan, progress)?;
-    let model = fit
-        .model
-        .as_ref()
-        .ok_or_else(|| PaperError::Failed("the velocity-loop fit gave no model".into()))?;
-    let file = model_file(model, report.rmse_deg_s);
-    let mut nffcs_s = with_mode(s, "pi-nffcs", Mode::PiNffcs);
-    nffcs_s.compensator = CompensatorParams::Curve(file.friction);
-    let nffcs = campaign(&nffcs_s, dir, plan.experiments, plan.threads, false)?;
+    let (nffcs, rmse, file) = nffcs_row(s, dir, plan, progress)?;
     Ok((
         Evaluation {
             kp: s.controller.pi.kp,
             friction_level: f,
             pi_percent: pi.isolation_percent,
-            pi_nffcs_percent: nffcs.isolation_percent,
-            fit_rmse_deg_s: report.rmse_deg_s,
+            pi_nffcs_percent: nffcs,
+            fit_rmse_deg_s: rmse,
+            pi_campaigns: 1,
         },
         file,
     ))
 }
 
+/// Solves `kp` (with `ki = ratio kp`) for the PI row's target at friction
+/// level `f`: Brent's method on `ln kp`, from `kp0`. The PI row needs no
+/// fit, so this inner solve is smooth and cheap (one campaign per
+/// evaluation). Returns `kp`, the PI row there, the campaigns run and
+/// whether it met the tolerance.
+fn solve_kp(
+    base: &Scenario,
+    dir: &Path,
+    plan: &Plan,
+    (kp0, ratio, f): (f64, f64, f64),
+    target: f64,
+    tolerance: f64,
+) -> Result<(f64, f64, usize, bool), PaperError> {
+    let mut seen: Vec<(f64, f64)> = Vec::new();
+    let out = bracket_and_solve(
+        |x: f64| -> Result<f64, PaperError> {
+            let s = candidate(base, x.exp(), ratio, f);
+            let pi = campaign(
+                &with_mode(&s, "pi", Mode::Pi),
+                dir,
+                plan.experiments,
+                plan.threads,
+                false,
+            )?
+            .isolation_percent;
+            seen.push((x, pi));
+            Ok(pi - target)
+        },
+        kp0.ln(),
+        // 15 % in kp for the second point; the PI row moves by about half
+        // that (measured: PI ~ kp^-0.6 at a fixed level).
+        0.15,
+        // kp within a factor 100 either way of the start.
+        [kp0.ln() - 4.6, kp0.ln() + 4.6],
+        &BrentSettings {
+            f_tolerance: tolerance,
+            x_tolerance: 1e-4,
+            max_evaluations: 12,
+        },
+    )?;
+    Ok((out.x.exp(), out.f + target, seen.len(), out.is_converged()))
+}
+
 /// Calibrates `base` (relative paths against `dir`): `kp` and the friction
 /// level such that the PI and PI + NFFCS rows meet `settings.targets`.
-/// Returns the calibration and the model file of its last evaluation.
+///
+/// Two nested one-dimensional solves, each by Brent's bracketed method
+/// ([`ispkit_ident::optimize::brent`]): at each friction level `f` the inner
+/// solve finds the `kp` that puts the PI row on its target (smooth: no fit
+/// involved); the outer one moves `ln f` until the PI + NFFCS row, with the
+/// velocity loop identified afresh at `(kp(f), f)`, is on its target. The
+/// refit makes the outer function slightly rough (its optimum moves with
+/// the record); a bracketed method stays inside its bracket whatever the
+/// roughness, where the earlier two-dimensional Broyden iteration could
+/// wander. `settings.max_evaluations` counts the outer evaluations (each:
+/// the inner solve's PI campaigns, one fit, one PI + NFFCS campaign).
+///
+/// Returns the calibration and the model file of its result.
 pub fn calibrate(
     base: &Scenario,
     dir: &Path,
@@ -158,6 +234,11 @@ pub fn calibrate(
             "the targets (--pi, --pi-nffcs) and --tolerance must be positive".into(),
         ));
     }
+    if settings.max_evaluations == 0 {
+        return Err(PaperError::Argument(
+            "--max-evaluations must be at least 1".into(),
+        ));
+    }
     let plan = Plan::full(base);
     let kp0 = base.controller.pi.kp;
     let ratio = base.controller.pi.ki / kp0;
@@ -168,49 +249,84 @@ pub fn calibrate(
     }
     let mut evals: Vec<Evaluation> = Vec::new();
     let mut files: Vec<ModelFile> = Vec::new();
-    // x = (ln kp, ln friction level); r(x) = rows - targets.
-    let r = |x: &[f64]| -> Result<Vec<f64>, PaperError> {
-        let (kp, f) = (x[0].exp(), x[1].exp());
-        let s = candidate(base, kp, ratio, f);
-        let (e, file) = evaluate(&s, dir, &plan, f, progress)?;
-        progress.note(&format!(
-            "kp {:.4} V/(deg/s), friction level {:.4}: PI {:.2} %, PI+NFFCS {:.2} % (fit RMSE {:.4} deg/s)",
-            e.kp, e.friction_level, e.pi_percent, e.pi_nffcs_percent, e.fit_rmse_deg_s
-        ));
-        let res = vec![e.pi_percent - t_pi, e.pi_nffcs_percent - t_nffcs];
-        evals.push(e);
-        files.push(file);
-        if res.iter().all(|v| v.is_finite()) {
-            Ok(res)
-        } else {
-            Err(PaperError::Failed(format!(
-                "a row's isolation is not finite at kp {kp}, level {f}"
-            )))
-        }
-    };
-    let out = broyden(
-        r,
-        &[kp0.ln(), 0.0],
-        &BroydenSettings {
-            // 10 % in each factor for the first Jacobian, at most a factor
-            // e^0.5 per step.
-            initial_step: 0.1,
-            max_step: 0.5,
-            tolerance: settings.tolerance,
+    let mut inner_ok: Vec<bool> = Vec::new();
+    // The last solved (ln f, ln kp), to start the next inner solve from the
+    // kp the PI row's scaling predicts (PI ~ f / kp^0.6, measured).
+    let mut last: Option<(f64, f64)> = None;
+    let tolerance = settings.tolerance;
+    let outer = bracket_and_solve(
+        |x: f64| -> Result<f64, PaperError> {
+            let f = x.exp();
+            let kp_start = match last {
+                Some((lf, lk)) => (lk + (x - lf) / 0.6).exp(),
+                None => kp0,
+            };
+            let (kp, pi, runs, ok) = solve_kp(
+                base,
+                dir,
+                &plan,
+                (kp_start, ratio, f),
+                t_pi,
+                0.5 * tolerance,
+            )?;
+            last = Some((x, kp.ln()));
+            let s = candidate(base, kp, ratio, f);
+            let (nffcs, rmse, file) = nffcs_row(&s, dir, &plan, progress)?;
+            let e = Evaluation {
+                kp,
+                friction_level: f,
+                pi_percent: pi,
+                pi_nffcs_percent: nffcs,
+                fit_rmse_deg_s: rmse,
+                pi_campaigns: runs,
+            };
+            progress.note(&format!(
+                "friction level {:.4}: kp {:.4} V/(deg/s) puts PI at {:.2} % ({} campaigns); PI+NFFCS {:.2} % (fit RMSE {:.4} deg/s)",
+                f, kp, pi, runs, e.pi_nffcs_percent, e.fit_rmse_deg_s
+            ));
+            let g = e.pi_nffcs_percent - t_nffcs;
+            evals.push(e);
+            files.push(file);
+            inner_ok.push(ok);
+            if g.is_finite() {
+                Ok(g)
+            } else {
+                Err(PaperError::Failed(format!(
+                    "the PI + NFFCS row is not finite at kp {kp}, level {f}"
+                )))
+            }
+        },
+        0.0,
+        // 25 % in the friction level for the second point.
+        -0.25,
+        // Within a factor 20 either way of the file's level.
+        [-3.0, 3.0],
+        &BrentSettings {
+            f_tolerance: tolerance,
+            x_tolerance: 1e-3,
             max_evaluations: settings.max_evaluations,
         },
     )?;
-    // The result is the last evaluation (Broyden's last point).
-    let file = files
-        .pop()
+    // The result is the evaluation Brent's method returned (the best).
+    let k = evals
+        .iter()
+        .position(|e| e.friction_level.ln().to_bits() == outer.x.to_bits())
+        .or(evals.len().checked_sub(1))
         .ok_or_else(|| PaperError::Failed("no evaluation was made".into()))?;
+    let file = files
+        .get(k)
+        .cloned()
+        .ok_or_else(|| PaperError::Failed("no evaluation was made".into()))?;
+    let result = evals[k].clone();
+    let converged = outer.is_converged() && inner_ok.get(k).copied().unwrap_or(false);
     Ok((
         Calibration {
             targets: settings.targets,
             ki_ratio: ratio,
             evaluations: evals,
-            converged: out.is_converged(),
-            termination: out.termination,
+            result,
+            converged,
+            termination: outer.termination,
             seconds: started.elapsed().as_secs_f64(),
         },
         file,

@@ -31,6 +31,7 @@ pub mod plan;
 pub mod platform;
 pub mod progress;
 pub mod reproduction;
+pub mod sensor_study;
 pub mod tracking;
 pub mod velocity_loop;
 pub mod what_if;

@@ -15,9 +15,6 @@ use crate::PaperError;
 pub const SCENARIO_TOML: &str = include_str!("../../../scenarios/paper-platform.toml");
 /// Its compensator's model file (`[compensator] file`), as shipped.
 pub const MODEL_TOML: &str = include_str!("../../../scenarios/paper-platform-model.toml");
-/// The paper platform with the named 64X converter chain (a sensor study
-/// case, not recalibrated for that chain).
-pub const SCENARIO_64X_TOML: &str = include_str!("../../../scenarios/paper-platform-64x.toml");
 /// The scenario's file name.
 pub const SCENARIO_FILE: &str = "paper-platform.toml";
 /// The model's file name, as the scenario names it.
@@ -33,17 +30,6 @@ pub fn default_platform() -> Result<Scenario, PaperError> {
     )?;
     s.compensator = CompensatorParams::Curve(m.friction);
     Ok(s)
-}
-
-/// The `[sensors]` of `scenarios/paper-platform-64x.toml`: 64X resolvers on
-/// 16-bit tracking converters on every gimbal, their velocity words as the
-/// relative rates.
-pub fn converter_chain_64x() -> Result<ispkit_sim::scenario::SensorParams, PaperError> {
-    Ok(Scenario::from_toml(
-        SCENARIO_64X_TOML,
-        Path::new("paper-platform-64x.toml (built in)"),
-    )?
-    .sensors)
 }
 
 /// Writes the scenario and its model file into `dir` (created if needed);

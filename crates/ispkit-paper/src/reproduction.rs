@@ -213,18 +213,25 @@ pub fn sensor_chain(s: &Scenario) -> Vec<SensorEntry> {
     ]
 }
 
-/// The what-ifs `reproduce` runs: exact resolvers, the named 64X converter
-/// chain, and an MRAC ten times slower than the loop.
+/// The what-ifs `reproduce` runs, each on all four rows: exact resolvers,
+/// the study's other two sensor chains (a 1X resolver and a 26-bit optical
+/// encoder in place of the platform's 64X resolvers, not recalibrated: the
+/// sensor study recalibrates), and an MRAC ten times slower than the loop.
 pub fn default_changes() -> Result<Vec<Change>, PaperError> {
-    Ok(vec![
-        Change::IdealResolvers,
-        Change::SensorChain {
-            name: "64X resolvers on 16-bit tracking converters (scenarios/paper-platform-64x.toml)"
-                .into(),
-            sensors: Box::new(crate::platform::converter_chain_64x()?),
-        },
-        Change::MracDivider(10),
-    ])
+    let mut changes = vec![Change::IdealResolvers];
+    for (file, chain) in crate::sensor_study::CHAIN_FILES
+        .iter()
+        .zip(crate::sensor_study::chains()?)
+    {
+        if chain.sensors != crate::platform::default_platform()?.sensors {
+            changes.push(Change::SensorChain {
+                name: format!("{} (scenarios/chains/{})", chain.name, file.0),
+                sensors: Box::new(chain.sensors),
+            });
+        }
+    }
+    changes.push(Change::MracDivider(10));
+    Ok(changes)
 }
 
 /// Runs the paper's procedure on `platform` (relative paths against `base`);
@@ -238,6 +245,11 @@ pub fn reproduce(
 ) -> Result<(Reproduction, Runs), PaperError> {
     let started = std::time::Instant::now();
     let steps = 6;
+    // Every what-if is checked before the long work, so that a bad chain
+    // fails in a second rather than after the rows.
+    for c in changes {
+        Experiment::new(&c.apply(platform), base)?;
+    }
     let mut platform = platform.clone();
     // 1-2. The velocity loop, and the compensator built from its fit.
     progress.step(

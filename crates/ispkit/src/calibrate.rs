@@ -10,9 +10,9 @@
 //! the true friction curve). For a candidate pair the command runs the PI
 //! campaign, identifies the velocity loop exactly as `ispkit reproduce` does
 //! (Section II.A: Eq. (20) through the PI loop, the 24-parameter fit),
-//! builds the NFFCS from that fit and runs the PI + NFFCS campaign; Broyden's
-//! method on the logarithms of the two factors drives both rows to their
-//! targets. `--write` puts the result into the scenario file (keeping its
+//! builds the NFFCS from that fit and runs the PI + NFFCS campaign; two
+//! nested bracketed solves (Brent's method: `kp` for the PI row inside the
+//! friction level for the PI + NFFCS row) drive both rows to their targets. `--write` puts the result into the scenario file (keeping its
 //! comments) and writes the compensator's model file beside it.
 
 use std::path::{Path, PathBuf};
@@ -40,7 +40,8 @@ pub struct CalibrateArgs {
     /// Stop when both rows are within this many points of their targets.
     #[arg(long, default_value_t = 0.25)]
     tolerance: f64,
-    /// Most evaluations of the two rows (each runs two campaigns and one fit).
+    /// Most evaluations of the friction level (each solves kp for the PI row,
+    /// then runs one fit and the PI + NFFCS campaign).
     #[arg(long, default_value_t = 12)]
     max_evaluations: usize,
     /// Write the calibrated values into the scenario file (comments kept) and
@@ -68,10 +69,7 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
     let mut progress = crate::reproduce::Terminal::new(a.json);
     let (result, model) = calibrate(&base, &dir, &settings, &mut progress)
         .map_err(crate::reproduce::procedure_error)?;
-    let last = result
-        .evaluations
-        .last()
-        .context("no evaluation was made")?;
+    let last = &result.result;
     let say = |m: &str| {
         if !crate::progress::quiet() && !a.json {
             eprintln!("{m}");

@@ -15,6 +15,7 @@ mod reproduce_report;
 mod run;
 mod scenario_cmd;
 mod scenario_keys;
+mod sensor_study;
 mod sweep;
 
 use clap::{Parser, Subcommand};
@@ -51,6 +52,12 @@ enum Command {
     ///
     /// Example: ispkit calibrate scenarios/paper-platform.toml --write
     Calibrate(calibrate::CalibrateArgs),
+    /// Which sensor chain makes MRAC pay off? Each shipped chain on every
+    /// gimbal, recalibrated on the PI and PI + NFFCS rows, the four rows at
+    /// MRAC periods of 1, 2, 5 and 10 ms; writes docs/sensor-study.md.
+    ///
+    /// Example: ispkit sensor-study --out docs
+    SensorStudy(sensor_study::SensorStudyArgs),
     /// Identify a model from a CSV log: Eq. (19) (first-order-pm) or a
     /// rigid-body friction model, with 95 % intervals.
     ///
@@ -91,6 +98,7 @@ fn main() -> std::process::ExitCode {
         Command::Identify(a) => identify::run(&a),
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Calibrate(a) => calibrate::run(&a),
+        Command::SensorStudy(a) => sensor_study::run(&a),
         Command::Merge(a) => run::merge(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Plot(a) => plot::run(&a),

@@ -15,8 +15,10 @@
 //! - [`LevenbergMarquardt`]: damped Gauss–Newton on a residual vector
 //!   ([`LeastSquaresProblem`]), with projection onto the bounds.
 //!
-//! And a root finder for square systems without derivatives:
-//! [`broyden`] (Broyden's method, used by `ispkit calibrate`).
+//! And root finders without derivatives: [`broyden`] (Broyden's method) for
+//! square systems, and [`brent`] (Brent's bracketed method, with the
+//! outward search [`bracket_and_solve`]) for one equation, which `ispkit
+//! calibrate` uses.
 //!
 //! # Determinism
 //!
@@ -34,6 +36,7 @@
 //! unbounded coordinates into the box by reflection, Levenberg–Marquardt
 //! projects its steps.
 
+mod brent;
 mod broyden;
 mod de;
 mod es;
@@ -49,6 +52,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::IdentError;
 
+pub use brent::{BrentResult, BrentSettings, BrentTermination, bracket_and_solve, brent};
 pub use broyden::{BroydenSettings, RootResult, RootTermination, broyden, newton_step};
 pub use de::{DeState, DeStrategy, DifferentialEvolution};
 pub use es::{EsState, EvolutionStrategy};

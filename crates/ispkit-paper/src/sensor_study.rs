@@ -1,0 +1,239 @@
+//! The sensor study: which sensor chain makes MRAC pay off on this platform?
+//!
+//! The question an engineer asks before buying parts. For each named chain
+//! (the gimbals' angle sensors and the relative rates they give; the gyro
+//! is the platform's in every chain):
+//!
+//! 1. the platform with the chain on every gimbal, its two calibrated values
+//!    re-derived on the PI and PI + NFFCS rows ([`crate::calibration`]), as
+//!    the default platform's were: a chain is compared on a platform that
+//!    meets the paper's two calibrated figures with it, not on one tuned for
+//!    another chain;
+//! 2. the NFFCS from the calibration's own velocity-loop fit;
+//! 3. for each MRAC period (1, 2, 5 and 10 ms), Table I re-identified at
+//!    that period and the four rows run ([`crate::what_if`]): PI, PI +
+//!    NFFCS, PA-MRAC and RLS-MRAC, on the same sensors, filters and
+//!    environment draws.
+//!
+//! Nothing is tuned on an MRAC row: they are predictions of the model.
+
+use std::path::Path;
+
+use ispkit_sim::scenario::{CompensatorParams, Scenario, SensorParams};
+use serde::{Deserialize, Serialize};
+
+use crate::calibration::{Calibration, CalibrationSettings, calibrate, candidate};
+use crate::what_if::{Change, RowIsolation, what_if};
+use crate::{PaperError, Plan, Progress, paper};
+
+/// The chains the study compares, as shipped (`scenarios/chains/`).
+pub const CHAIN_FILES: [(&str, &str); 3] = [
+    (
+        "resolver-1x-16bit.toml",
+        include_str!("../../../scenarios/chains/resolver-1x-16bit.toml"),
+    ),
+    (
+        "resolver-64x-16bit.toml",
+        include_str!("../../../scenarios/chains/resolver-64x-16bit.toml"),
+    ),
+    (
+        "encoder-26bit.toml",
+        include_str!("../../../scenarios/chains/encoder-26bit.toml"),
+    ),
+];
+
+/// The MRAC periods of the study, in velocity-loop periods (1 ms each on
+/// the paper platform).
+pub const MRAC_DIVIDERS: [u32; 4] = [1, 2, 5, 10];
+
+/// A named sensor chain: a chain file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Chain {
+    /// Short name.
+    pub name: String,
+    /// What it is, in a sentence.
+    pub description: String,
+    /// The `[sensors]` table it puts on the platform.
+    pub sensors: SensorParams,
+}
+
+impl Chain {
+    /// Reads a chain from its TOML text; `origin` names it in errors.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Chain, PaperError> {
+        toml::from_str(text).map_err(|e| PaperError::Argument(format!("{origin}: {e}")))
+    }
+}
+
+/// The shipped chains.
+pub fn chains() -> Result<Vec<Chain>, PaperError> {
+    CHAIN_FILES
+        .iter()
+        .map(|(file, text)| Chain::from_toml(text, &format!("scenarios/chains/{file}")))
+        .collect()
+}
+
+/// The four rows at one MRAC period.
+#[derive(Debug, Clone, Serialize)]
+pub struct PeriodRows {
+    /// The MRAC's period, ms.
+    pub mrac_period_ms: f64,
+    /// Mean isolation of the four rows, %.
+    pub rows: RowIsolation,
+    /// Table I's b0 at this period.
+    pub b0: f64,
+    /// Table I's s0(0) at this period.
+    pub s0: f64,
+}
+
+/// One chain's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChainResult {
+    /// The chain.
+    pub name: String,
+    /// What it is.
+    pub description: String,
+    /// Its calibration on the PI and PI + NFFCS rows.
+    pub calibration: Calibration,
+    /// The four rows at each MRAC period.
+    pub periods: Vec<PeriodRows>,
+}
+
+/// The study's result.
+#[derive(Debug, Clone, Serialize)]
+pub struct SensorStudy {
+    /// The paper's four rows, %: PI, PI + NFFCS, PA-MRAC, RLS-MRAC.
+    pub paper: RowIsolation,
+    /// Experiments per row.
+    pub experiments: u64,
+    /// Each chain.
+    pub chains: Vec<ChainResult>,
+    /// Wall time, s.
+    pub seconds: f64,
+}
+
+/// Runs the study on `platform` (relative paths against `base`) for
+/// `chains` at the MRAC periods `dividers` (in velocity-loop periods).
+pub fn sensor_study(
+    platform: &Scenario,
+    base: &Path,
+    chains: &[Chain],
+    dividers: &[u32],
+    calibration: &CalibrationSettings,
+    progress: &mut dyn Progress,
+) -> Result<SensorStudy, PaperError> {
+    let started = std::time::Instant::now();
+    if dividers.is_empty() || dividers.contains(&0) {
+        return Err(PaperError::Argument(
+            "the MRAC periods must be at least one velocity-loop period".into(),
+        ));
+    }
+    let plan = Plan::full(platform);
+    let mut out = Vec::new();
+    let steps = chains.len();
+    for (i, chain) in chains.iter().enumerate() {
+        progress.step(
+            i + 1,
+            steps,
+            &format!(
+                "{}: calibrating kp and the friction level on the PI and PI + NFFCS rows",
+                chain.name
+            ),
+        );
+        let mut s = platform.clone();
+        s.sensors = chain.sensors.clone();
+        // Validate the chain on the platform before the long work.
+        ispkit_sim::experiment::Experiment::new(&s, base)?;
+        let (cal, model) = calibrate(&s, base, calibration, progress)?;
+        let r = &cal.result;
+        let mut calibrated = candidate(&s, r.kp, cal.ki_ratio, r.friction_level);
+        calibrated.compensator = CompensatorParams::Curve(model.friction);
+        let mut periods = Vec::new();
+        for &n in dividers {
+            progress.detail(&format!(
+                "{}: the four rows with the MRAC at {} ms",
+                chain.name,
+                f64::from(n) * platform.timing.ts * 1e3
+            ));
+            let w = what_if(&calibrated, base, &plan, &Change::MracDivider(n), progress)?;
+            periods.push(PeriodRows {
+                mrac_period_ms: f64::from(n) * platform.timing.ts * 1e3,
+                rows: w.rows,
+                b0: w.b0,
+                s0: w.s0,
+            });
+        }
+        out.push(ChainResult {
+            name: chain.name.clone(),
+            description: chain.description.clone(),
+            calibration: cal,
+            periods,
+        });
+    }
+    Ok(SensorStudy {
+        paper: RowIsolation {
+            pi: paper::PI,
+            pi_nffcs: paper::PI_NFFCS,
+            pa_mrac: paper::PA_MEAN,
+            rls_mrac: paper::RLS_MEAN,
+        },
+        experiments: plan.experiments,
+        chains: out,
+        seconds: started.elapsed().as_secs_f64(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_chains_read_and_run_on_the_platform() {
+        let platform = crate::platform::default_platform().unwrap();
+        let chains = chains().unwrap();
+        assert_eq!(chains.len(), 3);
+        for c in &chains {
+            let mut s = platform.clone();
+            s.sensors = c.sensors.clone();
+            ispkit_sim::experiment::Experiment::new(&s, Path::new(".")).unwrap();
+            assert!(!c.name.is_empty() && !c.description.is_empty());
+            // Every chain keeps the platform's gyro: the study compares the
+            // angle sensors only.
+            assert_eq!(c.sensors.gyro, platform.sensors.gyro, "{}", c.name);
+            assert!(!c.sensors.ideal_observer);
+        }
+    }
+
+    #[test]
+    fn a_bad_chain_file_names_itself_and_the_key() {
+        let e = Chain::from_toml(
+            "name = \"x\"\ndescription = \"y\"\n[sensors]\ngyro_x = 1\n",
+            "chains/x.toml",
+        )
+        .unwrap_err();
+        let m = e.to_string();
+        assert!(m.contains("chains/x.toml") && m.contains("gyro_x"), "{m}");
+        assert!(e.is_bad_input());
+    }
+
+    #[test]
+    fn no_mrac_period_is_refused_before_any_run() {
+        let platform = crate::platform::default_platform().unwrap();
+        for d in [&[][..], &[1, 0][..]] {
+            let e = sensor_study(
+                &platform,
+                Path::new("."),
+                &[],
+                d,
+                &CalibrationSettings {
+                    targets: [paper::PI, paper::PI_NFFCS],
+                    tolerance: 0.25,
+                    max_evaluations: 1,
+                },
+                &mut crate::Silent,
+            )
+            .unwrap_err();
+            assert!(e.is_bad_input(), "{e}");
+        }
+    }
+}
