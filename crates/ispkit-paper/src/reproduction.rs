@@ -218,15 +218,17 @@ pub fn sensor_chain(s: &Scenario) -> Vec<SensorEntry> {
 /// encoder in place of the platform's 64X resolvers, not recalibrated: the
 /// sensor study recalibrates), and an MRAC ten times slower than the loop.
 pub fn default_changes() -> Result<Vec<Change>, PaperError> {
+    let platform = crate::platform::default_platform()?;
     let mut changes = vec![Change::IdealResolvers];
-    for (file, chain) in crate::sensor_study::CHAIN_FILES
+    for ((file, _), chain) in crate::sensor_study::CHAIN_FILES
         .iter()
         .zip(crate::sensor_study::chains()?)
     {
-        if chain.sensors != crate::platform::default_platform()?.sensors {
+        // The platform's own chain is no what-if.
+        if chain.apply(&platform) != platform {
             changes.push(Change::SensorChain {
-                name: format!("{} (scenarios/chains/{})", chain.name, file.0),
-                sensors: Box::new(chain.sensors),
+                name: format!("{} (scenarios/chains/{file})", chain.name),
+                chain: Box::new(chain),
             });
         }
     }

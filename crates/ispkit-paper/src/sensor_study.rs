@@ -19,6 +19,7 @@
 
 use std::path::Path;
 
+use ispkit_core::observer::ObserverParams;
 use ispkit_sim::scenario::{CompensatorParams, Scenario, SensorParams};
 use serde::{Deserialize, Serialize};
 
@@ -56,9 +57,24 @@ pub struct Chain {
     pub description: String,
     /// The `[sensors]` table it puts on the platform.
     pub sensors: SensorParams,
+    /// The observer's filters designed for these sensors (Eq. 18 subtracts
+    /// the relative rates from the gyro rate, so the filters match their
+    /// lags); absent: the platform's.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub observer: Option<ObserverParams>,
 }
 
 impl Chain {
+    /// `platform` with this chain's sensors (and its observer filters).
+    pub fn apply(&self, platform: &Scenario) -> Scenario {
+        let mut s = platform.clone();
+        s.sensors = self.sensors.clone();
+        if let Some(o) = &self.observer {
+            s.controller.observer = *o;
+        }
+        s
+    }
+
     /// Reads a chain from its TOML text; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Chain, PaperError> {
         toml::from_str(text).map_err(|e| PaperError::Argument(format!("{origin}: {e}")))
@@ -140,8 +156,7 @@ pub fn sensor_study(
                 chain.name
             ),
         );
-        let mut s = platform.clone();
-        s.sensors = chain.sensors.clone();
+        let s = chain.apply(platform);
         // Validate the chain on the platform before the long work.
         ispkit_sim::experiment::Experiment::new(&s, base)?;
         let (cal, model) = calibrate(&s, base, calibration, progress)?;
@@ -193,8 +208,7 @@ mod tests {
         let chains = chains().unwrap();
         assert_eq!(chains.len(), 3);
         for c in &chains {
-            let mut s = platform.clone();
-            s.sensors = c.sensors.clone();
+            let s = c.apply(&platform);
             ispkit_sim::experiment::Experiment::new(&s, Path::new(".")).unwrap();
             assert!(!c.name.is_empty() && !c.description.is_empty());
             // Every chain keeps the platform's gyro: the study compares the
@@ -202,6 +216,22 @@ mod tests {
             assert_eq!(c.sensors.gyro, platform.sensors.gyro, "{}", c.name);
             assert!(!c.sensors.ideal_observer);
         }
+    }
+
+    #[test]
+    fn the_64x_chain_is_the_platforms_own() {
+        // The default platform carries the 64X chain and its filters: the
+        // chain file and the platform must not drift apart.
+        let platform = crate::platform::default_platform().unwrap();
+        let c = chains()
+            .unwrap()
+            .into_iter()
+            .find(|c| c.name.starts_with("64X"))
+            .unwrap();
+        assert_eq!(c.apply(&platform), platform);
+        // The other two differ from it, so `reproduce` runs them as what-ifs.
+        let changes = crate::reproduction::default_changes().unwrap();
+        assert_eq!(changes.len(), 4);
     }
 
     #[test]

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use ispkit_sim::scenario::{Scenario, SensorParams};
+use ispkit_sim::scenario::Scenario;
 use ispkit_sim::sensors::{RateEstimatorParams, ResolverParams};
 use serde::Serialize;
 
@@ -20,12 +20,13 @@ pub enum Change {
     /// The MRAC at `n` velocity-loop periods (a sensitivity case; Table I
     /// re-identified at that period).
     MracDivider(u32),
-    /// Another sensor chain on every gimbal, named.
+    /// Another sensor chain on every gimbal, named, with the observer
+    /// filters designed for it.
     SensorChain {
         /// What the chain is.
         name: String,
-        /// Its `[sensors]` table.
-        sensors: Box<SensorParams>,
+        /// The chain (its `[sensors]` and observer filters).
+        chain: Box<crate::sensor_study::Chain>,
     },
 }
 
@@ -63,7 +64,7 @@ impl Change {
                 s.sensors.oag_rate = RateEstimatorParams::Ideal;
             }
             Change::MracDivider(n) => s.controller.mrac_divider = *n,
-            Change::SensorChain { sensors, .. } => s.sensors = (**sensors).clone(),
+            Change::SensorChain { chain, .. } => s = chain.apply(&s),
         }
         s
     }
