@@ -346,13 +346,23 @@ impl ConverterConfig {
 /// 0.05`), `sin` elsewhere.
 #[inline(always)]
 fn detector(x: f64) -> f64 {
-    if x.abs() < 0.05 {
+    if x.abs() < DETECTOR_SERIES_BOUND {
         let x2 = x * x;
         x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0))
     } else {
         x.sin()
     }
 }
+
+/// Largest `|x|` (rad) at which [`detector`] uses its series.
+const DETECTOR_SERIES_BOUND: f64 = 0.05;
+
+/// `1.5 * 2^52`: `(x + ROUND_MAGIC) - ROUND_MAGIC` is `x` rounded to the
+/// nearest whole number, ties to even, for `|x| < ROUND_MAGIC_BOUND`.
+const ROUND_MAGIC: f64 = 6_755_399_441_055_744.0;
+
+/// `2^51`, the bound of [`ROUND_MAGIC`]'s rounding.
+const ROUND_MAGIC_BOUND: f64 = 2_251_799_813_685_248.0;
 
 /// `1 / RAD_PER_DEG`, a multiplication in the converter's inner loop.
 const DEG_PER_RAD: f64 = 1.0 / RAD_PER_DEG;
@@ -363,9 +373,8 @@ const DEG_PER_RAD: f64 = 1.0 / RAD_PER_DEG;
 /// grid, still finite.
 #[inline(always)]
 fn round_count(x: f64) -> f64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
-    if x.abs() < 2_251_799_813_685_248.0 {
-        (x + MAGIC) - MAGIC
+    if x.abs() < ROUND_MAGIC_BOUND {
+        (x + ROUND_MAGIC) - ROUND_MAGIC
     } else {
         x.round()
     }
@@ -453,12 +462,20 @@ impl Converter {
         theta_end_rad: f64,
         rng: &mut R,
     ) {
-        let z = if self.config.held_noise > 0.0 {
+        let z = self.draw_noise(rng);
+        self.advance(theta_start_rad, theta_end_rad, z);
+    }
+
+    /// The standard normal draw [`Converter::advance`] takes as `z`, as
+    /// [`Converter::advance_drawing`] draws it: exactly one number from `rng`
+    /// when the front end is noisy, none (and 0) otherwise.
+    #[inline(always)]
+    pub fn draw_noise<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
+        if self.config.held_noise > 0.0 {
             <StandardNormal as Distribution<f64>>::sample(&StandardNormal, rng)
         } else {
             0.0
-        };
-        self.advance(theta_start_rad, theta_end_rad, z);
+        }
     }
 
     /// The angle word, mechanical deg in `(-180, 180]`, plus `offset_deg`:
@@ -511,6 +528,255 @@ impl Converter {
     /// The settings.
     pub fn config(&self) -> &ConverterConfig {
         &self.config
+    }
+}
+
+/// Most converters a [`ConverterGroup`] steps in lock-step (the IAG and OAG
+/// converters of a campaign's batch of eight lanes).
+pub const GROUP_CAPACITY: usize = 16;
+
+/// Converters advanced together over one integration substep: each gets
+/// exactly the arithmetic of its own [`Converter::advance`] (the same
+/// operations in the same order, so bitwise the same state), but their
+/// internal steps run in lock-step, the group's converters side by side in
+/// the lanes of the vector unit. One converter's loop is a chain of
+/// dependent operations (detector, integrator, accumulator, counter, and
+/// back to the detector) that leaves the processor waiting on each result;
+/// side by side the chains overlap.
+///
+/// [`ConverterGroup::push`] takes a converter with its substep's inputs (the
+/// arguments of [`Converter::advance`]); the group runs when it holds
+/// [`GROUP_CAPACITY`] converters and when it is dropped (or
+/// [`ConverterGroup::run`]). A converter whose internal step count differs
+/// from the group's first is advanced on its own at once.
+#[derive(Debug)]
+pub struct ConverterGroup<'a> {
+    slots: [Option<&'a mut Converter>; GROUP_CAPACITY],
+    /// `(theta_start_rad, theta_end_rad, z)` of each slot.
+    inputs: [[f64; 3]; GROUP_CAPACITY],
+    len: usize,
+    steps: u32,
+}
+
+impl Default for ConverterGroup<'_> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<'a> ConverterGroup<'a> {
+    /// An empty group.
+    pub fn new() -> Self {
+        ConverterGroup {
+            slots: [const { None }; GROUP_CAPACITY],
+            inputs: [[0.0; 3]; GROUP_CAPACITY],
+            len: 0,
+            steps: 0,
+        }
+    }
+
+    /// Adds `converter` with the arguments of its [`Converter::advance`].
+    #[inline]
+    pub fn push(
+        &mut self,
+        converter: &'a mut Converter,
+        theta_start_rad: f64,
+        theta_end_rad: f64,
+        z: f64,
+    ) {
+        let steps = converter.config.steps;
+        if self.len > 0 && steps != self.steps {
+            converter.advance(theta_start_rad, theta_end_rad, z);
+            return;
+        }
+        self.steps = steps;
+        if let (Some(slot), Some(inp)) =
+            (self.slots.get_mut(self.len), self.inputs.get_mut(self.len))
+        {
+            *slot = Some(converter);
+            *inp = [theta_start_rad, theta_end_rad, z];
+            self.len += 1;
+        }
+        if self.len == GROUP_CAPACITY {
+            self.run();
+        }
+    }
+
+    /// Advances the converters held and empties the group.
+    pub fn run(&mut self) {
+        let len = self.len;
+        self.len = 0;
+        match len {
+            0 => {}
+            1 => {
+                if let Some(c) = self.slots[0].take() {
+                    let [a, b, z] = self.inputs[0];
+                    c.advance(a, b, z);
+                }
+            }
+            2 => self.run_n::<2>(len),
+            3 | 4 => self.run_n::<4>(len),
+            5..=8 => self.run_n::<8>(len),
+            _ => self.run_n::<GROUP_CAPACITY>(len),
+        }
+    }
+
+    /// Gathers the first `len` (at most `N`) converters into a
+    /// [`LockStep`] of `N` chains (the rest padded with still copies of the
+    /// first), runs it, and writes back the chains whose inputs and results
+    /// are finite.
+    #[inline(always)]
+    fn run_n<const N: usize>(&mut self, len: usize) {
+        let mut g = LockStep::<N>::default();
+        let mut valid = [false; N];
+        let mut pad: Option<ConverterConfig> = None;
+        for i in 0..N {
+            let (cfg, state, inp) = match self.slots.get(i).and_then(|s| s.as_deref()) {
+                Some(c) if i < len => (c.config, Some((c.phi, c.phi_q, c.v)), self.inputs[i]),
+                _ => match pad {
+                    Some(cfg) => (cfg, None, [0.0; 3]),
+                    None => return,
+                },
+            };
+            pad.get_or_insert(cfg);
+            let e0 = cfg.n * inp[0] / RAD_PER_DEG;
+            let e1 = cfg.n * inp[1] / RAD_PER_DEG;
+            let noise = if cfg.held_noise > 0.0 {
+                cfg.held_noise * inp[2]
+            } else {
+                0.0
+            };
+            g.ki_t[i] = cfg.ki * cfg.t * DEG_PER_RAD;
+            g.kp_t[i] = cfg.kp * cfg.t * DEG_PER_RAD;
+            g.t[i] = cfg.t;
+            g.lsb[i] = cfg.lsb;
+            g.inv_lsb[i] = cfg.inv_lsb;
+            g.max_rate[i] = cfg.max_rate;
+            match state {
+                Some((phi, phi_q, v)) if e0.is_finite() && e1.is_finite() && noise.is_finite() => {
+                    valid[i] = true;
+                    g.e0[i] = e0;
+                    g.d[i] = (e1 - e0) * cfg.inv_steps;
+                    g.noise[i] = noise;
+                    (g.phi[i], g.phi_q[i], g.v[i]) = (phi, phi_q, v);
+                }
+                // A padding chain, or one whose inputs are not finite (its
+                // state is left unchanged): still at zero.
+                _ => {}
+            }
+        }
+        g.run(self.steps);
+        for (i, slot) in self.slots.iter_mut().take(len).enumerate() {
+            if let Some(c) = slot.take()
+                && valid[i]
+                && g.phi[i].is_finite()
+                && g.phi_q[i].is_finite()
+                && g.v[i].is_finite()
+            {
+                (c.phi, c.phi_q, c.v) = (g.phi[i], g.phi_q[i], g.v[i]);
+            }
+        }
+    }
+}
+
+impl Drop for ConverterGroup<'_> {
+    fn drop(&mut self) {
+        self.run();
+    }
+}
+
+/// `N` converter loops as arrays, chain `i` in element `i` of each.
+#[derive(Debug, Clone, Copy)]
+struct LockStep<const N: usize> {
+    e0: [f64; N],
+    d: [f64; N],
+    noise: [f64; N],
+    phi: [f64; N],
+    phi_q: [f64; N],
+    v: [f64; N],
+    ki_t: [f64; N],
+    kp_t: [f64; N],
+    t: [f64; N],
+    lsb: [f64; N],
+    inv_lsb: [f64; N],
+    max_rate: [f64; N],
+}
+
+impl<const N: usize> Default for LockStep<N> {
+    fn default() -> Self {
+        let z = [0.0; N];
+        LockStep {
+            e0: z,
+            d: z,
+            noise: z,
+            phi: z,
+            phi_q: z,
+            v: z,
+            ki_t: z,
+            kp_t: z,
+            t: z,
+            lsb: [1.0; N],
+            inv_lsb: [1.0; N],
+            max_rate: [1.0; N],
+        }
+    }
+}
+
+impl<const N: usize> LockStep<N> {
+    /// `steps` internal steps of every chain.
+    fn run(&mut self, steps: u32) {
+        lock_step(self, steps);
+    }
+}
+
+/// The loop of [`Converter::advance`] on `N` chains side by side, compiled
+/// for the baseline x86-64 and for AVX2 (no FMA: `a * b + c` rounds twice
+/// in both, as in [`Converter::advance`]). Every element sees the scalar
+/// loop's operations in its order; the detector's and the counter's rare
+/// branches (a large phase error, a counter beyond `2^51` LSB) are taken
+/// for the whole step when any chain needs them, each chain then choosing
+/// its own result as the scalar code does.
+#[multiversion::multiversion(targets("x86_64+avx+avx2"))]
+fn lock_step<const N: usize>(g: &mut LockStep<N>, steps: u32) {
+    for j in 0..steps {
+        let jf = f64::from(j);
+        let mut x = [0.0; N];
+        let mut s = [0.0; N];
+        let mut large = false;
+        for i in 0..N {
+            let theta = g.e0[i] + g.d[i] * jf + g.noise[i];
+            x[i] = (theta - g.phi_q[i]) * RAD_PER_DEG;
+            large |= !(x[i].abs() < DETECTOR_SERIES_BOUND);
+            let x2 = x[i] * x[i];
+            s[i] = x[i] * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
+        }
+        if large {
+            for i in 0..N {
+                s[i] = detector(x[i]);
+            }
+        }
+        let mut far = false;
+        for i in 0..N {
+            let v = g.v[i] + g.ki_t[i] * s[i];
+            // `clamp` as a pair of selections (NaN passes, as with `clamp`).
+            let v = if v < -g.max_rate[i] {
+                -g.max_rate[i]
+            } else {
+                v
+            };
+            let v = if v > g.max_rate[i] { g.max_rate[i] } else { v };
+            g.v[i] = v;
+            g.phi[i] += g.t[i] * v + g.kp_t[i] * s[i];
+            let q = g.phi[i] * g.inv_lsb[i];
+            far |= !(q.abs() < ROUND_MAGIC_BOUND);
+            x[i] = q;
+            g.phi_q[i] = g.lsb[i] * ((q + ROUND_MAGIC) - ROUND_MAGIC);
+        }
+        if far {
+            for i in 0..N {
+                g.phi_q[i] = g.lsb[i] * round_count(x[i]);
+            }
+        }
     }
 }
 
@@ -938,6 +1204,99 @@ mod tests {
         assert_eq!(c.angle_word(0.0101, 0.0).to_bits(), a.to_bits());
         c.preset(f64::NAN, 1.0);
         assert_eq!(c.velocity_word().to_bits(), v.to_bits());
+    }
+
+    /// A converter's state, bit for bit.
+    fn bits(c: &Converter) -> [u64; 3] {
+        [c.phi.to_bits(), c.phi_q.to_bits(), c.v.to_bits()]
+    }
+
+    #[test]
+    fn a_group_gives_each_converter_the_bits_of_its_own_advance() {
+        // Members of every kind: noisy 64X, noise-free 1X at 24 bits, a
+        // 12-bit one, one at another internal rate (a different step count:
+        // advanced on its own), one far from lock (the detector's `sin`),
+        // one whose counter is beyond 2^51 LSB (the counter's `round`), and
+        // non-finite inputs; groups of 1 to 37 (every lock-step width, the
+        // capacity's flush and its remainder).
+        let kinds = [
+            ConverterParams {
+                speed_ratio: 64,
+                noise_lsb: 6.0,
+                ..ConverterParams::default()
+            },
+            params(1, 24),
+            ConverterParams {
+                noise_lsb: 1.0,
+                ..params(7, 12)
+            },
+            ConverterParams {
+                update_hz: 40_000.0,
+                ..params(3, 16)
+            },
+        ];
+        let mut r = rng(11);
+        for len in 1..=37usize {
+            let mut alone: Vec<Converter> = (0..len)
+                .map(|i| {
+                    let mut c = build(&kinds[i % kinds.len()]);
+                    let th = 0.1 * i as f64;
+                    match i % 5 {
+                        // Far from lock: 0.2 rad of phase error at 1X.
+                        3 => c.preset(th + 0.2, 0.0),
+                        // Beyond 2^51 counts of 24 bits (4.8e10 el. deg).
+                        4 if i % kinds.len() == 1 => c.preset(1e9, 0.0),
+                        _ => c.preset(th, 30.0),
+                    }
+                    c
+                })
+                .collect();
+            if len > 8 {
+                // Member 8 (64X) starts 0.2 rad off its input: 12.8 el. rad of
+                // phase error, far beyond the detector's series.
+                let c = &alone[8];
+                let err =
+                    (c.config().speed_ratio() * 0.8 / RAD_PER_DEG - c.counter()) * RAD_PER_DEG;
+                assert!(err.abs() > 100.0 * DETECTOR_SERIES_BOUND, "{err}");
+            }
+            let mut grouped = alone.clone();
+            for k in 0..40 {
+                let inputs: Vec<[f64; 3]> = (0..len)
+                    .map(|i| {
+                        let th = if i % 5 == 4 && i % kinds.len() == 1 {
+                            1e9
+                        } else {
+                            0.1 * i as f64
+                        };
+                        let a = th + 1e-4 * k as f64;
+                        let b = a + 1e-4;
+                        let z: f64 = StandardNormal.sample(&mut r);
+                        match (i + k) % 23 {
+                            0 => [f64::NAN, b, z],
+                            1 => [a, f64::INFINITY, z],
+                            2 => [a, b, f64::NAN],
+                            _ => [a, b, z],
+                        }
+                    })
+                    .collect();
+                for (c, [a, b, z]) in alone.iter_mut().zip(&inputs) {
+                    c.advance(*a, *b, *z);
+                }
+                let mut g = ConverterGroup::new();
+                for (c, [a, b, z]) in grouped.iter_mut().zip(&inputs) {
+                    g.push(c, *a, *b, *z);
+                }
+                drop(g);
+                for (i, (x, y)) in alone.iter().zip(&grouped).enumerate() {
+                    assert_eq!(bits(x), bits(y), "group of {len}, member {i}, substep {k}");
+                }
+            }
+            // The big member stayed beyond 2^51 counts: the counter's
+            // fallback ran in every step.
+            if len > 9 {
+                assert!(alone[9].counter() * alone[9].config().inv_lsb > ROUND_MAGIC_BOUND);
+            }
+        }
     }
 
     proptest! {

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use rand_chacha::ChaCha8Rng;
 
 use crate::carrier::{Carrier, CarrierLanes, Elevation};
-use crate::converter::Converter;
+use crate::converter::{Converter, ConverterGroup};
 use crate::environment::{EnvironmentDraw, EnvironmentParams, Stream, Streams, experiment_seed};
 use crate::error::SimError;
 use crate::faults::{ActiveFaults, FaultSchedule};
@@ -494,6 +494,9 @@ impl Experiment {
                     &v,
                     &inputs,
                     |sub: &Substep<'_, L>| {
+                        // Every lane's converters side by side (the same
+                        // bits as each advanced on its own).
+                        let mut group = ConverterGroup::new();
                         for (l, lane) in lanes.iter_mut().enumerate() {
                             if gyro_dynamics {
                                 lane.gyro.advance(sub.w_payload[l]);
@@ -501,12 +504,15 @@ impl Experiment {
                             let [r_iag, r_oag, ..] = &mut lane.resolver_rngs;
                             let [iag, oag] = &mut lane.converters;
                             if let Some(c) = iag {
-                                c.advance_drawing(sub.theta[0][l], sub.theta[1][l], r_iag);
+                                let z = c.draw_noise(r_iag);
+                                group.push(c, sub.theta[0][l], sub.theta[1][l], z);
                             }
                             if let Some(c) = oag {
-                                c.advance_drawing(sub.theta_oag[0][l], sub.theta_oag[1][l], r_oag);
+                                let z = c.draw_noise(r_oag);
+                                group.push(c, sub.theta_oag[0][l], sub.theta_oag[1][l], z);
                             }
                         }
+                        group.run();
                     },
                 );
             } else if gyro_dynamics {
