@@ -625,6 +625,8 @@ impl<'a> ConverterGroup<'a> {
     /// [`LockStep`] of `N` chains (the rest padded with still copies of the
     /// first), runs it, and writes back the chains whose inputs and results
     /// are finite.
+    // Chain `i` is element `i` of a dozen arrays at once.
+    #[allow(clippy::needless_range_loop)]
     #[inline(always)]
     fn run_n<const N: usize>(&mut self, len: usize) {
         let mut g = LockStep::<N>::default();
@@ -736,6 +738,10 @@ impl<const N: usize> LockStep<N> {
 /// branches (a large phase error, a counter beyond `2^51` LSB) are taken
 /// for the whole step when any chain needs them, each chain then choosing
 /// its own result as the scalar code does.
+// Chain `i` is element `i` of every array (the form the compiler
+// vectorizes); a NaN must take the fallbacks, as in `detector` and
+// `round_count`, hence `!(a < b)` rather than `a >= b`.
+#[allow(clippy::needless_range_loop, clippy::neg_cmp_op_on_partial_ord)]
 #[multiversion::multiversion(targets("x86_64+avx+avx2"))]
 fn lock_step<const N: usize>(g: &mut LockStep<N>, steps: u32) {
     for j in 0..steps {
