@@ -1,9 +1,9 @@
 //! A paper-platform campaign of the four rows of Tables II-III (PI, PI +
-//! NFFCS, PA-MRAC, RLS-MRAC) on one thread, for each of the two resolver
-//! chains: the stand-in chain of `scenarios/paper-platform.toml` (18-bit
-//! resolvers with white noise, tracking loops at the control rate) and the
-//! converter chain of `scenarios/paper-platform-64x.toml` (64X resolvers on
-//! 16-bit tracking converters run at 67 kHz inside the plant integration).
+//! NFFCS, PA-MRAC, RLS-MRAC) on one thread, for each of two resolver chains
+//! on `scenarios/paper-platform.toml`: its converter chain (64X resolvers on
+//! 16-bit tracking converters run at 67 kHz inside the plant integration)
+//! and the stand-in chain the platform had before it ([`STAND_IN`]: 18-bit
+//! static readings with white noise, tracking loops at the control rate).
 //! Throughput is experiment-periods per second on one core; the ratio of the
 //! two chains' medians is the converter chain's cost.
 //!
@@ -38,12 +38,27 @@ const DURATION: f64 = 3.0;
 const B0: f64 = 0.9827;
 const S0: f64 = 7.07e-7;
 
-/// The four rows' experiments on the platform of `file`.
-fn rows(file: &str) -> [Experiment; 4] {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../scenarios")
-        .join(file);
+/// The stand-in resolver chain the paper platform ran before its converter
+/// chain: the reference of the converter chain's cost.
+const STAND_IN: &str = r#"
+ideal_observer = false
+gyro = { bandwidth_hz = 150.0, noise_density = 0.0002, quantization = 0.0001 }
+iag_resolver = { bits = 18, noise_deg = 0.0002 }
+oag_resolver = { bits = 18, noise_deg = 0.0002 }
+ieg_resolver = { bits = 18, noise_deg = 0.0002 }
+oeg_resolver = { bits = 18, noise_deg = 0.0002 }
+iag_rate = { kind = "tracking_loop", bandwidth_hz = 50.0 }
+oag_rate = { kind = "tracking_loop", bandwidth_hz = 50.0 }
+"#;
+
+/// The four rows' experiments on the paper platform, with the stand-in
+/// chain if `stand_in`.
+fn rows(stand_in: bool) -> [Experiment; 4] {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-platform.toml");
     let mut base = Scenario::read(&path).unwrap();
+    if stand_in {
+        base.sensors = toml::from_str(STAND_IN).unwrap();
+    }
     base.timing.duration = DURATION;
     base.metric.settle = 1.0;
     base.controller.mrac.b0 = B0;
@@ -81,11 +96,8 @@ fn paper_campaign(c: &mut Criterion) {
     let n = BATCH_LANES as u64;
     let mut g = c.benchmark_group("paper_campaign_four_rows");
     g.sample_size(10);
-    for (name, file) in [
-        ("stand_in_chain", "paper-platform.toml"),
-        ("converter_chain", "paper-platform-64x.toml"),
-    ] {
-        let rows = rows(file);
+    for (name, stand_in) in [("stand_in_chain", true), ("converter_chain", false)] {
+        let rows = rows(stand_in);
         let periods: u64 = rows.iter().map(|e| n * e.periods() as u64).sum();
         g.throughput(Throughput::Elements(periods));
         g.bench_function(name, |b| {
