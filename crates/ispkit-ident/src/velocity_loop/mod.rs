@@ -51,8 +51,9 @@ use crate::optimize::{Bounds, Budget, Executor, NelderMead, Problem};
 
 mod simulation;
 pub use simulation::{
-    InputDelay, KnownLoop, SimulationFit, SimulationObjective, SimulationSettings,
-    closed_loop_response, closed_loop_rmse, fit_simulation, fit_simulation_observed,
+    FixedCoordinates, InputDelay, KnownLoop, SimulationFit, SimulationObjective,
+    SimulationSettings, closed_loop_response, closed_loop_rmse, fit_simulation,
+    fit_simulation_observed,
 };
 
 /// A record of the velocity loop: voltage, rate and angle, one sample per period.
@@ -729,6 +730,120 @@ mod tests {
         assert!(worst < 0.1 * 0.06, "friction curves differ by {worst} N m");
         for (ci, (name, v)) in f.fit.ci95.iter().zip(&f.fit.parameters) {
             assert!(ci[0] <= *v && *v <= ci[1], "{name}: {v} outside {ci:?}");
+        }
+    }
+
+    #[test]
+    fn a_closed_loop_fit_with_fixed_exponents_and_viscous_recovers_the_free_parameters() {
+        // A known model whose exponents and viscous coefficients are the
+        // values the fit holds them at; its Stribeck velocities lie above
+        // half the record's largest rate, so the search reaches them only
+        // with a wider `stribeck_reach`.
+        let f = ImprovedStribeckParams {
+            pos_left: curve(0.04, 0.06, 0.02, 2.0, 0.01),
+            pos_right: curve(0.04, 0.065, 0.025, 2.0, 0.01),
+            neg_left: curve(0.04, 0.055, 0.02, 2.0, 0.01),
+            neg_right: curve(0.04, 0.07, 0.03, 2.0, 0.01),
+            bias_left: -0.003,
+            bias_right: 0.004,
+        };
+        let m = model_from(1.0, 0.6 * 1e-3 / 0.05 * 57.29577951308232, 0.6, f).unwrap();
+        let data = record_with(&m, 0.0, 0, true, 3);
+        let known = known_loop(data.w.len());
+        let settings = SimulationSettings {
+            evaluations: 3000,
+            delay: Some(0),
+            stribeck_reach: 4.0,
+            fixed: FixedCoordinates {
+                exponent: Some(2.0),
+                viscous: Some(0.01),
+                stribeck_velocity: None,
+            },
+            ..Default::default()
+        };
+        let fit = fit_simulation(&data, Some(&known), None, &settings).unwrap();
+        // The eight fixed coordinates, listed, never at a bound, and back
+        // exactly with a degenerate interval.
+        assert_eq!(fit.fixed.len(), 8, "{:?}", fit.fixed);
+        assert!(fit.fixed.iter().all(|n| !fit.at_bounds.contains(n)));
+        for (j, (name, v)) in fit.fit.parameters.iter().enumerate() {
+            let want = if name.ends_with(".exponent") {
+                Some(2.0)
+            } else if name.ends_with(".viscous") {
+                Some(0.01)
+            } else {
+                None
+            };
+            if let Some(want) = want {
+                assert!(fit.fixed.contains(name), "{name}");
+                assert_eq!(*v, want, "{name}");
+                assert_eq!(fit.fit.ci95[j], [want, want], "{name}");
+            }
+        }
+        assert!(
+            fit.ci_method.contains("of the 13 searched coordinates"),
+            "{}",
+            fit.ci_method
+        );
+        // The free ones: the noise-free replay is matched, and the gain and
+        // the friction curve where the record went come back.
+        assert!(fit.rmse < 2e-3, "closed-loop replay RMSE {}", fit.rmse);
+        let p: Vec<f64> = fit.fit.parameters.iter().map(|p| p.1).collect();
+        assert!(
+            (p[1] - m.b()).abs() < 0.01 * m.b(),
+            "b = {} vs {}",
+            p[1],
+            m.b()
+        );
+        let model = fit.fit.model.as_ref().unwrap();
+        let mut worst: f64 = 0.0;
+        for k in 0..data.w.len() {
+            let (w, th) = (data.w[k] * RAD_PER_DEG, data.theta[k] * RAD_PER_DEG);
+            if w.abs() > 0.2 * RAD_PER_DEG {
+                let d = model.friction().torque(w, th) - m.friction().torque(w, th);
+                worst = worst.max(d.abs());
+            }
+        }
+        assert!(worst < 0.03 * 0.06, "friction curves differ by {worst} N m");
+        // The record crosses zero in both half-planes at every level: the
+        // static levels are placed within 3 % of the truth's.
+        for (sub, truth) in [(3, 0.06), (8, 0.065), (13, 0.055), (18, 0.07)] {
+            assert!(
+                (p[sub] - truth).abs() < 0.03 * truth,
+                "{}: {} vs {truth}",
+                fit.fit.parameters[sub].0,
+                p[sub]
+            );
+        }
+    }
+
+    #[test]
+    fn a_fixed_coordinate_must_be_a_physical_value() {
+        let m = truth();
+        let data = record(&m, 0.0);
+        let known = known_loop(data.w.len());
+        for fixed in [
+            FixedCoordinates {
+                exponent: Some(0.0),
+                ..Default::default()
+            },
+            FixedCoordinates {
+                viscous: Some(-1e-3),
+                ..Default::default()
+            },
+            FixedCoordinates {
+                stribeck_velocity: Some(f64::NAN),
+                ..Default::default()
+            },
+        ] {
+            let settings = SimulationSettings {
+                fixed,
+                ..Default::default()
+            };
+            let e = fit_simulation(&data, Some(&known), None, &settings)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("fixed."), "{e}");
         }
     }
 

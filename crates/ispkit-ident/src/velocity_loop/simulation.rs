@@ -100,6 +100,67 @@ pub struct SimulationSettings {
     /// residuals of a simulation are correlated over about the loop's time
     /// constant; clusters much longer than it make the intervals honest).
     pub cluster: usize,
+    /// Upper bound of the Stribeck velocities as a multiple of the record's
+    /// largest rate (the bound is the smaller of this and
+    /// `stribeck_velocity[1]`); see the module docs for when 0.5 is right
+    /// and when it excludes the plant.
+    #[serde(default = "default_stribeck_reach")]
+    pub stribeck_reach: f64,
+    /// Search coordinates held at given values rather than searched (none
+    /// by default).
+    #[serde(default)]
+    pub fixed: FixedCoordinates,
+}
+
+fn default_stribeck_reach() -> f64 {
+    0.5
+}
+
+/// Search coordinates of the simulation fit held at stated values: each
+/// family, when given, is fixed at its value in all four sub-movements.
+/// A fixed coordinate is not searched, is not "at a bound", and has its value
+/// as a degenerate 95 % interval.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default)]
+pub struct FixedCoordinates {
+    /// Stribeck velocity `ws_i` of Eq. (3), rad/s (positive).
+    pub stribeck_velocity: Option<f64>,
+    /// Exponent `delta_i` of Eq. (3) (positive; 2 is the Gaussian curve).
+    pub exponent: Option<f64>,
+    /// Viscous coefficient `B_i` of Eq. (3), N m s/rad (non-negative).
+    pub viscous: Option<f64>,
+}
+
+impl FixedCoordinates {
+    /// The value of each of the [`DIM`] search coordinates, where fixed.
+    fn values(&self) -> Result<[Option<f64>; DIM], IdentError> {
+        let mut out = [None; DIM];
+        let families = [
+            ("stribeck_velocity", self.stribeck_velocity, 7, false),
+            ("exponent", self.exponent, 11, false),
+            ("viscous", self.viscous, 15, true),
+        ];
+        for (name, value, first, zero_allowed) in families {
+            if let Some(v) = value {
+                let ok = v.is_finite() && (v > 0.0 || (zero_allowed && v == 0.0));
+                if !ok {
+                    return Err(IdentError::setting(
+                        format!("fixed.{name}"),
+                        v,
+                        if zero_allowed {
+                            "must be finite and non-negative"
+                        } else {
+                            "must be finite and positive"
+                        },
+                    ));
+                }
+                for slot in out.iter_mut().skip(first).take(SUBS.len()) {
+                    *slot = Some(v);
+                }
+            }
+        }
+        Ok(out)
+    }
 }
 
 impl Default for SimulationSettings {
@@ -115,6 +176,8 @@ impl Default for SimulationSettings {
             exponent: [0.5, 3.0],
             gain: [1e-4, 1e2],
             cluster: 500,
+            stribeck_reach: 0.5,
+            fixed: FixedCoordinates::default(),
         }
     }
 }
@@ -187,18 +250,72 @@ fn to_coordinates(p: &[f64; 24]) -> [f64; DIM] {
     x
 }
 
+/// The searched coordinates among the [`DIM`]: the free ones, the others
+/// held at their fixed values.
+#[derive(Debug, Clone, PartialEq)]
+struct Reduced {
+    /// Index (among the `DIM`) of each searched coordinate.
+    free: Vec<usize>,
+    /// The full coordinate vector with the fixed values in place (free
+    /// entries are overwritten by [`Reduced::expand`]).
+    template: [f64; DIM],
+}
+
+impl Reduced {
+    fn new(fixed: &[Option<f64>; DIM]) -> Self {
+        let mut template = [0.0; DIM];
+        let mut free = Vec::with_capacity(DIM);
+        for (i, f) in fixed.iter().enumerate() {
+            match f {
+                Some(v) => template[i] = *v,
+                None => free.push(i),
+            }
+        }
+        Reduced { free, template }
+    }
+
+    /// The full coordinates of the searched ones `y`.
+    fn expand(&self, y: &[f64]) -> [f64; DIM] {
+        let mut x = self.template;
+        for (&i, v) in self.free.iter().zip(y) {
+            x[i] = *v;
+        }
+        x
+    }
+
+    /// The searched coordinates of the full ones `x`.
+    fn reduce(&self, x: &[f64]) -> Vec<f64> {
+        self.free
+            .iter()
+            .map(|&i| x.get(i).copied().unwrap_or(f64::NAN))
+            .collect()
+    }
+
+    /// `∂p_j / ∂y_a` of the 24 parameters in the searched coordinates `y`,
+    /// row `j` (the columns of [`map_jacobian`] at the free coordinates).
+    fn map_jacobian(&self, y: &[f64]) -> Vec<Vec<f64>> {
+        let full = map_jacobian(&self.expand(y));
+        full.iter()
+            .map(|row| self.free.iter().map(|&i| row[i]).collect())
+            .collect()
+    }
+}
+
 /// The simulation-error problem at one delay.
 struct SimulationProblem<'a> {
     data: &'a VelocityLoopData,
     known: Option<&'a KnownLoop>,
     objective: SimulationObjective,
     delay: usize,
+    /// Bounds of the searched coordinates.
     bounds: Bounds,
+    reduced: &'a Reduced,
 }
 
 impl SimulationProblem<'_> {
-    fn model(&self, x: &[f64]) -> Option<VelocityLoopModel> {
-        VelocityLoopModel::from_array(&to_parameters(x), self.data.ke).ok()
+    fn model(&self, y: &[f64]) -> Option<VelocityLoopModel> {
+        let x = self.reduced.expand(y);
+        VelocityLoopModel::from_array(&to_parameters(&x), self.data.ke).ok()
     }
 
     /// Writes the residuals `w_model(k) - w(k)` (0 where not scored).
@@ -348,14 +465,20 @@ impl LeastSquaresProblem for SimulationProblem<'_> {
 }
 
 /// The search box from the record's scales: torques up to what the largest
-/// voltage makes, viscous torques up to that at the fastest rate.
-fn search_bounds(data: &VelocityLoopData, s: &SimulationSettings) -> Result<Bounds, IdentError> {
+/// voltage makes, viscous torques up to that at the fastest rate, Stribeck
+/// velocities up to `stribeck_reach` times the fastest rate; only the
+/// coordinates `reduced` searches.
+fn search_bounds(
+    data: &VelocityLoopData,
+    s: &SimulationSettings,
+    reduced: &Reduced,
+) -> Result<Bounds, IdentError> {
     let vmax = data.v.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let wmax = data.w.iter().fold(0.0f64, |m, w| m.max(w.abs())) * RAD_PER_DEG;
     let torque = (data.ke * vmax).max(1e-12);
     let viscous = torque / wmax.max(1e-6);
     let [ws_lo, ws_hi] = s.stribeck_velocity;
-    let ws_hi = ws_hi.min(0.5 * wmax).max(ws_lo * 1.01);
+    let ws_hi = ws_hi.min(s.stribeck_reach * wmax).max(ws_lo * 1.01);
     let mut spec: Vec<(String, f64, f64)> = vec![(
         "log10_b".into(),
         s.gain[0].max(1e-300).log10(),
@@ -381,7 +504,29 @@ fn search_bounds(data: &VelocityLoopData, s: &SimulationSettings) -> Result<Boun
     }
     spec.push(("bias_left".into(), -0.5 * torque, 0.5 * torque));
     spec.push(("bias_right".into(), -0.5 * torque, 0.5 * torque));
-    Bounds::new(&spec)
+    let searched: Vec<(String, f64, f64)> = reduced
+        .free
+        .iter()
+        .filter_map(|&i| spec.get(i).cloned())
+        .collect();
+    Bounds::new(&searched)
+}
+
+/// The name of each of the [`DIM`] search coordinates.
+fn coordinate_names() -> Vec<String> {
+    let mut names = vec![
+        "log10_b".to_owned(),
+        "left.coulomb".to_owned(),
+        "right.coulomb".to_owned(),
+    ];
+    for family in ["static_excess", "stribeck_velocity", "exponent", "viscous"] {
+        for sub in SUBS {
+            names.push(format!("{}.{family}", sub.name()));
+        }
+    }
+    names.push("bias_left".to_owned());
+    names.push("bias_right".to_owned());
+    names
 }
 
 /// The result of a simulation-error fit.
@@ -403,6 +548,11 @@ pub struct SimulationFit {
     /// (`neg_right.viscous`, `pos_left.exponent`, ...): the record did not
     /// place them, and the fit reports them with their whole range.
     pub at_bounds: Vec<String>,
+    /// The search coordinates held at the values of
+    /// [`SimulationSettings::fixed`] (`pos_left.exponent`, ...): not
+    /// searched, their value as a degenerate interval, never at a bound.
+    #[serde(default)]
+    pub fixed: Vec<String>,
 }
 
 /// Fits the 24-parameter model by simulation error: a global search
@@ -464,9 +614,17 @@ pub fn fit_simulation_observed(
             "must be at most 7 periods",
         ));
     }
-    let bounds = search_bounds(data, settings)?;
+    if !(settings.stribeck_reach.is_finite() && settings.stribeck_reach > 0.0) {
+        return Err(IdentError::setting(
+            "stribeck_reach",
+            settings.stribeck_reach,
+            "must be finite and positive",
+        ));
+    }
+    let reduced = Reduced::new(&settings.fixed.values()?);
+    let bounds = search_bounds(data, settings, &reduced)?;
     let x0 = start.map(|m| {
-        let mut x = to_coordinates(&m.to_array()).to_vec();
+        let mut x = reduced.reduce(&to_coordinates(&m.to_array()));
         bounds.clamp(&mut x);
         x
     });
@@ -480,6 +638,7 @@ pub fn fit_simulation_observed(
         objective: settings.objective,
         delay,
         bounds: bounds.clone(),
+        reduced: &reduced,
     };
     // Each candidate delay: a global search (differential evolution,
     // current-to-best, a small population: the cost is smooth enough away
@@ -526,28 +685,33 @@ pub fn fit_simulation_observed(
         .collect::<Result<_, _>>()?;
     let evaluations: u64 = results.iter().map(|r| r.3).sum();
     let rmse_by_delay: Vec<(usize, f64)> = results.iter().map(|r| (r.0, r.2)).collect();
-    let Some((delay, x, cost, _)) = results.into_iter().min_by(|a, b| a.2.total_cmp(&b.2)) else {
+    let Some((delay, y, cost, _)) = results.into_iter().min_by(|a, b| a.2.total_cmp(&b.2)) else {
         return Err(IdentError::unidentifiable("no candidate delay"));
     };
     let problem = problem_at(delay);
     let mut evaluations = evaluations;
     let clusters = problem.clusters(settings.cluster);
-    let iv = identifiable_intervals(&problem, &x, &clusters);
+    let iv = identifiable_intervals(&problem, &y, &clusters);
     evaluations += iv.evaluations;
+    let x = reduced.expand(&y);
     let p = to_parameters(&x);
     let model = VelocityLoopModel::from_array(&p, data.ke)?;
-    let jm = map_jacobian(&x);
+    // The map's Jacobian in the searched coordinates: a parameter that
+    // depends on fixed coordinates only has a zero row, hence its value as
+    // its interval.
+    let jm = reduced.map_jacobian(&y);
+    let dim = reduced.free.len();
     // The 24 parameters with an unidentified coordinate at each of its two
     // bounds (the map is monotone in each coordinate): the range it allows,
     // exactly rather than by the map's linearization (a log-scaled Stribeck
     // velocity reaches far more on one side).
-    let at_bounds: Vec<Option<[[f64; 24]; 2]>> = (0..DIM)
+    let at_bounds: Vec<Option<[[f64; 24]; 2]>> = (0..dim)
         .map(|a| {
             (!iv.kept[a]).then(|| {
                 [bounds.lower()[a], bounds.upper()[a]].map(|v| {
-                    let mut y = x.clone();
-                    y[a] = v;
-                    to_parameters(&y)
+                    let mut z = y.clone();
+                    z[a] = v;
+                    to_parameters(&reduced.expand(&z))
                 })
             })
         })
@@ -559,14 +723,14 @@ pub fn fit_simulation_observed(
             // over what that coordinate's bound allows.
             let (mut lo, mut hi) = (p[j], p[j]);
             let mut var = 0.0;
-            for a in 0..DIM {
+            for a in 0..dim {
                 if g[a] == 0.0 {
                     continue;
                 }
                 if iv.kept[a] {
-                    for b in 0..DIM {
+                    for b in 0..dim {
                         if iv.kept[b] {
-                            var += g[a] * iv.covariance[a * DIM + b] * g[b];
+                            var += g[a] * iv.covariance[a * dim + b] * g[b];
                         }
                     }
                 } else if let Some([low, high]) = &at_bounds[a] {
@@ -606,6 +770,13 @@ pub fn fit_simulation_observed(
         ci_method: iv.method,
         warnings: iv.warnings,
         at_bounds: iv.at_bounds,
+        fixed: {
+            let names = coordinate_names();
+            (0..DIM)
+                .filter(|i| !reduced.free.contains(i))
+                .filter_map(|i| names.get(i).cloned())
+                .collect()
+        },
     })
 }
 
@@ -641,10 +812,10 @@ pub fn closed_loop_response(
 
 /// The covariance of the identifiable coordinates at an optimum.
 struct Identified {
-    /// Whether each coordinate is identified (kept).
-    kept: [bool; DIM],
-    /// Sandwich covariance of the kept coordinates, row-major `DIM x DIM`
-    /// (zero rows and columns for the others).
+    /// Whether each searched coordinate is identified (kept).
+    kept: Vec<bool>,
+    /// Sandwich covariance of the kept coordinates, row-major `n x n` for
+    /// the `n` searched coordinates (zero rows and columns for the others).
     covariance: Vec<f64>,
     /// The t quantile of the intervals.
     quantile: f64,
@@ -688,13 +859,14 @@ fn identifiable_intervals(
         },
     );
     let b = problem.bounds();
+    let dim = b.dimension();
     let mut warnings = Vec::new();
     let mut at_bounds = Vec::new();
-    let mut kept = [false; DIM];
+    let mut kept = vec![false; dim];
     // Candidates: off their bounds, with a non-zero column.
     let mut cols: Vec<(usize, Vec<f64>)> = Vec::new();
     #[allow(clippy::needless_range_loop)] // coordinate, bound and column of one parameter
-    for i in 0..DIM {
+    for i in 0..dim {
         let w = b.width(i);
         let at_bound = x[i] - b.lower()[i] <= 1e-6 * w || b.upper()[i] - x[i] <= 1e-6 * w;
         let col = jac.get(i).cloned().unwrap_or_default();
@@ -747,7 +919,7 @@ fn identifiable_intervals(
         basis.push(q);
         kept[i] = true;
     }
-    let idx: Vec<usize> = (0..DIM).filter(|i| kept[*i]).collect();
+    let idx: Vec<usize> = (0..dim).filter(|i| kept[*i]).collect();
     let m = idx.len();
     let kept_columns: Vec<&[f64]> = idx.iter().map(|&i| &jac[i][..]).collect();
     let a = gram(&kept_columns);
@@ -758,13 +930,13 @@ fn identifiable_intervals(
         .map_or(0, |g| g + 1);
     let bmat = segment_meat(&kept_columns, &r, clusters, groups.saturating_sub(1));
     let g = groups.max(2) as f64;
-    let mut covariance = vec![0.0; DIM * DIM];
+    let mut covariance = vec![0.0; dim * dim];
     match crate::least_squares::spd_inverse(&a, m) {
         Some(ai) => {
             let cov = sandwich(&ai, &bmat, m, g / (g - 1.0));
             for (p, &i) in idx.iter().enumerate() {
                 for (q, &j) in idx.iter().enumerate() {
-                    covariance[i * DIM + j] = cov[p * m + q];
+                    covariance[i * dim + j] = cov[p * m + q];
                 }
             }
         }
@@ -777,17 +949,25 @@ fn identifiable_intervals(
             );
         }
     }
+    let of = if dim == DIM {
+        format!("{m} of {DIM} search coordinates identified")
+    } else {
+        format!(
+            "{m} of the {dim} searched coordinates identified ({} of {DIM} fixed at stated values, their value as their interval)",
+            DIM - dim
+        )
+    };
     Identified {
         kept,
         covariance,
         quantile: t95(g - 1.0),
         method: format!(
-            "Jacobian sandwich clustered over {groups} blocks of correlated residuals (factor G/(G-1), t({})), {m} of {DIM} search coordinates identified (the others: their whole range), mapped to the 24 parameters by the delta method",
+            "Jacobian sandwich clustered over {groups} blocks of correlated residuals (factor G/(G-1), t({})), {of} (the others: their whole range), mapped to the 24 parameters by the delta method",
             groups.saturating_sub(1)
         ),
         warnings,
         at_bounds,
-        evaluations: DIM as u64 + 1,
+        evaluations: dim as u64 + 1,
     }
 }
 
@@ -842,5 +1022,100 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn fixed_coordinates_hold_their_values_and_the_reduced_map_is_its_derivative() {
+        let fixed = FixedCoordinates {
+            stribeck_velocity: None,
+            exponent: Some(2.0),
+            viscous: Some(0.0),
+        }
+        .values()
+        .unwrap();
+        let reduced = Reduced::new(&fixed);
+        assert_eq!(reduced.free.len(), DIM - 8);
+        // Exponents (coordinates 11..15) and viscous (15..19) are fixed.
+        assert!(reduced.free.iter().all(|i| !(11..19).contains(i)));
+        let y: Vec<f64> = (0..reduced.free.len())
+            .map(|i| 0.013 * (i as f64 + 1.0))
+            .collect();
+        let p = to_parameters(&reduced.expand(&y));
+        for (j, name) in VelocityLoopModel::PARAMETER_NAMES.iter().enumerate() {
+            if name.ends_with(".exponent") {
+                assert_eq!(p[j], 2.0, "{name}");
+            }
+            if name.ends_with(".viscous") {
+                assert_eq!(p[j], 0.0, "{name}");
+            }
+        }
+        // Round trip through the full coordinates.
+        let back = reduced.reduce(&reduced.expand(&y));
+        assert_eq!(back, y);
+        // The delta-method map in the searched coordinates against central
+        // differences of the 24 parameters; the fixed parameters' rows are
+        // zero (their value is their interval).
+        let jm = reduced.map_jacobian(&y);
+        for a in 0..y.len() {
+            let (mut yp, mut ym) = (y.clone(), y.clone());
+            yp[a] += 1e-6;
+            ym[a] -= 1e-6;
+            let (pp, pm) = (
+                to_parameters(&reduced.expand(&yp)),
+                to_parameters(&reduced.expand(&ym)),
+            );
+            for j in 0..24 {
+                let fd = (pp[j] - pm[j]) / 2e-6;
+                let tol = 1e-6 * (1.0 + jm[j][a].abs());
+                assert!(
+                    (fd - jm[j][a]).abs() < tol,
+                    "d p{j} / d y{a}: {fd} vs {}",
+                    jm[j][a]
+                );
+            }
+        }
+        for (j, name) in VelocityLoopModel::PARAMETER_NAMES.iter().enumerate() {
+            if name.ends_with(".exponent") || name.ends_with(".viscous") {
+                assert!(jm[j].iter().all(|g| *g == 0.0), "{name}");
+            }
+        }
+        // The names of the 21 coordinates match the search box's.
+        let data = VelocityLoopData {
+            v: vec![1.0, -1.0],
+            w: vec![1.0, -1.0],
+            theta: vec![1.0, -1.0],
+            ke: 0.5,
+            ts: 1e-3,
+        };
+        let all = Reduced::new(&[None; DIM]);
+        let b = search_bounds(&data, &SimulationSettings::default(), &all).unwrap();
+        assert_eq!(b.names(), coordinate_names().as_slice());
+        let r = search_bounds(&data, &SimulationSettings::default(), &reduced).unwrap();
+        assert_eq!(r.dimension(), DIM - 8);
+    }
+
+    #[test]
+    fn the_stribeck_bound_is_the_reach_times_the_largest_rate() {
+        // Largest rate 2 deg/s = 0.0349 rad/s.
+        let data = VelocityLoopData {
+            v: vec![1.0, -1.0],
+            w: vec![2.0, -1.0],
+            theta: vec![1.0, -1.0],
+            ke: 0.5,
+            ts: 1e-3,
+        };
+        let all = Reduced::new(&[None; DIM]);
+        let wmax = 2.0 * RAD_PER_DEG;
+        let at = |reach: f64| {
+            let s = SimulationSettings {
+                stribeck_reach: reach,
+                ..SimulationSettings::default()
+            };
+            search_bounds(&data, &s, &all).unwrap().upper()[7]
+        };
+        assert!((at(0.5) - 0.5 * wmax).abs() < 1e-15);
+        assert!((at(3.0) - 3.0 * wmax).abs() < 1e-15);
+        // Capped by the settings' own upper bound (0.2 rad/s).
+        assert_eq!(at(100.0), 0.2);
     }
 }
