@@ -71,12 +71,43 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     let rows: Vec<Vec<String>> = vl
         .parameters
         .iter()
-        .map(|(n, v, ci)| vec![n.clone(), f(*v), format!("[{}, {}]", f(ci[0]), f(ci[1]))])
+        .map(|(n, v, ci)| {
+            let fixed = vl.fixed_parameters.iter().any(|x| &x.name == n);
+            // A parameter whose search coordinate ended on a bound (a
+            // Coulomb level is its half-plane's `left/right.coulomb`, a
+            // static level its `static_excess`).
+            let on_bound = vl.parameters_at_bounds.iter().any(|c| {
+                c == n
+                    || c.strip_suffix(".static_excess")
+                        .is_some_and(|s| n == &format!("{s}.static"))
+                    || c.strip_suffix(".coulomb")
+                        .is_some_and(|h| n.ends_with(".coulomb") && n.contains(&format!("_{h}")))
+            });
+            let note = match (fixed, on_bound) {
+                (true, _) => "fixed",
+                (false, true) => "on a bound",
+                (false, false) => "",
+            };
+            vec![
+                n.clone(),
+                f(*v),
+                format!("[{}, {}]", f(ci[0]), f(ci[1])),
+                note.to_owned(),
+            ]
+        })
         .collect();
     rep.table(
-        &["parameter (SI, deg/s, V)", "value", "95 % interval"],
+        &["parameter (SI, deg/s, V)", "value", "95 % interval", ""],
         &rows,
     );
+    for x in &vl.fixed_parameters {
+        rep.paragraph(&format!(
+            "Fixed: `{}` = {} ({}).",
+            x.name,
+            f(x.value),
+            x.reason
+        ));
+    }
     let checks: Vec<String> = vl.validation_rmse_deg_s.iter().map(|v| f(*v)).collect();
     rep.paragraph(&format!(
         "Fitted by the closed-loop replay of the reference through the known PI and notch (input delay {} period(s), {} evaluations, {:.1} s). Intervals: {}. Verified, as the paper, on four further records, each with its own noise and environment draw: closed-loop RMSE {} deg/s.",
