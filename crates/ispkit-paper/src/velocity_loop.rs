@@ -74,21 +74,30 @@ pub fn fixed_coordinates() -> FixedCoordinates {
 }
 
 /// The fixed coordinates of `names` (as the fit lists them) with their
-/// values and reasons.
-fn fixed_parameters(names: &[String]) -> Vec<FixedParameter> {
+/// values (those of `fixed`) and reasons.
+fn fixed_parameters(names: &[String], fixed: &FixedCoordinates) -> Vec<FixedParameter> {
+    let stated = |v: Option<f64>, ours: f64, reason: &'static str| match v {
+        Some(v) if v.to_bits() == ours.to_bits() => Some((v, reason)),
+        Some(v) => Some((v, "set by the plan")),
+        None => None,
+    };
     names
         .iter()
         .filter_map(|n| {
-            let (value, reason) = if n.ends_with(".exponent") {
-                (
+            let (value, reason) = if n.ends_with(".stribeck_velocity") {
+                stated(fixed.stribeck_velocity, f64::NAN, "")?
+            } else if n.ends_with(".exponent") {
+                stated(
+                    fixed.exponent,
                     FIXED_EXPONENT,
                     "the Gaussian Stribeck curve, the class's usual shape (Armstrong-Helouvry et al., Automatica 1994); the record stays below the breakaway's end, where the exponent trades against the Stribeck velocity",
-                )
+                )?
             } else if n.ends_with(".viscous") {
-                (
+                stated(
+                    fixed.viscous,
                     FIXED_VISCOUS,
                     "the record's rates (<= 0.055 rad/s) make any plausible viscous torque a few % of the breakaway level, in the shape of the Stribeck dip's far side: not placed by the record; 0 attributes to it nothing the record shows",
-                )
+                )?
             } else {
                 return None;
             };
@@ -238,8 +247,8 @@ pub fn identify_velocity_loop(
         max_delay: 2,
         evaluations: plan.fit_evaluations,
         polish_iterations: plan.fit_polish_iterations,
-        stribeck_reach: STRIBECK_REACH,
-        fixed: fixed_coordinates(),
+        stribeck_reach: plan.fit_stribeck_reach,
+        fixed: plan.fit_fixed,
         ..SimulationSettings::default()
     };
     progress.detail(&format!(
@@ -307,7 +316,7 @@ pub fn identify_velocity_loop(
         validation_rmse_deg_s: validation,
         ci_method: sim_fit.ci_method,
         parameters_at_bounds: sim_fit.at_bounds,
-        fixed_parameters: fixed_parameters(&sim_fit.fixed),
+        fixed_parameters: fixed_parameters(&sim_fit.fixed, &settings.fixed),
         warnings: sim_fit.warnings,
         curve_error_percent: curve_error,
         seconds: started.elapsed().as_secs_f64(),

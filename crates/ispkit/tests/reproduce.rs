@@ -2,6 +2,7 @@
 //! the shape of the output, and the paper's figures beside ours.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
+#![allow(clippy::float_cmp)] // fixed values are compared as the copies they are
 
 use std::path::Path;
 use std::process::Command;
@@ -127,6 +128,41 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
         );
     }
     assert!(vl["curve_error_percent"].as_f64().unwrap().is_finite());
+    // What the Eq. (20) record does not identify is held at stated values,
+    // with its reason, and is never reported on a bound: the exponents at 2
+    // and the viscous coefficients at 0, in all four sub-movements.
+    let fixed = vl["fixed_parameters"].as_array().unwrap();
+    assert_eq!(fixed.len(), 8, "{fixed:?}");
+    let at_bounds: Vec<&str> = vl["parameters_at_bounds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    let parameters = vl["parameters"].as_array().unwrap();
+    for x in fixed {
+        let name = x["name"].as_str().unwrap();
+        let value = x["value"].as_f64().unwrap();
+        let want = if name.ends_with(".exponent") {
+            2.0
+        } else {
+            0.0
+        };
+        assert_eq!(value, want, "{name}");
+        assert!(!x["reason"].as_str().unwrap().is_empty(), "{name}");
+        assert!(
+            !at_bounds.contains(&name),
+            "{name} is fixed, not on a bound"
+        );
+        // Its value comes back exactly, with its value as its interval.
+        let p = parameters
+            .iter()
+            .find(|p| p[0].as_str() == Some(name))
+            .unwrap();
+        assert_eq!(p[1].as_f64(), Some(want), "{name}");
+        assert_eq!(p[2][0].as_f64(), Some(want), "{name}");
+        assert_eq!(p[2][1].as_f64(), Some(want), "{name}");
+    }
     let tr0 = &j["tracking_simulation"];
     assert_eq!(tr0["initial_error_deg_s"].as_array().unwrap().len(), 2);
     assert_eq!(tr0["convergence_ms"].as_array().unwrap().len(), 2);

@@ -734,6 +734,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::float_cmp)] // the fixed values come back as copies
     fn a_closed_loop_fit_with_fixed_exponents_and_viscous_recovers_the_free_parameters() {
         // A known model whose exponents and viscous coefficients are the
         // values the fit holds them at; its Stribeck velocities lie above
