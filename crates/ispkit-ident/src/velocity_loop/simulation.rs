@@ -11,6 +11,28 @@
 //! the two half-plane biases. The pole `a` is fixed at 1. The 24 parameters
 //! follow by a map whose Jacobian carries the intervals over (delta method).
 //!
+//! Families the record cannot place (exponents, viscous coefficients,
+//! Stribeck velocities) can be held at stated values
+//! ([`SimulationSettings::fixed`]): the search then runs in the others, the
+//! map's Jacobian is taken in the searched coordinates only, and a fixed
+//! parameter has its value as its interval and is never "at a bound".
+//!
+//! # The Stribeck-velocity bound
+//!
+//! The search caps the Stribeck velocities at `stribeck_reach` times the
+//! record's largest rate. A Stribeck velocity is seen while the record
+//! traverses an appreciable part of the dip: with a Gaussian curve at
+//! `ws = 2 wmax` the curve has fallen `1 - exp(-1/4)` = 22 % of the way to
+//! Coulomb at the record's largest rate; beyond a few `wmax` the curve over
+//! the record is `Ts - (Ts - Tc) (w/ws)^2` to within a few % of the dip, and
+//! only `(Ts - Tc) / ws^2` is identified. The default 0.5 (kept for the
+//! records `ispkit identify` fits, which pass the breakaway) excludes every
+//! plant whose breakaway ends above the record's rates: on such a record the
+//! fit bends the curve with the exponent and the viscous term instead and
+//! leaves them on their bounds. Records that stay below the breakaway's end
+//! need a reach of about 2 (a Stribeck velocity beyond it is then reported
+//! on its bound, not silently).
+//!
 //! # Delay
 //!
 //! Between the voltage of period `k` and the measured rate there is more than
