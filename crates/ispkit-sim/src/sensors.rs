@@ -135,6 +135,17 @@ pub struct GyroParams {
     pub bias_walk: f64,
     /// Output resolution, deg/s per LSB; 0 = not quantized.
     pub quantization: f64,
+    /// The part class the figures describe, e.g. `"flexible (dynamically
+    /// tuned) rate gyro"`; documentation only (the simulation does not read
+    /// it). Absent: not stated. When present: 1 to 1000 characters, no
+    /// control characters.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub part_class: Option<String>,
+    /// Where the figures come from (a data sheet and its table, the class's
+    /// usual values, a physical argument); documentation only, as
+    /// `part_class`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
 }
 
 impl Default for GyroParams {
@@ -146,8 +157,42 @@ impl Default for GyroParams {
             bias: 0.0,
             bias_walk: 0.0,
             quantization: 0.0,
+            part_class: None,
+            source: None,
         }
     }
+}
+
+/// Longest accepted `part_class` or `source`, characters.
+pub const MAX_DOCUMENTATION_CHARS: usize = 1000;
+
+/// Checks a documentation string (`part_class`, `source`): absent, or 1 to
+/// [`MAX_DOCUMENTATION_CHARS`] characters that are not all white space, with
+/// no control characters (it is shown on one line in tables and reports).
+fn documentation(key: &str, text: Option<&str>) -> Result<(), SimError> {
+    let Some(text) = text else {
+        return Ok(());
+    };
+    if text.trim().is_empty() {
+        return Err(SimError::invalid(
+            key,
+            "must not be empty when present (leave the key out when not stated)",
+        ));
+    }
+    let n = text.chars().count();
+    if n > MAX_DOCUMENTATION_CHARS {
+        return Err(SimError::invalid(
+            key,
+            format!("{n} characters: at most {MAX_DOCUMENTATION_CHARS} are accepted"),
+        ));
+    }
+    if let Some(c) = text.chars().find(|c| c.is_control()) {
+        return Err(SimError::invalid(
+            key,
+            format!("holds the control character {c:?}: one line of text is accepted"),
+        ));
+    }
+    Ok(())
 }
 
 impl GyroParams {
@@ -155,6 +200,8 @@ impl GyroParams {
     /// integration steps per period (1 to 1000); errors name `prefix.field`.
     pub fn try_build(&self, prefix: &str, ts: f64, substeps: u32) -> Result<GyroConfig, SimError> {
         let ts = validate_timing(prefix, ts, substeps)?;
+        documentation(&join(prefix, "part_class"), self.part_class.as_deref())?;
+        documentation(&join(prefix, "source"), self.source.as_deref())?;
         let h = ts / f64::from(substeps);
         let filter = match self.bandwidth_hz {
             None => None,
@@ -414,9 +461,10 @@ impl Gyro {
 // Resolver
 // ---------------------------------------------------------------------------
 
-/// Settings of a gimbal's resolver (with its resolver-to-digital converter).
+/// Settings of a gimbal's angle sensor: a resolver with its
+/// resolver-to-digital converter, or an absolute optical encoder.
 ///
-/// Reading (deg):
+/// Static reading (deg), without a `converter`:
 ///
 /// ```text
 /// y = Q( W( theta / RAD_PER_DEG + offset_deg + noise_deg n ) )
@@ -427,11 +475,31 @@ impl Gyro {
 /// nearest multiple of `360 / 2^bits` (the result stays in `(-180, 180]`).
 /// The ideal resolver (the default) returns `theta / RAD_PER_DEG` exactly for
 /// angles in `(-pi, pi]`.
+///
+/// # An absolute optical encoder
+///
+/// The static reading is also the model of a high-resolution absolute
+/// optical ring encoder (the Renishaw RESOLUTE / Heidenhain RCN class: 26 to
+/// 32 bits per turn, read serially over BiSS-C or EnDat 2.2 once per control
+/// period): `bits` up to 32, no `converter`. The position word is latched at
+/// the request, so the reading is the angle at the period start, quantized;
+/// the encoder has no tracking loop and no velocity word (the relative rate
+/// is estimated from the angle, `RateEstimatorParams`). Its interpolation
+/// (sub-divisional) error, a periodic error of a few tens of nm on the
+/// scale, is set as a white `noise_deg` when the gimbal moves over many
+/// scale periods per control period, or as an `offset_deg` when it stays
+/// within one; its installation eccentricity as `offset_deg`.
+///
+/// At 32 bits the step is `360 / 2^32 = 45 / 2^29` deg, a power-of-two
+/// fraction of a small whole number: it, every count `k` up to `2^31` and
+/// every reading `k 360 / 2^32` are exact in `f64` (`45 k < 2^37 < 2^53`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
 pub struct ResolverParams {
-    /// Resolution, bits per turn: 0 = not quantized, else 8 to 24.
+    /// Resolution of the static reading, bits per turn: 0 = not quantized,
+    /// else 8 to 32 (a resolver's converter: 10 to 16; an absolute optical
+    /// encoder: 26 to 32). 0 with a converter.
     pub bits: u32,
     /// White angle noise, deg rms, 0 or more (added before quantization).
     pub noise_deg: f64,
@@ -450,6 +518,18 @@ pub struct ResolverParams {
     /// ([`crate::converter::ConverterConfig::settled_angle_noise`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub converter: Option<ConverterParams>,
+    /// The part class the figures describe (the resolver and its converter,
+    /// or the encoder), e.g. `"64X multi-speed resolver on a 16-bit tracking
+    /// converter"`; documentation only (the simulation does not read it).
+    /// Absent: not stated. When present: 1 to 1000 characters, no control
+    /// characters.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub part_class: Option<String>,
+    /// Where the figures come from (a data sheet and its table, the class's
+    /// usual values, a physical argument); documentation only, as
+    /// `part_class`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub source: Option<String>,
 }
 
 impl Default for ResolverParams {
@@ -460,6 +540,8 @@ impl Default for ResolverParams {
             noise_deg: 0.0,
             offset_deg: 0.0,
             converter: None,
+            part_class: None,
+            source: None,
         }
     }
 }
@@ -469,6 +551,7 @@ impl ResolverParams {
     /// `prefix.field` (a converter needs the integration substep:
     /// [`ResolverParams::try_build_at`]).
     pub fn try_build(&self, prefix: &str) -> Result<ResolverConfig, SimError> {
+        self.check_documentation(prefix)?;
         if self.converter.is_some() {
             return Err(SimError::invalid(
                 join(prefix, "converter"),
@@ -481,6 +564,7 @@ impl ResolverParams {
     /// Validates the settings for integration substeps of `h` (s); errors
     /// name `prefix.field`.
     pub fn try_build_at(&self, prefix: &str, h: f64) -> Result<ResolverConfig, SimError> {
+        self.check_documentation(prefix)?;
         let Some(conv) = &self.converter else {
             return self.try_build_static(prefix);
         };
@@ -520,14 +604,23 @@ impl ResolverParams {
         })
     }
 
+    /// `part_class` and `source`: absent, or one line of 1 to
+    /// [`MAX_DOCUMENTATION_CHARS`] characters.
+    fn check_documentation(&self, prefix: &str) -> Result<(), SimError> {
+        documentation(&join(prefix, "part_class"), self.part_class.as_deref())?;
+        documentation(&join(prefix, "source"), self.source.as_deref())
+    }
+
     fn try_build_static(&self, prefix: &str) -> Result<ResolverConfig, SimError> {
+        // 2^bits as an f64, exact (a power of two) up to 2^32 and beyond.
+        let steps = |b: u32| (1u64 << b) as f64;
         let lsb = match self.bits {
             0 => None,
-            b @ 8..=24 => Some(360.0 / f64::from(1u32 << b)),
+            b @ 8..=32 => Some(360.0 / steps(b)),
             b => {
                 return Err(SimError::invalid(
                     join(prefix, "bits"),
-                    format!("{b} is not accepted: 0 (not quantized) or 8 to 24"),
+                    format!("{b} is not accepted: 0 (not quantized) or 8 to 32"),
                 ));
             }
         };
@@ -538,7 +631,7 @@ impl ResolverParams {
             half_counts: if self.bits == 0 {
                 0.0
             } else {
-                f64::from(1u32 << (self.bits - 1))
+                steps(self.bits - 1)
             },
             noise_std,
             offset,
@@ -574,7 +667,9 @@ impl ResolverConfig {
         self.converter.as_ref()
     }
 
-    /// Quantization step `360 / 2^bits`, deg; `None` when not quantized.
+    /// Quantization step of the angle reading, mechanical deg: `360 /
+    /// 2^bits` (with a converter `360 / (n 2^bits)`); `None` when not
+    /// quantized.
     pub fn lsb(&self) -> Option<f64> {
         self.lsb
     }
@@ -1348,6 +1443,7 @@ mod tests {
             bias: 0.01,
             bias_walk: 0.001,
             quantization: 0.001,
+            ..GyroParams::default()
         };
         let run = |seed| {
             let mut g = gyro(p.clone());
@@ -1473,7 +1569,7 @@ mod tests {
             bits: 0,
             noise_deg: 0.01,
             offset_deg: 0.5,
-            converter: None,
+            ..ResolverParams::default()
         }
         .try_build("r")
         .unwrap();
@@ -1494,7 +1590,7 @@ mod tests {
 
     #[test]
     fn resolver_validation() {
-        for bits in [1, 7, 25, 32] {
+        for bits in [1, 7, 33, 64] {
             let e = ResolverParams {
                 bits,
                 ..ResolverParams::default()
@@ -1515,6 +1611,218 @@ mod tests {
             .unwrap()
             .lsb()
             .is_some_and(|l| (l * 16_777_216.0 - 360.0).abs() < 1e-12)
+        );
+        let e = ResolverParams {
+            bits: 33,
+            ..ResolverParams::default()
+        }
+        .try_build("r")
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`r.bits`: 33 is not accepted: 0 (not quantized) or 8 to 32"
+        );
+        // With a converter `bits` stays 0, encoder resolutions included.
+        for bits in [16, 26, 32] {
+            let e = ResolverParams {
+                bits,
+                converter: Some(ConverterParams::default()),
+                ..ResolverParams::default()
+            }
+            .try_build_at("sensors.iag_resolver", 1e-4)
+            .unwrap_err();
+            assert!(
+                e.to_string()
+                    .starts_with("`sensors.iag_resolver.bits`: must be 0 with a converter"),
+                "{e}"
+            );
+        }
+    }
+
+    /// An absolute optical encoder of `bits` bits per turn (static reading).
+    fn encoder(bits: u32) -> Resolver {
+        Resolver::new(
+            ResolverParams {
+                bits,
+                ..ResolverParams::default()
+            }
+            .try_build("sensors.iag_resolver")
+            .unwrap(),
+        )
+    }
+
+    #[test]
+    fn encoder_steps_at_26_and_32_bits_by_hand() {
+        // 360 / 2^26 = 45 / 2^23 deg = 5.364418029785156e-6 deg, i.e.
+        // 2 pi / 2^26 rad = 93.63 nrad; 360 / 2^32 = 45 / 2^29 deg =
+        // 8.381903171539307e-8 deg, i.e. 2 pi / 2^32 rad = 1.4629 nrad.
+        let lsb26 = encoder(26).config().lsb().unwrap();
+        assert_eq!(lsb26.to_bits(), (45.0f64 / 8_388_608.0).to_bits());
+        assert!((lsb26 - 5.364_418_029_785_156e-6).abs() < 1e-21);
+        assert!((lsb26 * D2R * 1e9 - 93.626_757_073_098_21).abs() < 1e-9);
+        let lsb32 = encoder(32).config().lsb().unwrap();
+        assert_eq!(lsb32.to_bits(), (45.0f64 / 536_870_912.0).to_bits());
+        assert!((lsb32 - 8.381_903_171_539_307e-8).abs() < 1e-23);
+        assert!((lsb32 * D2R * 1e9 - 1.462_918_079_267_159_7).abs() < 1e-12);
+        // The ratio is 2^6 exactly.
+        assert_eq!((lsb26 / lsb32).to_bits(), 64.0f64.to_bits());
+    }
+
+    #[test]
+    fn encoder_quantization_is_exact_at_32_bits() {
+        let mut s = encoder(32);
+        let lsb = s.config().lsb().unwrap();
+        let mut r = rng(12);
+        // Over the whole turn: every reading is a whole count times the step,
+        // exactly, and within half a step of the angle (the angle's own
+        // representation in deg, an ulp of 180 = 2.8e-14 deg, is 3.4e-7 of a
+        // step).
+        let mut worst = 0.0f64;
+        for i in 0..100_000 {
+            let deg = -179.999 + i as f64 * 3.599_9e-3 + 1.234_567e-9;
+            let y = s.read(deg * D2R, &mut r);
+            let k = y / lsb;
+            assert_eq!(k.to_bits(), k.round().to_bits(), "deg {deg}: {k} counts");
+            assert!(k.abs() <= 2_147_483_648.0);
+            assert_eq!((k * lsb).to_bits(), y.to_bits());
+            worst = worst.max((y - deg).abs() / lsb);
+        }
+        assert!(worst <= 0.5 + 1e-6, "error {worst} steps");
+        assert!(worst > 0.49, "error {worst} steps never reached about 1/2");
+        // A slow sweep near 100 deg, a third of a step at a time: the reading
+        // moves by exactly one step, never more, and never back.
+        let (mut prev, mut moves) = (f64::NAN, 0);
+        for i in 0..3000 {
+            let deg = 100.0 + i as f64 * lsb / 3.0;
+            let y = s.read(deg * D2R, &mut r);
+            if i > 0 {
+                let step = y - prev;
+                assert!(
+                    step.to_bits() == 0.0f64.to_bits() || step.to_bits() == lsb.to_bits(),
+                    "step {step} at {i}"
+                );
+                moves += usize::from(step > 0.0);
+            }
+            prev = y;
+        }
+        assert!((999..=1000).contains(&moves), "{moves} steps in 1000 LSB");
+        // The count at -180 is the one at +180: 2^31 steps, exactly 180 deg.
+        let y = s.read(-PI + 1e-15, &mut r);
+        assert_eq!(y.to_bits(), 180.0f64.to_bits());
+        assert_eq!((2_147_483_648.0 * lsb).to_bits(), 180.0f64.to_bits());
+        // No random number is drawn without noise.
+        let mut fresh = rng(12);
+        assert_eq!(r.next_u64(), fresh.next_u64());
+    }
+
+    // ---- documentation fields ---------------------------------------------
+
+    #[test]
+    fn documentation_fields_are_validated_and_named() {
+        let long = "x".repeat(MAX_DOCUMENTATION_CHARS + 1);
+        let longest = "é".repeat(MAX_DOCUMENTATION_CHARS);
+        for (text, ok) in [
+            ("", false),
+            ("   ", false),
+            ("two\nlines", false),
+            ("tab\there", false),
+            (long.as_str(), false),
+            (longest.as_str(), true),
+            (
+                "64X multi-speed resolver on a 16-bit tracking converter",
+                true,
+            ),
+        ] {
+            for field in ["part_class", "source"] {
+                let mut g = GyroParams::default();
+                let mut r = ResolverParams::default();
+                let slot = |p: &mut Option<String>| *p = Some(text.to_owned());
+                if field == "part_class" {
+                    slot(&mut g.part_class);
+                    slot(&mut r.part_class);
+                } else {
+                    slot(&mut g.source);
+                    slot(&mut r.source);
+                }
+                let results = [
+                    g.try_build("sensors.gyro", TS, 10).map(|_| ()),
+                    r.try_build("sensors.iag_resolver").map(|_| ()),
+                    r.try_build_at("sensors.iag_resolver", 1e-4).map(|_| ()),
+                ];
+                for (res, key) in results.into_iter().zip([
+                    "sensors.gyro",
+                    "sensors.iag_resolver",
+                    "sensors.iag_resolver",
+                ]) {
+                    match res {
+                        Ok(()) => assert!(ok, "{field} = {text:?} accepted"),
+                        Err(e) => {
+                            assert!(!ok, "{field} = {text:?}: {e}");
+                            assert!(
+                                e.to_string().starts_with(&format!("`{key}.{field}`")),
+                                "{e}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        // The resolver's fields are checked with a converter too, first.
+        let r = ResolverParams {
+            converter: Some(ConverterParams::default()),
+            source: Some(String::new()),
+            ..ResolverParams::default()
+        };
+        let e = r.try_build_at("sensors.oag_resolver", 1e-4).unwrap_err();
+        assert!(e.to_string().starts_with("`sensors.oag_resolver.source`"));
+    }
+
+    #[test]
+    fn documentation_fields_are_optional_in_toml_and_change_no_setting() {
+        // Absent: not written out.
+        let text = toml::to_string(&ResolverParams::default()).unwrap();
+        assert!(
+            !text.contains("part_class") && !text.contains("source"),
+            "{text}"
+        );
+        let text = toml::to_string(&GyroParams::default()).unwrap();
+        assert!(
+            !text.contains("part_class") && !text.contains("source"),
+            "{text}"
+        );
+        // Present: read and written back.
+        let p: ResolverParams = toml::from_str(
+            "bits = 32\npart_class = \"absolute optical ring encoder\"\nsource = \"data sheet\"",
+        )
+        .unwrap();
+        assert_eq!(
+            p.part_class.as_deref(),
+            Some("absolute optical ring encoder")
+        );
+        assert_eq!(p.source.as_deref(), Some("data sheet"));
+        assert_eq!(
+            toml::from_str::<ResolverParams>(&toml::to_string(&p).unwrap()).unwrap(),
+            p
+        );
+        // The built settings are those of the same figures without them.
+        let bare = ResolverParams {
+            part_class: None,
+            source: None,
+            ..p.clone()
+        };
+        assert_eq!(p.try_build("r").unwrap(), bare.try_build("r").unwrap());
+        let g: GyroParams = toml::from_str(
+            "bandwidth_hz = 150.0\nnoise_density = 0.0002\npart_class = \"DTG\"\nsource = \"usual values\"",
+        )
+        .unwrap();
+        let g_bare = GyroParams {
+            part_class: None,
+            source: None,
+            ..g.clone()
+        };
+        assert_eq!(
+            g.try_build("g", TS, 10).unwrap(),
+            g_bare.try_build("g", TS, 10).unwrap()
         );
     }
 
@@ -1942,9 +2250,10 @@ mod tests {
                 bias: 0.1,
                 bias_walk: 0.01,
                 quantization: 1e-3,
+                ..GyroParams::default()
             });
             let mut gi = gyro(GyroParams::default());
-            let mut s = Resolver::new(ResolverParams { bits: 12, noise_deg: 0.01, offset_deg: 1.0, converter: None }.try_build("r").unwrap());
+            let mut s = Resolver::new(ResolverParams { bits: 12, noise_deg: 0.01, offset_deg: 1.0, ..ResolverParams::default() }.try_build("r").unwrap());
             let mut si = Resolver::new(ResolverConfig::IDEAL);
             let mut es = [
                 estimator(RateEstimatorParams::Ideal),
