@@ -7,6 +7,10 @@ use ispkit_sim::Table;
 use ispkit_sim::campaign::CampaignResult;
 use ispkit_sim::experiment::{Experiment, S0Statistics, SimResult};
 use ispkit_sim::scenario::{CompensatorParams, Scenario};
+use ispkit_sim::sensors::{
+    GyroConfig, GyroParams, RateEstimatorConfig, RateEstimatorParams, ResolverConfig,
+    ResolverParams, TrackingOutput,
+};
 use serde::Serialize;
 
 use crate::general_process::{Table1, identify_general_process};
@@ -75,14 +79,87 @@ pub struct MracByFit {
     pub startup_peak_deg_s: f64,
 }
 
-/// A sensor of the platform as the run used it.
-#[derive(Debug, Clone, Serialize)]
+/// One named figure of a sensor: a number in the unit its name ends with
+/// (`_hz`, `_deg`, `_urad`, `_deg_s`, ...; none for counts and ratios), or
+/// a word (a model, an estimator kind).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Figure {
+    /// A number.
+    Number(f64),
+    /// A word.
+    Text(String),
+}
+
+/// A sensor's figures in the order they are given; serialised as a map
+/// from name to value (`{"bandwidth_hz": 150.0, ...}`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Figures(pub Vec<(String, Figure)>);
+
+impl Figures {
+    fn number(&mut self, name: &str, value: f64) -> &mut Self {
+        self.0.push((name.to_owned(), Figure::Number(value)));
+        self
+    }
+
+    fn text(&mut self, name: &str, value: &str) -> &mut Self {
+        self.0
+            .push((name.to_owned(), Figure::Text(value.to_owned())));
+        self
+    }
+
+    /// The figure called `name`.
+    pub fn get(&self, name: &str) -> Option<&Figure> {
+        self.0.iter().find(|(n, _)| n == name).map(|(_, f)| f)
+    }
+
+    /// The number called `name`, if it is one.
+    pub fn number_of(&self, name: &str) -> Option<f64> {
+        match self.get(name) {
+            Some(Figure::Number(v)) => Some(*v),
+            _ => None,
+        }
+    }
+
+    /// The word called `name`, if it is one.
+    pub fn text_of(&self, name: &str) -> Option<&str> {
+        match self.get(name) {
+            Some(Figure::Text(t)) => Some(t),
+            _ => None,
+        }
+    }
+}
+
+impl Serialize for Figures {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut map = serializer.serialize_map(Some(self.0.len()))?;
+        for (name, value) in &self.0 {
+            map.serialize_entry(name, value)?;
+        }
+        map.end()
+    }
+}
+
+/// What `part_class` and `source` read when the scenario does not state them.
+pub const NOT_STATED: &str = "not stated in the scenario";
+
+/// A sensor of the platform as the run used it: the signal it gives, the
+/// part it is, its figures (the scenario's and the ones derived from them)
+/// and where they come from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SensorEntry {
-    /// The signal it gives.
+    /// The signal it gives, with the paper's name (`w1`, `theta2`, ...).
     pub signal: String,
-    /// Its settings, as the scenario gives them.
-    pub figures: String,
-    /// Where the figures come from (the scenario file's comments).
+    /// The scenario table it is set in, e.g. `sensors.iag_resolver`.
+    pub scenario_key: String,
+    /// The part class (the scenario's `part_class`, or [`NOT_STATED`]). A
+    /// relative rate is the one of the angle sensor it is estimated from.
+    pub part_class: String,
+    /// Named figures with their units.
+    pub figures: Figures,
+    /// Where the figures come from (the scenario's `source`, or
+    /// [`NOT_STATED`]).
     pub source: String,
 }
 
@@ -180,37 +257,245 @@ fn row(c: &CampaignResult, paper: f64, peak: f64) -> Row {
     }
 }
 
-/// The sensors of `s`, with the figures it runs them at.
-pub fn sensor_chain(s: &Scenario) -> Vec<SensorEntry> {
-    let src =
-        "scenario [sensors]; each figure's part class and source are in the comment beside it";
-    let e = |signal: &str, figures: String| SensorEntry {
-        signal: signal.into(),
-        figures,
-        source: src.into(),
-    };
+fn stated(text: &Option<String>) -> String {
+    text.clone().unwrap_or_else(|| NOT_STATED.to_owned())
+}
+
+/// Micro-radians in `deg` degrees.
+fn urad(deg: f64) -> f64 {
+    deg * ispkit_core::math::RAD_PER_DEG * 1e6
+}
+
+/// The gyro's figures.
+fn gyro_figures(p: &GyroParams, c: &GyroConfig) -> Figures {
+    let mut f = Figures::default();
+    if c.is_ideal() {
+        f.text("model", "ideal: the true inertial rate");
+        return f;
+    }
+    f.text(
+        "model",
+        "first-order response, white noise, bias, quantized; read at the period start",
+    );
+    if let Some(bw) = p.bandwidth_hz {
+        // The first-order lag's delay at low frequency, 1 / (2 pi f).
+        f.number("bandwidth_hz", bw)
+            .number("delay_ms", 1e3 / (2.0 * std::f64::consts::PI * bw));
+    }
+    f.number("noise_density_deg_s_rthz", p.noise_density)
+        // An angle random walk in deg/sqrt(h) is 60 N (sqrt(3600 s) = 60).
+        .number("angle_random_walk_deg_rth", 60.0 * p.noise_density)
+        .number("noise_rms_deg_s", c.noise_std())
+        .number("bias_deg_s", p.bias)
+        .number("bias_walk_deg_s_rts", p.bias_walk)
+        .number("quantization_deg_s", p.quantization);
+    f
+}
+
+/// A gimbal angle sensor's figures; `words` says whether its converter
+/// runs inside the integration (IAG, OAG) or only its settled angle word is
+/// modelled (IEG, OEG).
+fn angle_figures(p: &ResolverParams, c: &ResolverConfig, words: bool) -> Figures {
+    let mut f = Figures::default();
+    match (&p.converter, c.converter()) {
+        (Some(cp), Some(cc)) => {
+            f.text(
+                "model",
+                if words {
+                    "tracking resolver-to-digital converter inside the plant integration: \
+                     angle and velocity words read at the period start"
+                } else {
+                    "tracking resolver-to-digital converter: its angle word settled on the \
+                     angle at the period start"
+                },
+            );
+            let (_, ka) = cc.gains();
+            f.number("speed_ratio", cc.speed_ratio())
+                .number("bits", f64::from(cp.bits))
+                .number("resolution_el_deg", cc.lsb());
+            if let Some(lsb) = c.lsb() {
+                f.number("resolution_deg", lsb)
+                    .number("resolution_urad", urad(lsb));
+            }
+            f.number("bandwidth_hz", cp.bandwidth_hz)
+                .number("damping", cc.damping())
+                .number("natural_frequency_rad_s", cc.natural_frequency())
+                .number("acceleration_constant_s2", ka)
+                .number("update_hz", cc.update_hz())
+                .number("noise_lsb", cc.noise_lsb());
+            if p.noise_deg > 0.0 {
+                f.number("resolver_noise_deg", p.noise_deg);
+            }
+            f.number("settled_noise_deg", c.noise_std())
+                .number("settled_noise_urad", urad(c.noise_std()));
+        }
+        _ => {
+            if c.lsb().is_none() && c.noise_std() == 0.0 && c.offset() == 0.0 {
+                f.text("model", "ideal: the true angle");
+                return f;
+            }
+            f.text(
+                "model",
+                "static reading: angle + white noise + offset, quantized, read at the period start",
+            );
+            if let Some(lsb) = c.lsb() {
+                f.number("bits", f64::from(p.bits))
+                    .number("resolution_deg", lsb)
+                    .number("resolution_urad", urad(lsb));
+            }
+            if c.noise_std() > 0.0 {
+                f.number("noise_deg", c.noise_std())
+                    .number("noise_urad", urad(c.noise_std()));
+            }
+        }
+    }
+    if c.offset() != 0.0 {
+        f.number("offset_deg", c.offset());
+    }
+    f
+}
+
+/// A relative rate's figures: its estimator, and what it gives on the angle
+/// sensor `angle` at the control period `ts` (s).
+fn rate_figures(
+    p: &RateEstimatorParams,
+    c: &RateEstimatorConfig,
+    angle: &ResolverParams,
+    angle_config: &ResolverConfig,
+    ts: f64,
+) -> Figures {
+    let mut f = Figures::default();
+    match p {
+        RateEstimatorParams::Ideal => {
+            f.text("estimator", "ideal")
+                .text("model", "the true relative rate (not measurable)");
+        }
+        RateEstimatorParams::TrackingLoop {
+            bandwidth_hz,
+            damping,
+            output,
+        } => {
+            let wn = c.natural_frequency().unwrap_or(f64::NAN);
+            f.text("estimator", "tracking_loop")
+                .text(
+                    "model",
+                    "type-II tracking loop at the control period on the angle reading",
+                )
+                .number("bandwidth_hz", *bandwidth_hz)
+                .number("damping", *damping)
+                .text(
+                    "output",
+                    match output {
+                        TrackingOutput::Integrator => "integrator",
+                        TrackingOutput::LoopFilter => "loop_filter",
+                    },
+                )
+                .number("natural_frequency_rad_s", wn);
+            if *output == TrackingOutput::Integrator {
+                // The integrator's lag 2 zeta / wn, and its quantization
+                // floor LSB / sqrt 12 sqrt(wn^3 Ts / (4 zeta))
+                // (RateEstimatorParams::TrackingLoop).
+                f.number("delay_ms", 1e3 * 2.0 * damping / wn);
+                if let Some(lsb) = angle_config.lsb() {
+                    let floor = lsb / 12f64.sqrt() * (wn.powi(3) * ts / (4.0 * damping)).sqrt();
+                    f.number("quantization_noise_deg_s", floor);
+                }
+            }
+        }
+        RateEstimatorParams::FilteredDifference { cutoff_hz } => {
+            f.text("estimator", "filtered_difference")
+                .text(
+                    "model",
+                    "backward difference of the angle reading over one period, low-passed",
+                )
+                .number("cutoff_hz", *cutoff_hz);
+            if let Some(lsb) = angle_config.lsb() {
+                // One count over one period.
+                f.number("count_rate_deg_s", lsb / ts);
+            }
+        }
+        RateEstimatorParams::Converter => {
+            f.text("estimator", "converter").text(
+                "model",
+                "the converter's velocity word (its loop integrator), read at the period start",
+            );
+            if let (Some(cp), Some(cc)) = (&angle.converter, angle_config.converter()) {
+                let n = cc.speed_ratio();
+                f.number("bandwidth_hz", cp.bandwidth_hz)
+                    .number(
+                        "delay_ms",
+                        1e3 * 2.0 * cc.damping() / cc.natural_frequency(),
+                    )
+                    .number("velocity_lsb_el_deg_s", cp.velocity_lsb)
+                    .number("velocity_lsb_deg_s", cp.velocity_lsb / n)
+                    .number("max_rate_deg_s", cp.max_rate / n);
+            }
+        }
+    }
+    f
+}
+
+/// The sensors of `s`, one entry per signal (the gyro's inertial rate, each
+/// gimbal's angle, the IAG and OAG relative rates), with the figures it runs
+/// them at: the scenario's and the ones they imply (resolutions in deg and
+/// µrad, noise at the control rate, velocity LSB, delays), each from the
+/// validated settings. Fails as the experiment would on invalid settings.
+pub fn sensor_chain(s: &Scenario) -> Result<Vec<SensorEntry>, PaperError> {
+    let ts = s.timing.ts;
+    let substeps = s.timing.substeps;
     let sn = &s.sensors;
-    vec![
-        e("w1 (IAG inertial rate, gyro)", format!("{:?}", sn.gyro)),
-        e(
-            "theta2 (IAG angle, resolver)",
-            format!("{:?}", sn.iag_resolver),
+    let gyro = sn.gyro.try_build("sensors.gyro", ts, substeps)?;
+    let h = gyro.h();
+    let mut chain = vec![SensorEntry {
+        signal: "w1: IAG inertial rate (rate gyro)".into(),
+        scenario_key: "sensors.gyro".into(),
+        part_class: stated(&sn.gyro.part_class),
+        figures: gyro_figures(&sn.gyro, &gyro),
+        source: stated(&sn.gyro.source),
+    }];
+    let gimbals: [(&str, &str, &ResolverParams, bool); 4] = [
+        ("iag_resolver", "theta2: IAG angle", &sn.iag_resolver, true),
+        ("oag_resolver", "theta_A: OAG angle", &sn.oag_resolver, true),
+        (
+            "ieg_resolver",
+            "theta_e: IEG angle",
+            &sn.ieg_resolver,
+            false,
         ),
-        e("w2_hat (IAG relative rate)", format!("{:?}", sn.iag_rate)),
-        e(
-            "thetaA (OAG angle, resolver)",
-            format!("{:?}", sn.oag_resolver),
+        (
+            "oeg_resolver",
+            "theta_E: OEG angle",
+            &sn.oeg_resolver,
+            false,
         ),
-        e("w2a_hat (OAG relative rate)", format!("{:?}", sn.oag_rate)),
-        e(
-            "theta_e (IEG angle, resolver)",
-            format!("{:?}", sn.ieg_resolver),
-        ),
-        e(
-            "theta_E (OEG angle, resolver)",
-            format!("{:?}", sn.oeg_resolver),
-        ),
-    ]
+    ];
+    let rates = [
+        ("iag_rate", "w2_hat: IAG relative rate", &sn.iag_rate),
+        ("oag_rate", "w2A_hat: OAG relative rate", &sn.oag_rate),
+    ];
+    for (i, (name, signal, p, words)) in gimbals.into_iter().enumerate() {
+        let key = format!("sensors.{name}");
+        let c = p.try_build_at(&key, h)?;
+        chain.push(SensorEntry {
+            signal: signal.into(),
+            scenario_key: key,
+            part_class: stated(&p.part_class),
+            figures: angle_figures(p, &c, words),
+            source: stated(&p.source),
+        });
+        if let Some((rate_name, rate_signal, rp)) = rates.get(i) {
+            let rate_key = format!("sensors.{rate_name}");
+            let rc = rp.try_build(&rate_key, ts)?;
+            chain.push(SensorEntry {
+                signal: (*rate_signal).into(),
+                scenario_key: rate_key,
+                part_class: stated(&p.part_class),
+                figures: rate_figures(rp, &rc, p, &c, ts),
+                source: stated(&p.source),
+            });
+        }
+    }
+    Ok(chain)
 }
 
 /// The what-ifs `reproduce` runs: exact resolvers, the named 64X converter
@@ -377,7 +662,7 @@ pub fn reproduce(
             rls: fig10.s0,
             window_s: [fig9.settle_s, fig9.window_end_s],
         },
-        sensor_chain: sensor_chain(&platform),
+        sensor_chain: sensor_chain(&platform)?,
         what_if: what_ifs,
         seconds: started.elapsed().as_secs_f64(),
     };
@@ -400,4 +685,207 @@ pub fn reproduce(
             model: model_file,
         },
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::platform::{converter_chain_64x, default_platform};
+    use std::f64::consts::{FRAC_1_SQRT_2, PI};
+
+    fn entry<'a>(chain: &'a [SensorEntry], key: &str) -> &'a SensorEntry {
+        chain
+            .iter()
+            .find(|e| e.scenario_key == key)
+            .unwrap_or_else(|| panic!("no {key}"))
+    }
+
+    fn num(e: &SensorEntry, name: &str) -> f64 {
+        e.figures
+            .number_of(name)
+            .unwrap_or_else(|| panic!("{}: no {name} in {:?}", e.scenario_key, e.figures))
+    }
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * b.abs()
+    }
+
+    #[test]
+    fn one_entry_per_signal_in_loop_order() {
+        let chain = sensor_chain(&default_platform().unwrap()).unwrap();
+        let keys: Vec<&str> = chain.iter().map(|e| e.scenario_key.as_str()).collect();
+        assert_eq!(
+            keys,
+            [
+                "sensors.gyro",
+                "sensors.iag_resolver",
+                "sensors.iag_rate",
+                "sensors.oag_resolver",
+                "sensors.oag_rate",
+                "sensors.ieg_resolver",
+                "sensors.oeg_resolver",
+            ]
+        );
+        let signals: Vec<&str> = chain
+            .iter()
+            .map(|e| e.signal.split(':').next().unwrap())
+            .collect();
+        assert_eq!(
+            signals,
+            [
+                "w1", "theta2", "w2_hat", "theta_A", "w2A_hat", "theta_e", "theta_E"
+            ]
+        );
+    }
+
+    #[test]
+    fn paper_platform_figures_by_hand() {
+        let s = default_platform().unwrap();
+        let chain = sensor_chain(&s).unwrap();
+        let g = entry(&chain, "sensors.gyro");
+        assert_eq!(
+            Some(g.part_class.as_str()),
+            s.sensors.gyro.part_class.as_deref()
+        );
+        assert_eq!(Some(g.source.as_str()), s.sensors.gyro.source.as_deref());
+        assert_eq!(num(g, "bandwidth_hz"), 150.0);
+        assert_eq!(num(g, "noise_density_deg_s_rthz"), 0.0002);
+        // 0.0002 sqrt(1 / (2 ms)) = 0.0002 sqrt(500) deg/s; ARW 60 N deg/sqrt(h);
+        // the lag 1 / (2 pi 150 Hz) = 1.061 ms.
+        assert!(close(num(g, "noise_rms_deg_s"), 0.004_472_136, 1e-6));
+        assert!(close(num(g, "angle_random_walk_deg_rth"), 0.012, 1e-12));
+        assert!(close(num(g, "delay_ms"), 1.061_033, 1e-6));
+        // 18 bits: 360 / 2^18 = 0.001373291015625 deg = 2 pi / 2^18 rad.
+        let a = entry(&chain, "sensors.iag_resolver");
+        assert_eq!(num(a, "bits"), 18.0);
+        assert_eq!(num(a, "resolution_deg"), 0.001_373_291_015_625);
+        assert!(close(
+            num(a, "resolution_urad"),
+            2.0 * PI / 262_144.0 * 1e6,
+            1e-12
+        ));
+        assert!(close(num(a, "resolution_urad"), 23.968_45, 1e-6));
+        assert!(close(
+            num(a, "noise_urad"),
+            0.0002 * PI / 180.0 * 1e6,
+            1e-12
+        ));
+        assert!(a.part_class.contains("stand-in"), "{}", a.part_class);
+        // The tracking loop at 50 Hz, 1 ms: wn = 2 pi 50 at 1/sqrt 2, lag
+        // 2 zeta / wn = 4.50 ms, quantization floor at 18 bits a quarter of
+        // the 0.17 deg/s the estimator's docs give at 16 bits.
+        let r = entry(&chain, "sensors.iag_rate");
+        assert_eq!(r.figures.text_of("estimator"), Some("tracking_loop"));
+        assert_eq!(r.figures.text_of("output"), Some("integrator"));
+        assert!(close(num(r, "natural_frequency_rad_s"), 100.0 * PI, 1e-12));
+        assert!(close(
+            num(r, "delay_ms"),
+            2.0 * FRAC_1_SQRT_2 / (100.0 * PI) * 1e3,
+            1e-12
+        ));
+        assert!(close(
+            num(r, "quantization_noise_deg_s"),
+            0.041_507_28,
+            1e-6
+        ));
+        let mut s16 = s.clone();
+        s16.sensors.iag_resolver.bits = 16;
+        let c16 = sensor_chain(&s16).unwrap();
+        let q16 = num(entry(&c16, "sensors.iag_rate"), "quantization_noise_deg_s");
+        assert!((q16 - 0.17).abs() < 0.005, "{q16}");
+        // The rate is the IAG angle sensor's: its part class and source.
+        assert_eq!(r.part_class, a.part_class);
+        assert_eq!(r.source, a.source);
+    }
+
+    #[test]
+    fn converter_chain_figures_match_its_data_sheet() {
+        let mut s = default_platform().unwrap();
+        s.sensors = converter_chain_64x().unwrap();
+        let chain = sensor_chain(&s).unwrap();
+        let a = entry(&chain, "sensors.iag_resolver");
+        assert!(a.part_class.starts_with("64X"), "{}", a.part_class);
+        assert!(a.source.contains("AD2S1210"), "{}", a.source);
+        assert_eq!((num(a, "speed_ratio"), num(a, "bits")), (64.0, 16.0));
+        // 360 / (64 2^16) deg = 1.498 urad, the microradians of the paper.
+        assert_eq!(num(a, "resolution_deg"), 360.0 / 4_194_304.0);
+        assert!(close(num(a, "resolution_urad"), 1.498_028_1, 1e-7));
+        assert_eq!(num(a, "resolution_el_deg"), 360.0 / 65_536.0);
+        // The data sheet's Ka = 92.7e3 s^-2 (wn = 304 rad/s) from the
+        // bandwidth and damping keys, to the rounding of 23.7 Hz.
+        assert!(close(num(a, "acceleration_constant_s2"), 92.7e3, 0.005));
+        assert!(close(num(a, "natural_frequency_rad_s"), 304.5, 0.005));
+        // Seven internal steps per 0.1 ms substep: 70 kHz run for 67 kHz.
+        assert!(close(num(a, "update_hz"), 70_000.0, 1e-12));
+        // The settled angle word toggles about half an LSB rms (the comment
+        // beside the key).
+        let settled = num(a, "settled_noise_deg") / num(a, "resolution_deg");
+        assert!((0.45..=0.5).contains(&settled), "{settled} LSB");
+        let r = entry(&chain, "sensors.iag_rate");
+        assert_eq!(r.figures.text_of("estimator"), Some("converter"));
+        // 125 rps / 2^15 electrical, / 64; +-125 rps = 703 deg/s mechanical.
+        assert_eq!(num(r, "velocity_lsb_deg_s"), 1.373_291_015_625 / 64.0);
+        assert!(close(num(r, "velocity_lsb_deg_s"), 0.0215, 0.002));
+        assert_eq!(num(r, "max_rate_deg_s"), 703.125);
+        // Velocity-word lag 2 zeta / wn: the data sheet's t1 = 8 ms, since
+        // damping = t1 wn / 2.
+        assert!(close(num(r, "delay_ms"), 8.0, 0.005));
+        // The IEG only models the angle word.
+        let e = entry(&chain, "sensors.ieg_resolver");
+        assert!(e.figures.text_of("model").unwrap().contains("settled"));
+    }
+
+    #[test]
+    fn absent_documentation_and_ideal_sensors_say_so() {
+        let chain = sensor_chain(&Scenario::default()).unwrap();
+        assert_eq!(chain.len(), 7);
+        for e in &chain {
+            assert_eq!(e.part_class, NOT_STATED, "{}", e.scenario_key);
+            assert_eq!(e.source, NOT_STATED, "{}", e.scenario_key);
+            let model = e.figures.text_of("model").unwrap();
+            assert!(model.contains("ideal") || model.contains("true"), "{model}");
+        }
+        // An absolute optical encoder of 32 bits on the OAG: 1.4629 nrad.
+        let mut s = Scenario::default();
+        s.sensors.oag_resolver.bits = 32;
+        s.sensors.oag_resolver.part_class = Some("absolute optical ring encoder".into());
+        s.sensors.oag_rate = RateEstimatorParams::FilteredDifference { cutoff_hz: 50.0 };
+        let chain = sensor_chain(&s).unwrap();
+        let a = entry(&chain, "sensors.oag_resolver");
+        assert_eq!(a.part_class, "absolute optical ring encoder");
+        assert_eq!(a.source, NOT_STATED);
+        assert!(close(num(a, "resolution_urad"), 1.462_918_079e-3, 1e-9));
+        // One count per period: 360 / 2^32 deg over 1 ms.
+        let r = entry(&chain, "sensors.oag_rate");
+        assert!(close(
+            num(r, "count_rate_deg_s"),
+            360.0 / 4_294_967_296.0 / 1e-3,
+            1e-12
+        ));
+        // Invalid settings fail as the experiment would.
+        s.sensors.oag_resolver.bits = 33;
+        let e = sensor_chain(&s).unwrap_err();
+        assert!(
+            e.to_string().starts_with("`sensors.oag_resolver.bits`"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn figures_serialise_as_a_map_in_order() {
+        let chain = sensor_chain(&default_platform().unwrap()).unwrap();
+        let v = toml::Value::try_from(&chain[1]).unwrap();
+        let figures = v["figures"].as_table().unwrap();
+        assert_eq!(figures["bits"].as_float(), Some(18.0));
+        assert_eq!(figures["model"].as_str(), chain[1].figures.text_of("model"));
+        assert_eq!(v["scenario_key"].as_str(), Some("sensors.iag_resolver"));
+        for key in ["signal", "part_class", "source"] {
+            assert!(v[key].as_str().is_some_and(|t| !t.is_empty()), "{key}");
+        }
+        // Every figure is in the map, and the figures keep the order given.
+        assert_eq!(figures.len(), chain[1].figures.0.len());
+        let names: Vec<&str> = chain[1].figures.0.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names[0], "model");
+        assert_eq!(&names[1..4], ["bits", "resolution_deg", "resolution_urad"]);
+    }
 }

@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use anyhow::Context;
+use ispkit_paper::reproduction::{Figure, SensorEntry};
 use ispkit_paper::{Reproduction, Runs, paper};
 use ispkit_sim::Table;
 use ispkit_sim::experiment::SimResult;
@@ -41,6 +42,59 @@ fn f(v: f64) -> String {
     }
 }
 
+/// A figure as the table shows it: a number to four significant places
+/// (more would be noise for a reader), a word as it is.
+fn figure_text(value: &Figure) -> String {
+    match value {
+        Figure::Number(v) if v.fract() == 0.0 && v.abs() < 1e9 => format!("{v:.0}"),
+        Figure::Number(v) if v.abs() >= 1e-3 && v.abs() < 1e4 => {
+            let digits = (3 - v.abs().log10().floor() as i32).max(0) as usize;
+            format!("{v:.digits$}")
+        }
+        Figure::Number(v) => format!("{v:.3e}"),
+        Figure::Text(t) => t.clone(),
+    }
+}
+
+/// The sensor chain every row ran with: one row per signal.
+fn sensor_chain(rep: &mut Report, chain: &[SensorEntry]) {
+    rep.heading("The sensor chain (the same for every row)");
+    let rows: Vec<Vec<String>> = chain
+        .iter()
+        .map(|e| {
+            let figures: Vec<String> = e
+                .figures
+                .0
+                .iter()
+                .map(|(name, v)| format!("{name} = {}", figure_text(v)))
+                .collect();
+            vec![
+                e.signal.clone(),
+                e.scenario_key.clone(),
+                e.part_class.clone(),
+                figures.join("; "),
+                e.source.clone(),
+            ]
+        })
+        .collect();
+    rep.table(
+        &[
+            "signal",
+            "scenario key",
+            "part class",
+            "figures (unit in the name)",
+            "source",
+        ],
+        &rows,
+    );
+    rep.paragraph(
+        "Figures are the scenario's settings and what they imply, computed from the validated \
+         settings: resolutions in mechanical deg and µrad, the noise per reading at the control \
+         rate, velocity LSB and delays. A relative rate is estimated from the angle sensor of its \
+         gimbal and carries that sensor's part class and source.",
+    );
+}
+
 /// Writes `dir/index.html` and the CSV files.
 pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     let mut rep = Report::new("ispkit reproduce: discrete-time direct MRAC in an ISP");
@@ -50,6 +104,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
          Every row runs with the same sensors, filters and environment draws; the MRAC runs at {} ms.",
         r.seconds, r.table1.mrac_period_ms
     ));
+    sensor_chain(&mut rep, &r.sensor_chain);
     // Section II.A.
     rep.heading("Section II.A: the velocity-loop model");
     let vl = &r.velocity_loop;
@@ -518,4 +573,38 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         .with_context(|| format!("writing {}", dir.join("index.html").display()))?;
     std::fs::write(dir.join("reproduce.json"), serde_json::to_string_pretty(r)?)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn figures_read_to_four_significant_places() {
+        let n = |v: f64| figure_text(&Figure::Number(v));
+        assert_eq!(n(18.0), "18");
+        assert_eq!(n(67_000.0), "67000");
+        assert_eq!(n(23.968_449_810_713_14), "23.97");
+        assert_eq!(n(0.001_373_291_015_625), "0.001373");
+        assert_eq!(n(0.041_507_28), "0.04151");
+        assert_eq!(n(304.892_108_88), "304.9");
+        assert_eq!(n(8.583_068_847_656_25e-5), "8.583e-5");
+        assert_eq!(n(92_959.198), "9.296e4");
+        assert_eq!(figure_text(&Figure::Text("converter".into())), "converter");
+    }
+
+    #[test]
+    fn the_chain_is_a_table_row_per_signal() {
+        let chain = ispkit_paper::reproduction::sensor_chain(
+            &ispkit_paper::platform::default_platform().unwrap(),
+        )
+        .unwrap();
+        let mut rep = Report::new("t");
+        sensor_chain(&mut rep, &chain);
+        let html = rep.to_html();
+        assert_eq!(html.matches("<tr><td>").count(), chain.len());
+        assert!(html.contains("<td>sensors.iag_resolver</td>"));
+        assert!(html.contains("bits = 18; resolution_deg = 0.001373; resolution_urad = 23.97"));
+        assert!(html.contains(&crate::report::escape(chain[0].part_class.as_str())));
+    }
 }

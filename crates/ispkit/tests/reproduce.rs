@@ -108,7 +108,49 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     // settle 3 s of 9 s).
     let w = j["s0_statistics"]["window_s"].as_array().unwrap();
     assert_eq!((w[0].as_f64(), w[1].as_f64()), (Some(3.0), Some(9.0)));
-    assert!(!j["sensor_chain"].as_array().unwrap().is_empty());
+    // The sensor chain: one entry per signal, each with its part class, its
+    // named figures and their source.
+    let chain = j["sensor_chain"].as_array().unwrap();
+    let keys: Vec<&str> = chain
+        .iter()
+        .map(|e| e["scenario_key"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        keys,
+        [
+            "sensors.gyro",
+            "sensors.iag_resolver",
+            "sensors.iag_rate",
+            "sensors.oag_resolver",
+            "sensors.oag_rate",
+            "sensors.ieg_resolver",
+            "sensors.oeg_resolver",
+        ]
+    );
+    for e in chain {
+        for k in ["signal", "part_class", "source"] {
+            assert!(e[k].as_str().is_some_and(|t| !t.is_empty()), "{k}: {e}");
+        }
+        let figures = e["figures"].as_object().unwrap();
+        assert!(figures["model"].as_str().is_some(), "{e}");
+        // The mechanical resolution, whatever the chain: 360 / (n 2^bits)
+        // deg, and the same in urad.
+        if let Some(deg) = figures.get("resolution_deg").and_then(|v| v.as_f64()) {
+            let bits = figures["bits"].as_f64().unwrap();
+            let n = figures
+                .get("speed_ratio")
+                .and_then(|v| v.as_f64())
+                .unwrap_or(1.0);
+            assert!((deg * n * bits.exp2() - 360.0).abs() < 1e-9, "{e}");
+            let urad = figures["resolution_urad"].as_f64().unwrap();
+            assert!((urad - deg.to_radians() * 1e6).abs() < 1e-9 * urad, "{e}");
+        }
+    }
+    for rate in &chain[2..5] {
+        if rate["scenario_key"].as_str().unwrap().ends_with("_rate") {
+            assert!(rate["figures"]["estimator"].as_str().is_some(), "{rate}");
+        }
+    }
     // No fitted parameter sits silently on a bound.
     let vl = &j["velocity_loop"];
     let warnings: Vec<&str> = vl["warnings"]
