@@ -54,9 +54,10 @@ pub struct Reference {
 
 /// A scenario with every optional table set and the variants the default
 /// does not use (LuGre, RLS with safeguards, notch, current loop, motor,
-/// structural mode, tracking-loop and filtered-difference rates,
-/// back-calculation, time-constant smoothing), so that their keys can be
-/// probed. Its values only need to be valid.
+/// structural mode, tracking-loop and filtered-difference rates, a
+/// converter on a resolver, the sensors' documentation, back-calculation,
+/// time-constant smoothing), so that their keys can be probed. Its values
+/// only need to be valid.
 const EVERY_TABLE: &str = r#"
 [plant]
 current_loop = { bandwidth_hz = 2000.0 }
@@ -74,7 +75,9 @@ neg_left = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent =
 neg_right = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
 
 [sensors]
-gyro = { bandwidth_hz = 150.0 }
+gyro = { bandwidth_hz = 150.0, part_class = "rate gyro", source = "data sheet" }
+iag_resolver = { bits = 16, part_class = "resolver", source = "data sheet" }
+ieg_resolver = { converter = { speed_ratio = 64, bits = 16 } }
 iag_rate = { kind = "tracking_loop", bandwidth_hz = 50.0 }
 oag_rate = { kind = "filtered_difference", cutoff_hz = 50.0 }
 
@@ -106,15 +109,62 @@ safeguards = { pure = false, p_max = 1e6, rho_min = 1e-3 }
 w1_filter = { cutoff_hz = 50.0 }
 "#;
 
+/// The rates the tables of [`EVERY_TABLE`] leave out: the converters'
+/// velocity words (`kind = "converter"`), on IAG and OAG resolvers with
+/// converters.
+const CONVERTER_RATES: &str = r#"
+[sensors]
+iag_resolver = { converter = { speed_ratio = 64, bits = 16 } }
+oag_resolver = { converter = { speed_ratio = 64, bits = 16 } }
+iag_rate = { kind = "converter" }
+oag_rate = { kind = "converter" }
+"#;
+
 /// Scenarios in which keys are probed, in order; the first that holds a key
-/// is used: the default scenario, then [`EVERY_TABLE`]. Both are built into
-/// the program, so its output does not depend on the folder it runs in.
+/// is used: the default scenario, then [`EVERY_TABLE`] and
+/// [`CONVERTER_RATES`]. All are built into the program, so its output does
+/// not depend on the folder it runs in.
 fn probe_bases() -> Vec<Scenario> {
     let mut bases = vec![Scenario::default()];
-    if let Ok(s) = Scenario::from_toml(EVERY_TABLE, Path::new("every-table.toml")) {
-        bases.push(s);
+    for (text, name) in [
+        (EVERY_TABLE, "every-table.toml"),
+        (CONVERTER_RATES, "converter-rates.toml"),
+    ] {
+        if let Ok(s) = Scenario::from_toml(text, Path::new(name)) {
+            bases.push(s);
+        }
     }
     bases
+}
+
+/// `base` with the text key `path` set to `text` (added if absent), or
+/// `None` when its table is not in `base` or the key holds something else.
+fn with_text(base: &Scenario, path: &str, text: &str) -> Option<Scenario> {
+    let mut root = toml::Value::try_from(base).ok()?;
+    let (parent, name) = path.rsplit_once('.').unwrap_or(("", path));
+    let mut node = &mut root;
+    if !parent.is_empty() {
+        for part in parent.split('.') {
+            node = node.get_mut(part)?;
+        }
+    }
+    let table = node.as_table_mut()?;
+    if !matches!(table.get(name), None | Some(toml::Value::String(_))) {
+        return None;
+    }
+    table.insert(name.to_owned(), toml::Value::String(text.to_owned()));
+    root.try_into().ok()
+}
+
+/// What validation made of a probe value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Verdict {
+    /// The scenario builds.
+    Accepted,
+    /// Refused by the validation of this key.
+    Refused,
+    /// Refused for something else (a file, another key): says nothing.
+    Unclear,
 }
 
 struct Walker<'a> {
@@ -384,6 +434,70 @@ impl Walker<'_> {
         "-".to_owned()
     }
 
+    /// What validation accepts for a text key: its length (the longest
+    /// accepted, found by bisection up to 2^20 characters), and whether an
+    /// empty or blank text and a line break are refused; `-` when no probe
+    /// is refused or one is refused for another key.
+    fn probe_text(&self, path: &str) -> String {
+        const LONGEST_PROBED: usize = 1 << 20;
+        for base in &self.bases {
+            let verdict = |text: &str| -> Option<Verdict> {
+                let s = with_text(base, path, text)?;
+                Some(match Experiment::new(&s, Path::new(".")) {
+                    Ok(_) => Verdict::Accepted,
+                    Err(SimError::Invalid { key, .. }) if same_key(&key, path) => Verdict::Refused,
+                    Err(_) => Verdict::Unclear,
+                })
+            };
+            let Some(word) = verdict("x") else {
+                continue;
+            };
+            if word != Verdict::Accepted {
+                return "-".to_owned();
+            }
+            let x = |n: usize| "x".repeat(n);
+            let longest = match verdict(&x(LONGEST_PROBED)) {
+                Some(Verdict::Accepted) => None,
+                Some(Verdict::Refused) => {
+                    // Accepted at lo, refused at hi.
+                    let (mut lo, mut hi) = (1, LONGEST_PROBED);
+                    while hi - lo > 1 {
+                        let mid = lo + (hi - lo) / 2;
+                        match verdict(&x(mid)) {
+                            Some(Verdict::Accepted) => lo = mid,
+                            Some(Verdict::Refused) => hi = mid,
+                            _ => return "-".to_owned(),
+                        }
+                    }
+                    Some(lo)
+                }
+                _ => return "-".to_owned(),
+            };
+            let refused = |text: &str| verdict(text) == Some(Verdict::Refused);
+            let empty = refused("");
+            let mut rules = vec![match (empty, longest) {
+                (true, Some(n)) => format!("1 to {n} characters"),
+                (false, Some(n)) => format!("0 to {n} characters"),
+                (true, None) => "not empty".to_owned(),
+                (false, None) => "any length".to_owned(),
+            }];
+            if empty && refused("   ") {
+                rules.push("not blank".to_owned());
+            }
+            if refused("two\nlines") {
+                rules.push("one line".to_owned());
+            }
+            // Nothing refused: the key may be free text or unused in this
+            // base (a file of a variant not chosen); say nothing.
+            return if rules == ["any length"] {
+                "-".to_owned()
+            } else {
+                rules.join(", ")
+            };
+        }
+        "-".to_owned()
+    }
+
     fn section(
         &mut self,
         owner: &str,
@@ -431,6 +545,8 @@ impl Walker<'_> {
                 let numeric = kind.starts_with("number") || kind.starts_with("integer");
                 let accepted = if numeric {
                     self.probe(&key_path, kind.starts_with("integer"))
+                } else if kind == "string" || kind == "string, optional" {
+                    self.probe_text(&key_path)
                 } else {
                     "-".to_owned()
                 };
@@ -906,5 +1022,33 @@ mod tests {
         assert_eq!(at("timing.ts"), "(0, inf)");
         assert_eq!(at("sensors.iag_rate.damping"), "[0.1, 5]");
         assert_eq!(at("controller.notch.depth_db"), "[0, 120]");
+        // Every sensor key, the converter's and the documentation's
+        // included, with what validation accepts.
+        assert_eq!(
+            at("sensors.iag_resolver.bits"),
+            "0 (not quantized) or 8 to 32"
+        );
+        assert_eq!(at("sensors.iag_resolver.converter.bits"), "[8, 24]");
+        assert_eq!(at("sensors.oeg_resolver.converter.speed_ratio"), "[1, 128]");
+        assert_eq!(at("sensors.iag_resolver.converter.damping"), "[0.3, 5]");
+        for key in [
+            "sensors.gyro.part_class",
+            "sensors.gyro.source",
+            "sensors.iag_resolver.part_class",
+            "sensors.oeg_resolver.source",
+        ] {
+            assert_eq!(
+                at(key),
+                "1 to 1000 characters, not blank, one line",
+                "{key}"
+            );
+        }
+        assert!(
+            reference
+                .sections
+                .iter()
+                .any(|s| s.path == "sensors.oag_rate"
+                    && s.variant.as_deref() == Some("kind = \"converter\""))
+        );
     }
 }
