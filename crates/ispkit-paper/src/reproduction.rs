@@ -706,6 +706,11 @@ mod tests {
             .unwrap_or_else(|| panic!("{}: no {name} in {:?}", e.scenario_key, e.figures))
     }
 
+    /// The same number, bit for bit.
+    fn exact(a: f64, b: f64) {
+        assert_eq!(a.to_bits(), b.to_bits(), "{a} vs {b}");
+    }
+
     fn close(a: f64, b: f64, rel: f64) -> bool {
         (a - b).abs() <= rel * b.abs()
     }
@@ -748,8 +753,8 @@ mod tests {
             s.sensors.gyro.part_class.as_deref()
         );
         assert_eq!(Some(g.source.as_str()), s.sensors.gyro.source.as_deref());
-        assert_eq!(num(g, "bandwidth_hz"), 150.0);
-        assert_eq!(num(g, "noise_density_deg_s_rthz"), 0.0002);
+        exact(num(g, "bandwidth_hz"), 150.0);
+        exact(num(g, "noise_density_deg_s_rthz"), 0.0002);
         // 0.0002 sqrt(1 / (2 ms)) = 0.0002 sqrt(500) deg/s; ARW 60 N deg/sqrt(h);
         // the lag 1 / (2 pi 150 Hz) = 1.061 ms.
         assert!(close(num(g, "noise_rms_deg_s"), 0.004_472_136, 1e-6));
@@ -757,8 +762,8 @@ mod tests {
         assert!(close(num(g, "delay_ms"), 1.061_033, 1e-6));
         // 18 bits: 360 / 2^18 = 0.001373291015625 deg = 2 pi / 2^18 rad.
         let a = entry(&chain, "sensors.iag_resolver");
-        assert_eq!(num(a, "bits"), 18.0);
-        assert_eq!(num(a, "resolution_deg"), 0.001_373_291_015_625);
+        exact(num(a, "bits"), 18.0);
+        exact(num(a, "resolution_deg"), 0.001_373_291_015_625);
         assert!(close(
             num(a, "resolution_urad"),
             2.0 * PI / 262_144.0 * 1e6,
@@ -806,11 +811,12 @@ mod tests {
         let a = entry(&chain, "sensors.iag_resolver");
         assert!(a.part_class.starts_with("64X"), "{}", a.part_class);
         assert!(a.source.contains("AD2S1210"), "{}", a.source);
-        assert_eq!((num(a, "speed_ratio"), num(a, "bits")), (64.0, 16.0));
+        exact(num(a, "speed_ratio"), 64.0);
+        exact(num(a, "bits"), 16.0);
         // 360 / (64 2^16) deg = 1.498 urad, the microradians of the paper.
-        assert_eq!(num(a, "resolution_deg"), 360.0 / 4_194_304.0);
+        exact(num(a, "resolution_deg"), 360.0 / 4_194_304.0);
         assert!(close(num(a, "resolution_urad"), 1.498_028_1, 1e-7));
-        assert_eq!(num(a, "resolution_el_deg"), 360.0 / 65_536.0);
+        exact(num(a, "resolution_el_deg"), 360.0 / 65_536.0);
         // The data sheet's Ka = 92.7e3 s^-2 (wn = 304 rad/s) from the
         // bandwidth and damping keys, to the rounding of 23.7 Hz.
         assert!(close(num(a, "acceleration_constant_s2"), 92.7e3, 0.005));
@@ -824,9 +830,9 @@ mod tests {
         let r = entry(&chain, "sensors.iag_rate");
         assert_eq!(r.figures.text_of("estimator"), Some("converter"));
         // 125 rps / 2^15 electrical, / 64; +-125 rps = 703 deg/s mechanical.
-        assert_eq!(num(r, "velocity_lsb_deg_s"), 1.373_291_015_625 / 64.0);
+        exact(num(r, "velocity_lsb_deg_s"), 1.373_291_015_625 / 64.0);
         assert!(close(num(r, "velocity_lsb_deg_s"), 0.0215, 0.002));
-        assert_eq!(num(r, "max_rate_deg_s"), 703.125);
+        exact(num(r, "max_rate_deg_s"), 703.125);
         // Velocity-word lag 2 zeta / wn: the data sheet's t1 = 8 ms, since
         // damping = t1 wn / 2.
         assert!(close(num(r, "delay_ms"), 8.0, 0.005));

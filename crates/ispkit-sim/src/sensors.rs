@@ -1659,7 +1659,7 @@ mod tests {
         let lsb26 = encoder(26).config().lsb().unwrap();
         assert_eq!(lsb26.to_bits(), (45.0f64 / 8_388_608.0).to_bits());
         assert!((lsb26 - 5.364_418_029_785_156e-6).abs() < 1e-21);
-        assert!((lsb26 * D2R * 1e9 - 93.626_757_073_098_21).abs() < 1e-9);
+        assert!((lsb26 * D2R * 1e9 - 93.626_757_073_098_2).abs() < 1e-9);
         let lsb32 = encoder(32).config().lsb().unwrap();
         assert_eq!(lsb32.to_bits(), (45.0f64 / 536_870_912.0).to_bits());
         assert!((lsb32 - 8.381_903_171_539_307e-8).abs() < 1e-23);

@@ -1,6 +1,8 @@
 //! The sensors' `part_class` and `source` are documentation: a scenario
 //! simulates bit for bit the same with and without them.
 
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
+
 use std::path::Path;
 
 use ispkit_sim::experiment::{Experiment, SimResult};
