@@ -52,6 +52,20 @@ pub const FIXED_VISCOUS: f64 = 0.0;
 /// plant whose breakaway ends above the record's rates.
 pub const STRIBECK_REACH: f64 = 2.0;
 
+/// Stribeck velocity `ws_i` of Eq. (3) the fit holds every sub-movement
+/// at, rad/s: the breakaway velocity of the public EO gimbal model the
+/// platform's class is drawn from (breakaway 0.177 N m at 0.074 rad/s,
+/// DESIGN 2a). The Eq. (20) record's rates reach about the Stribeck velocity
+/// and no further, so the end of the dip, and with it the Coulomb level, is
+/// not in the record: `ws` and `Tc` trade against each other. Left free
+/// (measured on the 64X platform at its calibrated level), the fitted `ws`
+/// jumped between 0.03 and 0.14 rad/s (its bound) for 0.5 % changes of the
+/// friction level, the Coulomb levels between 0.004 and 0.03 N m, and the
+/// PI + NFFCS row built on them between 9 and 20 %; held at the class's
+/// value, the row moves by 0.5 points over the same range and no coordinate
+/// ends on a bound.
+pub const FIXED_STRIBECK_VELOCITY: f64 = 0.074;
+
 /// A parameter family the fit holds at a stated value.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FixedParameter {
@@ -64,10 +78,11 @@ pub struct FixedParameter {
 }
 
 /// The coordinates the Eq. (20) record cannot identify, held at stated
-/// values (see [`FIXED_EXPONENT`], [`FIXED_VISCOUS`]).
+/// values (see [`FIXED_STRIBECK_VELOCITY`], [`FIXED_EXPONENT`],
+/// [`FIXED_VISCOUS`]).
 pub fn fixed_coordinates() -> FixedCoordinates {
     FixedCoordinates {
-        stribeck_velocity: None,
+        stribeck_velocity: Some(FIXED_STRIBECK_VELOCITY),
         exponent: Some(FIXED_EXPONENT),
         viscous: Some(FIXED_VISCOUS),
     }
@@ -85,7 +100,11 @@ fn fixed_parameters(names: &[String], fixed: &FixedCoordinates) -> Vec<FixedPara
         .iter()
         .filter_map(|n| {
             let (value, reason) = if n.ends_with(".stribeck_velocity") {
-                stated(fixed.stribeck_velocity, f64::NAN, "")?
+                stated(
+                    fixed.stribeck_velocity,
+                    FIXED_STRIBECK_VELOCITY,
+                    "the breakaway velocity of the public EO gimbal model of the platform's class (0.074 rad/s); the record's rates reach about the Stribeck velocity and no further, so the end of the dip and the Coulomb level are not in it and trade against the Stribeck velocity (left free, the fit jumped between 0.03 and 0.14 rad/s for 0.5 % changes of the friction level)",
+                )?
             } else if n.ends_with(".exponent") {
                 stated(
                     fixed.exponent,

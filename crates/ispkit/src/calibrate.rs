@@ -130,7 +130,12 @@ fn write_scenario(path: &Path, base: &Scenario, kp: f64, ratio: f64, f: f64) -> 
     let mut doc: toml_edit::DocumentMut = text
         .parse()
         .with_context(|| format!("parsing {}", path.display()))?;
-    let round = |v: f64| (v * 1e6).round() / 1e6;
+    // Exactly (the shortest form that reads back to the same f64), so that
+    // the file runs at the calibrated point bit for bit: the PI + NFFCS row
+    // moves by up to a point for changes in the sixth digit of the friction
+    // level (measured; the fit and the stick-slip dynamics), and a rounded
+    // file would no longer meet its targets.
+    let round = |v: f64| v;
     let set = |doc: &mut toml_edit::DocumentMut, keys: &[&str], v: f64| -> anyhow::Result<()> {
         let mut item = doc.as_item_mut();
         for k in keys {

@@ -171,10 +171,11 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     }
     assert!(vl["curve_error_percent"].as_f64().unwrap().is_finite());
     // What the Eq. (20) record does not identify is held at stated values,
-    // with its reason, and is never reported on a bound: the exponents at 2
-    // and the viscous coefficients at 0, in all four sub-movements.
+    // with its reason, and is never reported on a bound: the Stribeck
+    // velocities at the class's 0.074 rad/s, the exponents at 2 and the
+    // viscous coefficients at 0, in all four sub-movements.
     let fixed = vl["fixed_parameters"].as_array().unwrap();
-    assert_eq!(fixed.len(), 8, "{fixed:?}");
+    assert_eq!(fixed.len(), 12, "{fixed:?}");
     let at_bounds: Vec<&str> = vl["parameters_at_bounds"]
         .as_array()
         .unwrap()
@@ -187,6 +188,8 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
         let value = x["value"].as_f64().unwrap();
         let want = if name.ends_with(".exponent") {
             2.0
+        } else if name.ends_with(".stribeck_velocity") {
+            0.074
         } else {
             0.0
         };
