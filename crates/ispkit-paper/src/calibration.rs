@@ -251,14 +251,16 @@ pub fn calibrate(
     let mut files: Vec<ModelFile> = Vec::new();
     let mut inner_ok: Vec<bool> = Vec::new();
     // The last solved (ln f, ln kp), to start the next inner solve from the
-    // kp the PI row's scaling predicts (PI ~ f / kp^0.6, measured).
+    // kp the PI row's scaling predicts: the PI row's kp is about
+    // proportional to the friction level (measured on the 64X and 1X chains
+    // over levels 0.37 to 1.65).
     let mut last: Option<(f64, f64)> = None;
     let tolerance = settings.tolerance;
     let outer = bracket_and_solve(
         |x: f64| -> Result<f64, PaperError> {
             let f = x.exp();
             let kp_start = match last {
-                Some((lf, lk)) => (lk + (x - lf) / 0.6).exp(),
+                Some((lf, lk)) => (lk + (x - lf)).exp(),
                 None => kp0,
             };
             let (kp, pi, runs, ok) = solve_kp(

@@ -704,7 +704,7 @@ pub fn reproduce(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::platform::{converter_chain_64x, default_platform};
+    use crate::platform::default_platform;
     use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
     fn entry<'a>(chain: &'a [SensorEntry], key: &str) -> &'a SensorEntry {
@@ -757,9 +757,22 @@ mod tests {
         );
     }
 
+    /// The platform with a static 18-bit reading and a control-rate
+    /// tracking loop on the IAG (the chain it had before its converters).
+    fn static_reading_platform() -> Scenario {
+        let mut s = default_platform().unwrap();
+        s.sensors.iag_resolver = toml::from_str(
+            "bits = 18\nnoise_deg = 0.0002\npart_class = \"stand-in: a static 18-bit reading\"\nsource = \"none\"",
+        )
+        .unwrap();
+        s.sensors.iag_rate =
+            toml::from_str("kind = \"tracking_loop\"\nbandwidth_hz = 50.0").unwrap();
+        s
+    }
+
     #[test]
-    fn paper_platform_figures_by_hand() {
-        let s = default_platform().unwrap();
+    fn static_reading_chain_figures_by_hand() {
+        let s = static_reading_platform();
         let chain = sensor_chain(&s).unwrap();
         let g = entry(&chain, "sensors.gyro");
         assert_eq!(
@@ -819,8 +832,8 @@ mod tests {
 
     #[test]
     fn converter_chain_figures_match_its_data_sheet() {
-        let mut s = default_platform().unwrap();
-        s.sensors = converter_chain_64x().unwrap();
+        // The platform's own chain: 64X resolvers on 16-bit converters.
+        let s = default_platform().unwrap();
         let chain = sensor_chain(&s).unwrap();
         let a = entry(&chain, "sensors.iag_resolver");
         assert!(a.part_class.starts_with("64X"), "{}", a.part_class);

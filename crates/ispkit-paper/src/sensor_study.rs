@@ -111,8 +111,23 @@ pub struct ChainResult {
     pub description: String,
     /// Its calibration on the PI and PI + NFFCS rows.
     pub calibration: Calibration,
-    /// The four rows at each MRAC period.
+    /// The velocity loop's crossover at the calibrated `kp`, Hz: `kp Ke
+    /// (180 / pi) / (2 pi J)` (published rate loops: 10-50 Hz), so that a
+    /// calibration a real loop could not have is seen at once.
+    pub loop_crossover_hz: f64,
+    /// The four rows at each MRAC period, on the recalibrated platform.
     pub periods: Vec<PeriodRows>,
+    /// The four rows at each MRAC period on the platform as given (its own
+    /// calibration and compensator), only the chain changed: what swapping
+    /// the sensors on this platform gives.
+    pub periods_as_given: Vec<PeriodRows>,
+}
+
+/// The velocity loop's crossover at `kp` (V/(deg/s)) on `s`, Hz.
+pub fn loop_crossover_hz(s: &Scenario, kp: f64) -> f64 {
+    kp * s.plant.ke
+        / ispkit_core::math::RAD_PER_DEG
+        / (2.0 * std::f64::consts::PI * s.plant.inertia)
 }
 
 /// The study's result.
@@ -163,26 +178,33 @@ pub fn sensor_study(
         let r = &cal.result;
         let mut calibrated = candidate(&s, r.kp, cal.ki_ratio, r.friction_level);
         calibrated.compensator = CompensatorParams::Curve(model.friction);
-        let mut periods = Vec::new();
-        for &n in dividers {
-            progress.detail(&format!(
-                "{}: the four rows with the MRAC at {} ms",
-                chain.name,
-                f64::from(n) * platform.timing.ts * 1e3
-            ));
-            let w = what_if(&calibrated, base, &plan, &Change::MracDivider(n), progress)?;
-            periods.push(PeriodRows {
-                mrac_period_ms: f64::from(n) * platform.timing.ts * 1e3,
-                rows: w.rows,
-                b0: w.b0,
-                s0: w.s0,
-            });
-        }
+        let rows_at = |p: &Scenario, progress: &mut dyn Progress, label: &str| {
+            let mut periods = Vec::new();
+            for &n in dividers {
+                progress.detail(&format!(
+                    "{}: the four rows with the MRAC at {} ms ({label})",
+                    chain.name,
+                    f64::from(n) * platform.timing.ts * 1e3
+                ));
+                let w = what_if(p, base, &plan, &Change::MracDivider(n), progress)?;
+                periods.push(PeriodRows {
+                    mrac_period_ms: f64::from(n) * platform.timing.ts * 1e3,
+                    rows: w.rows,
+                    b0: w.b0,
+                    s0: w.s0,
+                });
+            }
+            Ok::<_, PaperError>(periods)
+        };
+        let periods = rows_at(&calibrated, progress, "recalibrated")?;
+        let periods_as_given = rows_at(&s, progress, "the platform's calibration")?;
         out.push(ChainResult {
             name: chain.name.clone(),
             description: chain.description.clone(),
+            loop_crossover_hz: loop_crossover_hz(&s, r.kp),
             calibration: cal,
             periods,
+            periods_as_given,
         });
     }
     Ok(SensorStudy {
@@ -216,6 +238,18 @@ mod tests {
             assert_eq!(c.sensors.gyro, platform.sensors.gyro, "{}", c.name);
             assert!(!c.sensors.ideal_observer);
         }
+    }
+
+    #[test]
+    fn the_loop_crossover_by_hand() {
+        // kp 0.060825 V/(deg/s) = 3.4850 V/(rad/s); x Ke 0.1695 N m/V =
+        // 0.59071 N m s/rad; / J 0.029 kg m^2 = 20.369 rad/s = 3.2419 Hz.
+        let p = crate::platform::default_platform().unwrap();
+        assert_eq!((p.plant.ke, p.plant.inertia), (0.1695, 0.029));
+        let f = loop_crossover_hz(&p, 0.060825);
+        assert!((f - 3.2419).abs() < 1e-4, "{f}");
+        // Linear in kp.
+        assert!((loop_crossover_hz(&p, 0.12165) - 2.0 * f).abs() < 1e-12);
     }
 
     #[test]

@@ -56,7 +56,7 @@ fn assert_bit_identical(a: &SimResult, b: &SimResult) {
 
 #[test]
 fn documentation_changes_nothing_in_the_simulation() {
-    for file in ["paper-platform.toml", "paper-platform-64x.toml"] {
+    for file in ["paper-platform.toml"] {
         let (documented, dir) = shipped(file);
         // The shipped sensors are documented (what this test guards).
         let sn = &documented.sensors;
@@ -92,7 +92,7 @@ fn documentation_changes_nothing_in_the_simulation() {
 
 #[test]
 fn invalid_documentation_is_refused_by_the_experiment() {
-    let (mut s, dir) = shipped("paper-platform-64x.toml");
+    let (mut s, dir) = shipped("paper-platform.toml");
     s.sensors.ieg_resolver.part_class = Some(" ".into());
     let e = Experiment::new(&s, &dir).unwrap_err();
     assert!(

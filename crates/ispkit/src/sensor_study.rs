@@ -37,6 +37,10 @@ pub struct SensorStudyArgs {
     /// Most outer evaluations of each chain's calibration.
     #[arg(long, default_value_t = 12)]
     max_evaluations: usize,
+    /// MRAC periods to run, in velocity-loop periods (1 ms each on the paper
+    /// platform).
+    #[arg(long, value_delimiter = ',', default_values_t = MRAC_DIVIDERS)]
+    mrac_dividers: Vec<u32>,
     /// Print the JSON on standard output as well.
     #[arg(long)]
     json: bool,
@@ -69,7 +73,7 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
         &platform,
         &base,
         &list,
-        &MRAC_DIVIDERS,
+        &a.mrac_dividers,
         &settings,
         &mut progress,
     )
@@ -92,7 +96,7 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
     if a.json {
         println!("{json}");
     } else {
-        print!("{}", table(&study));
+        print!("{}", table(&study, false));
         if !crate::progress::quiet() {
             eprintln!("wrote {} and {}", mp.display(), jp.display());
         }
@@ -108,32 +112,57 @@ fn pct(v: f64) -> String {
     }
 }
 
-/// The table of the four rows by chain and MRAC period.
-fn table(s: &SensorStudy) -> String {
+/// The table of the four rows by chain and MRAC period: on each chain's
+/// recalibrated platform, or (`as_given`) on the platform as given.
+fn table(s: &SensorStudy, as_given: bool) -> String {
     let mut t = String::new();
-    let _ = writeln!(
-        t,
-        "| chain | kp V/(deg/s) | friction level | calibrated | MRAC period ms | PI % | PI+NFFCS % | PA-MRAC % | RLS-MRAC % | b0 | s0(0) |"
-    );
-    let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|");
-    let _ = writeln!(
-        t,
-        "| paper | | | | | {} | {} | {} | {} | | |",
-        s.paper.pi, s.paper.pi_nffcs, s.paper.pa_mrac, s.paper.rls_mrac
-    );
+    if as_given {
+        let _ = writeln!(
+            t,
+            "| chain | MRAC period ms | PI % | PI+NFFCS % | PA-MRAC % | RLS-MRAC % | b0 | s0(0) |"
+        );
+        let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            t,
+            "| paper | | {:.2} | {:.2} | {:.2} | {:.2} | | |",
+            s.paper.pi, s.paper.pi_nffcs, s.paper.pa_mrac, s.paper.rls_mrac
+        );
+    } else {
+        let _ = writeln!(
+            t,
+            "| chain | calibrated | kp V/(deg/s) | crossover Hz | friction level | MRAC period ms | PI % | PI+NFFCS % | PA-MRAC % | RLS-MRAC % | b0 | s0(0) |"
+        );
+        let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+        let _ = writeln!(
+            t,
+            "| paper | | | | | | {:.2} | {:.2} | {:.2} | {:.2} | | |",
+            s.paper.pi, s.paper.pi_nffcs, s.paper.pa_mrac, s.paper.rls_mrac
+        );
+    }
     for c in &s.chains {
         let r = &c.calibration.result;
-        for (i, p) in c.periods.iter().enumerate() {
-            let head = if i == 0 {
-                format!(
-                    "| {} | {:.4} | {:.3} | {} |",
+        let periods = if as_given {
+            &c.periods_as_given
+        } else {
+            &c.periods
+        };
+        for (i, p) in periods.iter().enumerate() {
+            let head = match (i, as_given) {
+                (0, true) => format!("| {} |", c.name),
+                (0, false) => format!(
+                    "| {} | {} | {:.4} | {:.2} | {:.3} |",
                     c.name,
+                    if c.calibration.converged {
+                        "yes".to_owned()
+                    } else {
+                        format!("NO ({:?})", c.calibration.termination)
+                    },
                     r.kp,
-                    r.friction_level,
-                    if c.calibration.converged { "yes" } else { "NO" }
-                )
-            } else {
-                "| | | | |".into()
+                    c.loop_crossover_hz,
+                    r.friction_level
+                ),
+                (_, true) => "| |".into(),
+                (_, false) => "| | | | | |".into(),
             };
             let _ = writeln!(
                 t,
@@ -151,6 +180,54 @@ fn table(s: &SensorStudy) -> String {
     t
 }
 
+/// Where both MRAC rows beat PI + NFFCS on the same sensors: the MRAC
+/// periods (ms) of `periods`, each with the better law's isolation.
+fn pays_off(periods: &[ispkit_paper::sensor_study::PeriodRows]) -> String {
+    let hits: Vec<String> = periods
+        .iter()
+        .filter(|p| p.rows.pa_mrac < p.rows.pi_nffcs && p.rows.rls_mrac < p.rows.pi_nffcs)
+        .map(|p| {
+            format!(
+                "{} ms ({:.2} % against {:.2} %)",
+                p.mrac_period_ms,
+                p.rows.pa_mrac.min(p.rows.rls_mrac),
+                p.rows.pi_nffcs
+            )
+        })
+        .collect();
+    if hits.is_empty() {
+        "at no period".into()
+    } else {
+        format!("at {}", hits.join(", "))
+    }
+}
+
+/// The answer, computed from the tables: where both laws beat PI + NFFCS.
+fn answer(s: &SensorStudy) -> String {
+    let mut m = String::new();
+    let _ = writeln!(
+        m,
+        "## Where MRAC pays off\n\nBoth laws (PA and RLS) below PI + NFFCS on the same sensors, as measured in the tables below:\n"
+    );
+    for c in &s.chains {
+        let _ = writeln!(
+            m,
+            "- **{}**: on the platform as given {}; recalibrated (crossover {:.2} Hz{}) {}.",
+            c.name,
+            pays_off(&c.periods_as_given),
+            c.loop_crossover_hz,
+            if c.calibration.converged {
+                ""
+            } else {
+                ", calibration not converged"
+            },
+            pays_off(&c.periods)
+        );
+    }
+    m.push('\n');
+    m
+}
+
 fn markdown(s: &SensorStudy, files: &[String], a: &SensorStudyArgs) -> String {
     let mut m = String::new();
     let _ = writeln!(
@@ -159,10 +236,10 @@ fn markdown(s: &SensorStudy, files: &[String], a: &SensorStudyArgs) -> String {
     );
     let _ = writeln!(
         m,
-        "Generated by `ispkit sensor-study --out {}` (ispkit {}; {} experiments per row, {:.0} s). \
+        "Regenerate with `cargo run --release -p ispkit -- sensor-study --out {}` (ispkit {}; {} experiments per row, {:.0} s on two cores). \
 Each chain ({}) is put on every gimbal of the paper platform (the gyro is the platform's), \
 the platform's two calibrated values (kp with ki = 40 kp, and the friction level) are \
-re-derived on the PI ({} %) and PI + NFFCS ({} %) rows with that chain (`ispkit calibrate`, \
+re-derived on the PI ({:.2} %) and PI + NFFCS ({:.2} %) rows with that chain (`ispkit calibrate`, \
 tolerance {} points), the NFFCS is the calibration's own velocity-loop fit, and then, for each \
 MRAC period, Table I is re-identified at that period and the four rows are run on the same \
 sensors, filters and environment draws. Nothing is tuned on an MRAC row: they are predictions \
@@ -180,7 +257,17 @@ of the model, beside the paper's.\n",
         paper::PI_NFFCS,
         a.tolerance
     );
-    m.push_str(&table(s));
+    m.push_str(&answer(s));
+    let _ = writeln!(
+        m,
+        "## Each chain recalibrated\n\nThe friction level is relative to the platform's; the crossover is the velocity loop's at the calibrated kp, `kp Ke (180/pi) / (2 pi J)` (published rate loops: 10-50 Hz). A chain whose calibration did not converge is shown at its closest evaluation.\n"
+    );
+    m.push_str(&table(s, false));
+    let _ = writeln!(
+        m,
+        "\n## Each chain on the platform as given\n\nThe platform's own calibration and compensator, only the chain (and its observer filters) changed: what swapping the sensors on this platform gives.\n"
+    );
+    m.push_str(&table(s, true));
     let _ = writeln!(m, "\n## The chains\n");
     for c in &s.chains {
         let r = &c.calibration.result;
@@ -202,4 +289,38 @@ of the model, beside the paper's.\n",
         );
     }
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ispkit_paper::sensor_study::PeriodRows;
+    use ispkit_paper::what_if::RowIsolation;
+
+    fn at(ms: f64, nffcs: f64, pa: f64, rls: f64) -> PeriodRows {
+        PeriodRows {
+            mrac_period_ms: ms,
+            rows: RowIsolation {
+                pi: 23.0,
+                pi_nffcs: nffcs,
+                pa_mrac: pa,
+                rls_mrac: rls,
+            },
+            b0: 0.1,
+            s0: 0.9,
+        }
+    }
+
+    #[test]
+    fn mrac_pays_off_only_where_both_laws_beat_the_nffcs() {
+        let p = [
+            at(1.0, 13.0, 800.0, 790.0),
+            at(2.0, 13.0, 2.5, 400.0),
+            at(5.0, 13.0, 4.9, 5.9),
+            at(10.0, 13.0, 9.0, f64::NAN),
+        ];
+        // 1 ms: both diverge; 2 ms: RLS does; 10 ms: RLS has no figure.
+        assert_eq!(pays_off(&p), "at 5 ms (4.90 % against 13.00 %)");
+        assert_eq!(pays_off(&p[..2]), "at no period");
+    }
 }

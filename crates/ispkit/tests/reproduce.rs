@@ -306,3 +306,76 @@ fn the_shipped_platform_meets_its_two_calibration_targets() {
     assert!((nffcs - 13.40).abs() <= 0.25, "PI+NFFCS {nffcs}");
     assert!((e["friction_level"].as_f64().unwrap() - 1.0).abs() < 1e-12);
 }
+
+#[test]
+fn sensor_study_of_the_platforms_own_chain_matches_the_platform() {
+    // The 64X chain is the platform's own: its calibration holds at the
+    // first evaluation, so the recalibrated platform is the platform and the
+    // two tables agree bit for bit; the files name the chain.
+    let out = std::env::temp_dir().join(format!("ispkit-study-{}", std::process::id()));
+    let run = Command::new(env!("CARGO_BIN_EXE_ispkit"))
+        .current_dir(root())
+        .args([
+            "sensor-study",
+            "--chain",
+            "scenarios/chains/resolver-64x-16bit.toml",
+            "--mrac-dividers",
+            "1",
+            "--max-evaluations",
+            "1",
+            "--out",
+        ])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("sensor-study.json")).unwrap())
+            .unwrap();
+    let c = &j["chains"][0];
+    assert_eq!(c["name"], "64X resolver, 16-bit converter");
+    assert_eq!(c["calibration"]["converged"], true);
+    assert_eq!(c["periods"], c["periods_as_given"]);
+    let p = &c["periods"][0];
+    assert_eq!(p["mrac_period_ms"], 1.0);
+    let pi = p["rows"]["pi"].as_f64().unwrap();
+    assert!((pi - 23.01).abs() <= 0.25, "{pi}");
+    // The crossover of the calibrated kp, as the library computes it.
+    let kp = c["calibration"]["result"]["kp"].as_f64().unwrap();
+    let f = c["loop_crossover_hz"].as_f64().unwrap();
+    let by_hand =
+        kp * 0.1695 * (180.0 / std::f64::consts::PI) / (2.0 * std::f64::consts::PI * 0.029);
+    assert!((f - by_hand).abs() < 1e-9 * by_hand, "{f} vs {by_hand}");
+    let md = std::fs::read_to_string(out.join("sensor-study.md")).unwrap();
+    assert!(md.contains("| 64X resolver, 16-bit converter |"), "{md}");
+    assert!(md.contains("scenarios/chains/resolver-64x-16bit.toml"));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+#[test]
+fn sensor_study_refuses_a_bad_chain_file_with_exit_code_2() {
+    let dir = std::env::temp_dir().join(format!("ispkit-badchain-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("bad.toml");
+    std::fs::write(
+        &f,
+        "name = \"x\"\ndescription = \"y\"\n[sensors]\ngyro = { bandwidth = 1.0 }\n",
+    )
+    .unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_ispkit"))
+        .current_dir(root())
+        .args(["sensor-study", "--chain"])
+        .arg(&f)
+        .args(["--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&run.stderr);
+    assert!(e.contains("bad.toml") && e.contains("bandwidth"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -250,6 +250,7 @@ where
     }
     let mut f1 = t.eval(x1)?;
     let (mut xa, mut fa) = (x0, f0);
+    let mut seen = vec![x0.to_bits(), x1.to_bits()];
     while fa.is_finite() && f1.is_finite() && fa.signum() == f1.signum() {
         if t.evaluations >= settings.max_evaluations {
             return Ok(t.result(BrentTermination::NotBracketed));
@@ -263,9 +264,12 @@ where
         let dir = (toward.0 - from.0).signum();
         step = 2.0 * step.abs();
         let next = (toward.0 + dir * step).clamp(lower, upper);
-        if next.to_bits() == toward.0.to_bits() {
+        // A limit reached, or a point already evaluated (the search turned
+        // back at a limit): no sign change within the limits.
+        if seen.contains(&next.to_bits()) {
             return Ok(t.result(BrentTermination::NotBracketed));
         }
+        seen.push(next.to_bits());
         (xa, fa) = toward;
         x1 = next;
         f1 = t.eval(x1)?;
@@ -380,6 +384,32 @@ mod tests {
             bracket_and_solve(ok(|x: f64| x + 5.0), 1.0, 0.5, [-2.0, 10.0], &settings(60)).unwrap();
         assert_eq!(r.termination, BrentTermination::NotBracketed);
         assert_eq!(r.x.to_bits(), (-2.0f64).to_bits());
+    }
+
+    #[test]
+    fn a_function_without_a_root_stops_at_the_limits() {
+        // |f| has its minimum inside and grows to both sides: the search
+        // goes to one limit, turns, reaches the other and stops there,
+        // without evaluating a limit twice.
+        let mut xs = Vec::new();
+        let r = bracket_and_solve(
+            |x: f64| -> Result<f64, ()> {
+                xs.push(x);
+                Ok((x - 0.3).powi(2) + 1.0)
+            },
+            0.0,
+            0.25,
+            [-3.0, 3.0],
+            &settings(60),
+        )
+        .unwrap();
+        assert_eq!(r.termination, BrentTermination::NotBracketed);
+        let mut sorted: Vec<u64> = xs.iter().map(|x| x.to_bits()).collect();
+        sorted.sort_unstable();
+        sorted.dedup();
+        assert_eq!(sorted.len(), xs.len(), "{xs:?}");
+        assert!(xs.len() < 12, "{xs:?}");
+        assert!((r.x - 0.25).abs() < 1e-12, "the best point: {}", r.x);
     }
 
     #[test]
