@@ -24,8 +24,10 @@
 //! calibrated on. [`platform`] holds the default platform, built in.
 
 pub mod calibration;
+pub mod chain;
 pub mod error;
 pub mod general_process;
+pub mod identifiability;
 pub mod paper;
 pub mod plan;
 pub mod platform;

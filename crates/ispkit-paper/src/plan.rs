@@ -29,10 +29,10 @@ pub struct Plan {
     /// Levenberg-Marquardt iterations of its polish, per candidate delay.
     pub fit_polish_iterations: u64,
     /// The fit's coordinates held at stated values (the record does not
-    /// identify them; [`crate::velocity_loop::fixed_coordinates`]).
+    /// identify them; [`crate::identifiability::fixed_coordinates`]).
     pub fit_fixed: ispkit_ident::velocity_loop::FixedCoordinates,
     /// The reach of its Stribeck-velocity search over the record's largest
-    /// rate ([`crate::velocity_loop::STRIBECK_REACH`]).
+    /// rate ([`crate::identifiability::STRIBECK_REACH`]).
     pub fit_stribeck_reach: f64,
     /// Generations of the GA of Eq. (19).
     pub eq19_generations: u64,
@@ -51,8 +51,8 @@ impl Plan {
             identification_duration: 12.0,
             fit_evaluations: 8000,
             fit_polish_iterations: 60,
-            fit_fixed: crate::velocity_loop::fixed_coordinates(),
-            fit_stribeck_reach: crate::velocity_loop::STRIBECK_REACH,
+            fit_fixed: crate::identifiability::fixed_coordinates(),
+            fit_stribeck_reach: crate::identifiability::STRIBECK_REACH,
             eq19_generations: 300,
             threads: None,
         }
@@ -67,8 +67,8 @@ impl Plan {
             identification_duration: 12.0,
             fit_evaluations: 1500,
             fit_polish_iterations: 20,
-            fit_fixed: crate::velocity_loop::fixed_coordinates(),
-            fit_stribeck_reach: crate::velocity_loop::STRIBECK_REACH,
+            fit_fixed: crate::identifiability::fixed_coordinates(),
+            fit_stribeck_reach: crate::identifiability::STRIBECK_REACH,
             eq19_generations: 150,
             threads: None,
         }

@@ -505,9 +505,9 @@ pub fn sensor_chain(s: &Scenario) -> Result<Vec<SensorEntry>, PaperError> {
 pub fn default_changes() -> Result<Vec<Change>, PaperError> {
     let platform = crate::platform::default_platform()?;
     let mut changes = vec![Change::IdealResolvers];
-    for ((file, _), chain) in crate::sensor_study::CHAIN_FILES
+    for ((file, _), chain) in crate::chain::CHAIN_FILES
         .iter()
-        .zip(crate::sensor_study::chains()?)
+        .zip(crate::chain::chains()?)
     {
         // The platform's own chain is no what-if.
         if chain.apply(&platform) != platform {
@@ -909,7 +909,7 @@ mod tests {
         let chain = sensor_chain(&default_platform().unwrap()).unwrap();
         let v = toml::Value::try_from(&chain[1]).unwrap();
         let figures = v["figures"].as_table().unwrap();
-        assert_eq!(figures["bits"].as_float(), Some(18.0));
+        assert_eq!(figures["bits"].as_float(), Some(16.0));
         assert_eq!(figures["model"].as_str(), chain[1].figures.text_of("model"));
         assert_eq!(v["scenario_key"].as_str(), Some("sensors.iag_resolver"));
         for key in ["signal", "part_class", "source"] {
@@ -919,6 +919,15 @@ mod tests {
         assert_eq!(figures.len(), chain[1].figures.0.len());
         let names: Vec<&str> = chain[1].figures.0.iter().map(|(n, _)| n.as_str()).collect();
         assert_eq!(names[0], "model");
-        assert_eq!(&names[1..4], ["bits", "resolution_deg", "resolution_urad"]);
+        assert_eq!(
+            &names[1..6],
+            [
+                "speed_ratio",
+                "bits",
+                "resolution_el_deg",
+                "resolution_deg",
+                "resolution_urad"
+            ]
+        );
     }
 }

@@ -19,75 +19,17 @@
 
 use std::path::Path;
 
-use ispkit_core::observer::ObserverParams;
-use ispkit_sim::scenario::{CompensatorParams, Scenario, SensorParams};
-use serde::{Deserialize, Serialize};
+use ispkit_sim::scenario::{CompensatorParams, Scenario};
+use serde::Serialize;
 
 use crate::calibration::{Calibration, CalibrationSettings, calibrate, candidate};
+pub use crate::chain::{CHAIN_FILES, Chain, chains};
 use crate::what_if::{Change, RowIsolation, what_if};
 use crate::{PaperError, Plan, Progress, paper};
-
-/// The chains the study compares, as shipped (`scenarios/chains/`).
-pub const CHAIN_FILES: [(&str, &str); 3] = [
-    (
-        "resolver-1x-16bit.toml",
-        include_str!("../../../scenarios/chains/resolver-1x-16bit.toml"),
-    ),
-    (
-        "resolver-64x-16bit.toml",
-        include_str!("../../../scenarios/chains/resolver-64x-16bit.toml"),
-    ),
-    (
-        "encoder-26bit.toml",
-        include_str!("../../../scenarios/chains/encoder-26bit.toml"),
-    ),
-];
 
 /// The MRAC periods of the study, in velocity-loop periods (1 ms each on
 /// the paper platform).
 pub const MRAC_DIVIDERS: [u32; 4] = [1, 2, 5, 10];
-
-/// A named sensor chain: a chain file.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Chain {
-    /// Short name.
-    pub name: String,
-    /// What it is, in a sentence.
-    pub description: String,
-    /// The `[sensors]` table it puts on the platform.
-    pub sensors: SensorParams,
-    /// The observer's filters designed for these sensors (Eq. 18 subtracts
-    /// the relative rates from the gyro rate, so the filters match their
-    /// lags); absent: the platform's.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub observer: Option<ObserverParams>,
-}
-
-impl Chain {
-    /// `platform` with this chain's sensors (and its observer filters).
-    pub fn apply(&self, platform: &Scenario) -> Scenario {
-        let mut s = platform.clone();
-        s.sensors = self.sensors.clone();
-        if let Some(o) = &self.observer {
-            s.controller.observer = *o;
-        }
-        s
-    }
-
-    /// Reads a chain from its TOML text; `origin` names it in errors.
-    pub fn from_toml(text: &str, origin: &str) -> Result<Chain, PaperError> {
-        toml::from_str(text).map_err(|e| PaperError::Argument(format!("{origin}: {e}")))
-    }
-}
-
-/// The shipped chains.
-pub fn chains() -> Result<Vec<Chain>, PaperError> {
-    CHAIN_FILES
-        .iter()
-        .map(|(file, text)| Chain::from_toml(text, &format!("scenarios/chains/{file}")))
-        .collect()
-}
 
 /// The four rows at one MRAC period.
 #[derive(Debug, Clone, Serialize)]

@@ -26,7 +26,7 @@ pub enum Change {
         /// What the chain is.
         name: String,
         /// The chain (its `[sensors]` and observer filters).
-        chain: Box<crate::sensor_study::Chain>,
+        chain: Box<crate::chain::Chain>,
     },
 }
 

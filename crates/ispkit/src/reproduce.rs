@@ -111,6 +111,11 @@ fn ci(f: &Table1Fit, key: &str) -> String {
 }
 
 fn print_tables(r: &Reproduction) {
+    println!("\nSensor chain (--json: sensor_chain, each with its figures and source)");
+    for e in &r.sensor_chain {
+        let signal = e.signal.split(':').next().unwrap_or(&e.signal);
+        println!("  {signal:<8} {}", e.part_class);
+    }
     let vl = &r.velocity_loop;
     println!("\nSection II.A  velocity-loop model (24 parameters)   paper      ispkit");
     println!(
@@ -138,6 +143,26 @@ fn print_tables(r: &Reproduction) {
         "  steady-state friction against the simulator's truth: RMS error {:.1} % of its static level",
         vl.curve_error_percent
     );
+    if !vl.fixed_parameters.is_empty() {
+        // One entry per family and value (every sub-movement shares them).
+        let mut names: Vec<String> = Vec::new();
+        for f in &vl.fixed_parameters {
+            let family = f.name.rsplit('.').next().unwrap_or(&f.name);
+            let n = vl
+                .fixed_parameters
+                .iter()
+                .filter(|g| g.name.ends_with(family) && g.value.to_bits() == f.value.to_bits())
+                .count();
+            let item = format!("{family} = {} ({n}x)", f.value);
+            if !names.contains(&item) {
+                names.push(item);
+            }
+        }
+        println!(
+            "  held at stated values (the record does not place them; reasons in --json): {}",
+            names.join(", ")
+        );
+    }
     for w in &vl.warnings {
         println!("  warning: {w}");
     }

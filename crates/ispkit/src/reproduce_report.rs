@@ -471,6 +471,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         }
         rep.paragraph("What-ifs: each change applied to every row (Table I re-identified with it, the NFFCS of step 2 kept), mean isolation %:");
         rep.table(&["change", "PI", "PI+NFFCS", "PA-MRAC", "RLS-MRAC"], &rows);
+        rep.paragraph("The chains here keep the platform's calibration. `ispkit sensor-study` compares them properly, each recalibrated on the PI and PI+NFFCS rows, with the MRAC at 1, 2, 5 and 10 ms (docs/sensor-study.md).");
     }
     let mut series = Vec::new();
     let mut table_cols: Vec<Vec<f64>> = Vec::new();
@@ -635,7 +636,14 @@ mod tests {
         let html = rep.to_html();
         assert_eq!(html.matches("<tr><td>").count(), chain.len());
         assert!(html.contains("<td>sensors.iag_resolver</td>"));
-        assert!(html.contains("bits = 18; resolution_deg = 0.001373; resolution_urad = 23.97"));
+        // The platform's 64X resolvers on 16-bit converters: 360 / 2^16 el.
+        // deg = 0.005493, 360 / (64 2^16) deg = 8.583e-5 = 1.498 urad.
+        assert!(
+            html.contains(
+                "speed_ratio = 64; bits = 16; resolution_el_deg = 0.005493; resolution_deg = 8.583e-5; resolution_urad = 1.498"
+            ),
+            "{html}"
+        );
         assert!(html.contains(&crate::report::escape(chain[0].part_class.as_str())));
     }
 }

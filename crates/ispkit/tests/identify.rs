@@ -144,10 +144,12 @@ fn motion_in_one_direction_cannot_be_split() {
 fn velocity_loop_log(dir: &Path) -> (PathBuf, PathBuf) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
     let base = std::fs::read_to_string(root.join("paper-platform.toml")).unwrap();
-    let start = base.find("[carrier.yaw]").unwrap();
-    let end = base.find("[sensors]").unwrap();
-    let env_start = base.find("[environment]").unwrap();
-    let env_end = base.find("[experiments]").unwrap();
+    // The section headers at the start of a line (comments name sections too).
+    let header = |h: &str| base.find(&format!("\n{h}\n")).unwrap() + 1;
+    let start = header("[carrier.yaw]");
+    let end = header("[sensors]");
+    let env_start = header("[environment]");
+    let env_end = header("[experiments]");
     let text = format!(
         "{}[carrier.yaw]\nkind = \"zero\"\n\n[reference]\nkind = \"multisine\"\ncomponents = [ {{ amplitude = 1.5707963267948966, frequency_hz = 0.16666666666666666, phase_deg = 90.0 }}, {{ amplitude = 1.0471975511965976, frequency_hz = 0.3333333333333333, phase_deg = 90.0 }}, {{ amplitude = 0.5235987755982988, frequency_hz = 0.5, phase_deg = 90.0 }} ]\n\n{}{}",
         &base[..start],
