@@ -602,27 +602,6 @@ pub(crate) fn sandwich(a: &[f64], b: &[f64], p: usize, factor: f64) -> Vec<f64> 
         .collect()
 }
 
-/// Cross-validation: the RMSE of fitted rigid-body parameters on held-out
-/// records (same objective), one value per record.
-pub fn cross_validate(
-    params: &crate::rigid_body::RigidBodyParams,
-    form: crate::rigid_body::ModelForm,
-    objective: crate::rigid_body::Objective,
-    substeps: usize,
-    held_out: &[crate::rigid_body::RigidBodyData],
-) -> Result<Vec<f64>, IdentError> {
-    held_out
-        .iter()
-        .map(|d| {
-            let bounds = crate::rigid_body::default_bounds(d, form)?;
-            let p = crate::rigid_body::SimulationError::new(
-                d, form, objective, bounds, substeps, *params,
-            )?;
-            Ok(p.rmse_at(params))
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

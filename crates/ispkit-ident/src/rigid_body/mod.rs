@@ -1840,6 +1840,25 @@ pub fn fit(
     })
 }
 
+/// Cross-validation: the RMSE of fitted rigid-body parameters on held-out
+/// records (same objective), one value per record.
+pub fn cross_validate(
+    params: &RigidBodyParams,
+    form: ModelForm,
+    objective: Objective,
+    substeps: usize,
+    held_out: &[RigidBodyData],
+) -> Result<Vec<f64>, IdentError> {
+    held_out
+        .iter()
+        .map(|d| {
+            let bounds = default_bounds(d, form)?;
+            let p = SimulationError::new(d, form, objective, bounds, substeps, *params)?;
+            Ok(p.rmse_at(params))
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -2163,7 +2182,7 @@ mod tests {
             start_at_rest: true,
         };
         let held_out = [synthetic(&p, 1200, 1e-3), synthetic(&p, 900, 2e-3)];
-        let exact = crate::uncertainty::cross_validate(&p, form, objective, 10, &held_out).unwrap();
+        let exact = cross_validate(&p, form, objective, 10, &held_out).unwrap();
         assert_eq!(exact.len(), 2);
         assert!(exact.iter().all(|r| *r < 1e-9), "{exact:?}");
         let off = RigidBodyParams {
@@ -2172,7 +2191,7 @@ mod tests {
             ..p
         };
         let worse =
-            crate::uncertainty::cross_validate(&off, form, objective, 10, &held_out).unwrap();
+            cross_validate(&off, form, objective, 10, &held_out).unwrap();
         assert!(worse.iter().all(|r| *r > 1e-4), "{worse:?}");
     }
 
