@@ -2190,8 +2190,7 @@ mod tests {
             coulomb_neg: 0.042,
             ..p
         };
-        let worse =
-            cross_validate(&off, form, objective, 10, &held_out).unwrap();
+        let worse = cross_validate(&off, form, objective, 10, &held_out).unwrap();
         assert!(worse.iter().all(|r| *r > 1e-4), "{worse:?}");
     }
 
