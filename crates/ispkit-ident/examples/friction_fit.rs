@@ -11,10 +11,10 @@
 
 use std::path::Path;
 
+use ispkit_data::Table;
 use ispkit_ident::rigid_body::{
     self, FitSettings, Friction, ModelForm, Objective, OutputKind, RigidBodyData,
 };
-use ispkit_sim::Table;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let log = Table::read_csv(&Path::new(env!("CARGO_MANIFEST_DIR")).join("data/ident1.csv"))?;

@@ -131,7 +131,7 @@ pub enum IdentError {
     Model(#[from] ispkit_core::Error),
     /// A data file could not be read.
     #[error(transparent)]
-    Table(#[from] ispkit_sim::TableError),
+    Table(#[from] ispkit_data::TableError),
 }
 
 impl IdentError {

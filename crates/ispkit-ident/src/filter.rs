@@ -216,7 +216,7 @@ mod noise_tests {
 
     #[test]
     fn noise_std_recovers_white_noise_on_a_smooth_signal() {
-        let mut rng = ispkit_sim::environment::rng(11);
+        let mut rng = ispkit_data::seed::rng(11);
         let x: Vec<f64> = (0..20_000)
             .map(|k| {
                 let z: f64 = rng.sample(rand_distr::StandardNormal);

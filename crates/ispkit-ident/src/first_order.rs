@@ -905,7 +905,7 @@ mod tests {
     ) -> FirstOrderData {
         let n = u.len();
         let mut w = vec![0.0; n];
-        let mut rng = ispkit_sim::environment::rng(3);
+        let mut rng = ispkit_data::seed::rng(3);
         use rand::RngExt as _;
         for k in 1..n {
             let (a, b) = if w[k - 1] >= 0.0 { (ap, bp) } else { (an, bn) };

@@ -125,7 +125,7 @@ pub fn bounds() -> Bounds {
 /// Reads a record with columns `v` and `w` (and `t`, checked for a 1 ms
 /// period) from CSV text; `name` is used in messages.
 pub fn read(text: &str, name: &str) -> Result<RigidBodyData, IdentError> {
-    let table = ispkit_sim::Table::from_reader(text.as_bytes(), Path::new(name))?;
+    let table = ispkit_data::Table::from_reader(text.as_bytes(), Path::new(name))?;
     let ts = crate::error::sample_time_of("t", table.column("t")?)?;
     if (ts - TS).abs() > 1e-9 {
         return Err(IdentError::setting("t", ts, "IDENT-1 is sampled at 1 ms"));
@@ -164,7 +164,7 @@ pub fn simulate(plant_si: &[f64; 6], noise_std: f64, noise_seed: u64) -> (Vec<f6
         (tc + (tsf - tc) * (-(w.abs() / ws).powf(delta)).exp()) * s + bv * w
     };
     let h = TS / SUBSTEPS as f64;
-    let mut rng = ispkit_sim::environment::rng(noise_seed);
+    let mut rng = ispkit_data::seed::rng(noise_seed);
     let (mut w, mut integral) = (0.0f64, 0.0f64);
     let mut vs = Vec::with_capacity(PERIODS);
     let mut ws_out = Vec::with_capacity(PERIODS);

@@ -204,7 +204,7 @@ impl Excitation {
                         "needs f_min_hz <= f_max_hz and at least one tone",
                     ));
                 }
-                let mut rng = ispkit_sim::environment::rng(*seed);
+                let mut rng = ispkit_data::seed::rng(*seed);
                 let m = Multisine {
                     tones: (0..*tones)
                         .map(|i| {
@@ -273,8 +273,7 @@ impl Excitation {
                 below_nyquist("band_hz", band, ts)?;
                 let hold = ((0.44 / (band * ts)).round() as usize).max(1);
                 // Nonzero 15-bit start state from the seed.
-                let mut state =
-                    (ispkit_sim::environment::rng(*seed).random::<u32>() & 0x7fff) as u16;
+                let mut state = (ispkit_data::seed::rng(*seed).random::<u32>() & 0x7fff) as u16;
                 if state == 0 {
                     state = 1;
                 }

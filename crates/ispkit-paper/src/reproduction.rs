@@ -15,7 +15,9 @@ use serde::Serialize;
 
 use crate::general_process::{Table1, identify_general_process};
 use crate::plan::{campaign, controller_scenarios, mrac_laws, tracking_scenario};
-use crate::tracking::{Tracking, convergence, model_tracking, tracking_error};
+use crate::tracking::{
+    Tracking, convergence, model_tracking, rms_percent as tracking_rms, tracking_error,
+};
 use crate::velocity_loop::{VelocityLoopReport, identify_velocity_loop, model_file};
 use crate::what_if::{Change, WhatIf, what_if};
 use crate::{PaperError, Plan, Progress, paper};
@@ -570,15 +572,20 @@ pub fn reproduce(
     }
     let mut peaks = [0.0; 2];
     let mut conv = [0.0; 2];
+    let mut rms = [f64::NAN; 2];
     for (i, (_, sig)) in model_tr.iter().enumerate() {
         let (t, e) = tracking_error(sig)?;
         (peaks[i], conv[i]) = convergence(&t, &e);
+        let m = &track[i].metric;
+        let to = m.length.map_or(track[i].timing.duration, |l| m.settle + l);
+        rms[i] = tracking_rms(sig, m.settle, to)?;
     }
     let tracking = Tracking {
         pa_isolation_percent: model_tr[0].0,
         rls_isolation_percent: model_tr[1].0,
         initial_error_deg_s: peaks,
         convergence_ms: conv,
+        rms_percent: rms,
         mrac_period_ms: table1.mrac_period_ms,
         platform_isolation_percent: platform_tr,
     };

@@ -28,6 +28,11 @@ pub struct Tracking {
     /// First time after which |error| stays below 10 % of its first-60 ms
     /// peak, PA and RLS, ms.
     pub convergence_ms: [f64; 2],
+    /// The same window's RMS of the tracking error over the RMS of the
+    /// turbulence, PA and RLS, %: Eq. (1) takes the maximum, which a stick
+    /// at the turbulence's reversal can set alike for both laws; the RMS
+    /// shows how they track the rest of the period.
+    pub rms_percent: [f64; 2],
     /// The MRAC's period of the simulation, ms.
     pub mrac_period_ms: f64,
     /// The same tracking system on the simulated platform (LuGre truth,
@@ -96,6 +101,27 @@ pub fn tracking_error(sig: &Table) -> Result<(Vec<f64>, Vec<f64>), PaperError> {
     ))
 }
 
+/// RMS of the tracking error `w2 + w` over the RMS of `w`, %, on the
+/// samples with `from <= t < to` (s) of a recorded run (columns `t`, `w`,
+/// `w2`); NaN if the window is empty or `w` is zero there.
+pub fn rms_percent(sig: &Table, from: f64, to: f64) -> Result<f64, PaperError> {
+    let t = sig.column("t")?;
+    let w = sig.column("w")?;
+    let w2 = sig.column("w2")?;
+    let (mut se, mut sw) = (0.0, 0.0);
+    for ((t, w), w2) in t.iter().zip(w).zip(w2) {
+        if *t >= from && *t < to {
+            se += (w2 + w) * (w2 + w);
+            sw += w * w;
+        }
+    }
+    Ok(if sw > 0.0 {
+        100.0 * (se / sw).sqrt()
+    } else {
+        f64::NAN
+    })
+}
+
 /// Fig. 4's two figures of merit: the peak |error| in the first 60 ms, and
 /// the time after which the error stays below 10 % of that peak (within
 /// 60 ms), ms.
@@ -113,6 +139,22 @@ pub fn convergence(t_ms: &[f64], e: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rms_of_a_scaled_error_by_hand() {
+        // w = sin, w2 = -0.9 sin: the error is 0.1 sin, 10 % of w in RMS
+        // over any window; samples outside [1, 2) are not counted.
+        let mut t = Table::with_columns(&["t", "w", "w2"]);
+        for k in 0..3000 {
+            let x = f64::from(k) * 1e-3;
+            let w = (7.0 * x).sin();
+            let w2 = if x < 1.0 { 5.0 } else { -0.9 * w };
+            t.push_row(&[x, w, w2]);
+        }
+        let r = rms_percent(&t, 1.0, 2.0).unwrap();
+        assert!((r - 10.0).abs() < 1e-9, "{r}");
+        assert!(rms_percent(&t, 5.0, 6.0).unwrap().is_nan());
+    }
 
     #[test]
     fn convergence_of_a_decaying_error_by_hand() {

@@ -8,7 +8,6 @@
 
 mod angle;
 pub mod error;
-pub mod table;
 
 pub mod campaign;
 pub mod carrier;
@@ -23,4 +22,4 @@ pub mod sensors;
 pub mod serde_nan;
 
 pub use error::SimError;
-pub use table::{Table, TableError};
+pub use ispkit_data::table::{self, Table, TableError};

@@ -238,6 +238,10 @@ fn print_tables(r: &Reproduction) {
         tr.platform_isolation_percent[0], tr.platform_isolation_percent[1]
     );
     println!(
+        "  RMS tracking error over the same window: PA {:.3} %, RLS {:.3} % of the turbulence's RMS (Eq. 1 takes the maximum)",
+        tr.rms_percent[0], tr.rms_percent[1]
+    );
+    println!(
         "  first 60 ms: peak error PA {:.3}, RLS {:.3} deg/s; settled after PA {:.0} ms, RLS {:.0} ms (paper: RLS faster, larger initial error)",
         tr.initial_error_deg_s[0],
         tr.initial_error_deg_s[1],

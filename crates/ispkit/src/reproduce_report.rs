@@ -373,6 +373,11 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
                 "RLS faster".into(),
                 format!("{:.0}, {:.0}", tr.convergence_ms[0], tr.convergence_ms[1]),
             ],
+            vec![
+                "RMS error / RMS turbulence, same window (PA, RLS), %".into(),
+                "-".into(),
+                format!("{}, {}", f(tr.rms_percent[0]), f(tr.rms_percent[1])),
+            ],
         ],
     );
     let mut series = Vec::new();

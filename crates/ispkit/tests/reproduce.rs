@@ -211,6 +211,18 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     let tr0 = &j["tracking_simulation"];
     assert_eq!(tr0["initial_error_deg_s"].as_array().unwrap().len(), 2);
     assert_eq!(tr0["convergence_ms"].as_array().unwrap().len(), 2);
+    // The RMS companion of Eq. (1): finite, and never above the maximum's
+    // ratio (an RMS of a signal is at most its peak, and the turbulence's
+    // RMS is its peak over sqrt 2 over a whole period: so at most sqrt 2
+    // times Eq. (1)).
+    for (i, law) in ["pa", "rls"].iter().enumerate() {
+        let rms = tr0["rms_percent"][i].as_f64().unwrap();
+        let max = tr0[format!("{law}_isolation_percent")].as_f64().unwrap();
+        assert!(
+            rms.is_finite() && rms <= std::f64::consts::SQRT_2 * max + 1e-9,
+            "{law}: {rms} vs {max}"
+        );
+    }
     let tr = &j["tracking_simulation"];
     assert!(tr["pa_isolation_percent"].as_f64().unwrap().is_finite());
     assert!(tr["rls_isolation_percent"].as_f64().unwrap().is_finite());

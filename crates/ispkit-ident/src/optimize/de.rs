@@ -137,7 +137,7 @@ impl<P: Problem + ?Sized> Solver<P> for DifferentialEvolution {
         self.validate()?;
         let b = problem.bounds();
         let np = self.population_for(b.dimension());
-        let mut rng = ispkit_sim::environment::rng(self.seed);
+        let mut rng = ispkit_data::seed::rng(self.seed);
         let mut pop = latin_hypercube(b, np, &mut rng);
         if let Some(s) = start {
             pop[0] = s.to_vec();

@@ -124,7 +124,7 @@ impl<P: Problem + ?Sized> Solver<P> for EvolutionStrategy {
             EsState {
                 chol: l,
                 sigma: self.sigma,
-                rng: ispkit_sim::environment::rng(self.seed),
+                rng: ispkit_data::seed::rng(self.seed),
             },
             IterState { x, cost },
         ))

@@ -263,7 +263,7 @@ impl<P: Problem + ?Sized> Solver<P> for GeneticAlgorithm {
         let b = problem.bounds();
         let np = self.population_for(b.dimension());
         self.validate(np)?;
-        let mut rng = ispkit_sim::environment::rng(self.seed);
+        let mut rng = ispkit_data::seed::rng(self.seed);
         let mut pop = latin_hypercube(b, np, &mut rng);
         if let Some(s) = start {
             pop[0] = s.to_vec();
@@ -464,7 +464,7 @@ mod tests {
             eta in 0.5..30.0f64, far in -100.0..100.0f64,
         ) {
             let (lo, hi) = (-3.0, 7.0);
-            let mut rng = ispkit_sim::environment::rng(seed);
+            let mut rng = ispkit_data::seed::rng(seed);
             let (c1, c2) = sbx_gene(x1, x2, lo, hi, eta, &mut rng);
             prop_assert!((lo..=hi).contains(&c1) && (lo..=hi).contains(&c2));
             let m = polynomial_gene(x1, lo, hi, eta, &mut rng);

@@ -773,7 +773,7 @@ mod tests {
     #[test]
     fn latin_hypercube_stratifies_each_axis() {
         let b = Bounds::new(&[("a", 0.0, 1.0), ("b", -1.0, 1.0)]).unwrap();
-        let mut rng = ispkit_sim::environment::rng(1);
+        let mut rng = ispkit_data::seed::rng(1);
         let pts = latin_hypercube(&b, 10, &mut rng);
         for j in 0..2 {
             let mut cells: Vec<usize> = pts

@@ -2119,7 +2119,7 @@ mod tests {
             ..truth()
         };
         let clean = synthetic(&p, 1000, 1e-3);
-        let mut rng = ispkit_sim::environment::rng(9);
+        let mut rng = ispkit_data::seed::rng(9);
         let w: Vec<f64> = clean
             .velocity()
             .iter()

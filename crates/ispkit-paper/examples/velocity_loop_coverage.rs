@@ -8,7 +8,7 @@
 //! each interval is checked for containing the truth. Parameters the record
 //! does not identify get their whole range and are counted apart.
 //!
-//! `cargo run --release -p ispkit-ident --example velocity_loop_coverage -- RECORD.csv SCENARIO.toml [N]`
+//! `cargo run --release -p ispkit-paper --example velocity_loop_coverage -- RECORD.csv SCENARIO.toml [N]`
 //!
 //! RECORD.csv: `velocity-loop-identification.csv` of `ispkit reproduce --out`
 //! (`reference`, `w1_gyro`, `v`, `theta2`); SCENARIO.toml: the platform it
