@@ -1,10 +1,4 @@
-//! Simulator of an inertially stabilized platform (ISP) and the data files
-//! around it.
-//!
-//! This crate grows into the platform model (gimbal dynamics, friction truth,
-//! sensors, carrier turbulence), the paper's three closed loops, scenarios and
-//! campaigns. It already holds the CSV tables that logs and recorded signals
-//! are read from and written to.
+#![doc = include_str!("../README.md")]
 
 mod angle;
 pub mod error;

@@ -44,9 +44,20 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
         assert!(reported.is_finite() && reported > 0.0, "{row}: {reported}");
         assert!(r["paper_percent"].as_f64().unwrap() > 0.0);
     }
-    // The paper's Section II.B rows are the calibration targets.
-    assert_eq!(j["rows"]["pi"]["paper_percent"].as_f64(), Some(23.01));
-    assert_eq!(j["rows"]["pi_nffcs"]["paper_percent"].as_f64(), Some(13.40));
+    // The paper's Section II.B rows are the calibration targets: what
+    // `calibrate` aims at by default is what `reproduce` prints beside them.
+    let help = Command::new(env!("CARGO_BIN_EXE_ispkit"))
+        .args(["calibrate", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    for row in ["pi", "pi_nffcs"] {
+        let p = j["rows"][row]["paper_percent"].as_f64().unwrap();
+        assert!(
+            help.contains(&format!("[default: {p}]")),
+            "{row}: {p} is not a calibration target in\n{help}"
+        );
+    }
     let t = &j["table1"];
     for k in [
         "a_pos",

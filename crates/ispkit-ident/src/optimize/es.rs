@@ -203,6 +203,19 @@ mod tests {
             covariance: Some(vec![1.0, 2.0, 2.0, 1.0]),
             ..Default::default()
         };
-        assert!(Executor::new(&p, es).run().is_err());
+        // [[1, 2], [2, 1]] has eigenvalues 3 and -1: not positive definite,
+        // refused before any evaluation, naming the setting.
+        let e = Executor::new(&p, es).run().unwrap_err().to_string();
+        assert!(
+            e.contains("es.covariance") && e.contains("positive definite"),
+            "{e}"
+        );
+        // A covariance of the wrong size names the size it needs.
+        let es = EvolutionStrategy {
+            covariance: Some(vec![1.0, 0.0, 1.0]),
+            ..Default::default()
+        };
+        let e = Executor::new(&p, es).run().unwrap_err().to_string();
+        assert!(e.contains("needs 4 entries"), "{e}");
     }
 }

@@ -99,8 +99,7 @@ mod tests {
     use crate::rigid_body::RigidBodyParams;
 
     #[test]
-    #[ignore = "diagnostic: cargo test --release -- --ignored reset_noise_bias --nocapture"]
-    fn reset_noise_bias_against_replicates() {
+    fn reset_noise_bias_predicts_the_replicates_mean_step() {
         // The mean Gauss-Newton step from the truth over replicates (what the
         // bias formula predicts) against the formula evaluated at the truth.
         let truth = ident1::from_si(&ident1::TRUTH_SI);
@@ -136,13 +135,23 @@ mod tests {
                 formula[i] += b[i] / truth[i] / n as f64;
             }
         }
-        eprintln!(
-            "mean GN step from the truth (%): {:?}",
-            mean_gn.map(|v| (1e4 * v).round() / 1e2)
-        );
-        eprintln!(
-            "bias formula at the truth (%):   {:?}",
-            formula.map(|v| (1e4 * v).round() / 1e2)
-        );
+        // Measured (12 seeded replicates), in % of each parameter: mean GN
+        // step [0.29, 0.21, 0.03, -0.63, 0.14, -9.41], formula [0.23, 0.18,
+        // -0.04, -0.33, 0.38, -7.19]. The formula predicts the one large
+        // bias (the sixth parameter's, -9.4 %) in sign and to within 30 %,
+        // and the small ones to within 0.4 points, the replicates' own
+        // scatter at n = 12.
+        let pct = |v: f64| 100.0 * v;
+        for i in 0..5 {
+            assert!(
+                (pct(formula[i]) - pct(mean_gn[i])).abs() < 0.4,
+                "parameter {i}: formula {:.3} %, replicates {:.3} %",
+                pct(formula[i]),
+                pct(mean_gn[i])
+            );
+        }
+        let ratio = formula[5] / mean_gn[5];
+        assert!(pct(mean_gn[5]) < -5.0, "{:.3} %", pct(mean_gn[5]));
+        assert!((0.7..1.3).contains(&ratio), "ratio {ratio}");
     }
 }
