@@ -57,13 +57,13 @@ pub struct CampaignResult {
     /// The shard these results are (the whole campaign after a merge).
     pub shard: Shard,
     /// Mean isolation over the experiments here, percent.
-    #[serde(deserialize_with = "crate::serde_nan::deserialize")]
+    #[serde(with = "crate::serde_nan")]
     pub isolation_percent: f64,
     /// Sample standard deviation of the isolation, percentage points.
-    #[serde(deserialize_with = "crate::serde_nan::deserialize")]
+    #[serde(with = "crate::serde_nan")]
     pub isolation_std: f64,
     /// Mean RMS ratio, percent.
-    #[serde(deserialize_with = "crate::serde_nan::deserialize")]
+    #[serde(with = "crate::serde_nan")]
     pub rms_percent: f64,
     /// Each experiment, by index.
     pub experiments: Vec<SimResult>,

@@ -201,24 +201,34 @@ impl EnvironmentParams {
 #[serde(deny_unknown_fields)]
 pub struct EnvironmentDraw {
     /// Factor on every Coulomb and static friction level at `t = 0`, dimensionless.
+    #[serde(with = "crate::serde_nan")]
     pub friction_scale: f64,
     /// Factor on the viscous friction coefficient, dimensionless.
+    #[serde(with = "crate::serde_nan")]
     pub viscous_scale: f64,
     /// Factor on the motor/amplifier constant `Ke`, dimensionless.
+    #[serde(with = "crate::serde_nan")]
     pub ke_scale: f64,
     /// Factor on the gimbal's inertia, dimensionless.
+    #[serde(with = "crate::serde_nan")]
     pub inertia_scale: f64,
     /// Relative drift rate of the friction level, 1/s.
+    #[serde(with = "crate::serde_nan")]
     pub friction_drift: f64,
     /// Constant gyro bias, deg/s.
+    #[serde(with = "crate::serde_nan")]
     pub gyro_bias: f64,
     /// Phase offset of the carrier turbulence, rad, in `[0, 2π)`.
+    #[serde(with = "crate::serde_nan")]
     pub turbulence_phase: f64,
     /// Factor on the gyro's scale, dimensionless.
+    #[serde(with = "crate::serde_nan")]
     pub gyro_scale: f64,
     /// Factor on the carrier turbulence amplitude, dimensionless.
+    #[serde(with = "crate::serde_nan")]
     pub turbulence_scale: f64,
     /// Inner gimbal angle relative to the carrier at `t = 0`, deg.
+    #[serde(with = "crate::serde_nan")]
     pub initial_angle: f64,
 }
 

@@ -90,15 +90,20 @@ impl Signals {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct S0Statistics {
     /// Largest `s0`.
+    #[serde(with = "crate::serde_nan")]
     pub max: f64,
     /// Smallest `s0`.
+    #[serde(with = "crate::serde_nan")]
     pub min: f64,
     /// `max - min`.
+    #[serde(with = "crate::serde_nan")]
     pub range: f64,
     /// Mean of `s0`.
+    #[serde(with = "crate::serde_nan")]
     pub mean: f64,
     /// Standard deviation of `s0 / mean(s0)` (the paper's "normalized to the
     /// same mean of 1"); infinite in magnitude when the mean is 0.
+    #[serde(with = "crate::serde_nan")]
     pub normalized_std: f64,
 }
 
@@ -110,22 +115,27 @@ pub struct SimResult {
     /// The experiment's seed.
     pub seed: u64,
     /// Isolation, Eq. (1), in percent.
-    #[serde(deserialize_with = "crate::serde_nan::deserialize")]
+    #[serde(with = "crate::serde_nan")]
     pub isolation_percent: f64,
     /// RMS ratio of the residual rate to the turbulence, percent.
-    #[serde(deserialize_with = "crate::serde_nan::deserialize")]
+    #[serde(with = "crate::serde_nan")]
     pub rms_percent: f64,
     /// Largest residual rate in the window, deg/s.
+    #[serde(with = "crate::serde_nan")]
     pub max_residual_deg_s: f64,
     /// Largest turbulence rate in the window, deg/s.
+    #[serde(with = "crate::serde_nan")]
     pub max_turbulence_deg_s: f64,
     /// Start of the isolation window, s.
+    #[serde(with = "crate::serde_nan")]
     pub settle_s: f64,
     /// End of the isolation window, s.
+    #[serde(with = "crate::serde_nan")]
     pub window_end_s: f64,
     /// Samples in the window.
     pub samples: usize,
     /// Fraction of periods with the control voltage at its bound.
+    #[serde(with = "crate::serde_nan")]
     pub saturated_fraction: f64,
     /// `s0` statistics (MRAC only).
     pub s0: Option<S0Statistics>,

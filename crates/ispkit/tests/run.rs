@@ -218,3 +218,47 @@ fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
         again["experiments"][0]["max_residual_deg_s"]
     );
 }
+
+/// A still carrier (no turbulence) makes `s0`'s normalized standard
+/// deviation and the isolation non-finite; the summary `run --out` writes
+/// must still be read back by `merge` and `report` (issue 13, item 2).
+#[test]
+fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
+    let text = base
+        .replace("amplitude = 3.141592653589793", "amplitude = 0.0")
+        .replace("duration = 12.0", "duration = 2.0")
+        .replace("settle = 6.0", "settle = 1.0");
+    assert!(text.contains("amplitude = 0.0"));
+    let s = dir.path().join("still.toml");
+    std::fs::write(&s, text).unwrap();
+    let out = dir.path().join("o");
+    let run = ispkit(&[
+        "run",
+        s.to_str().unwrap(),
+        "--experiments",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"normalized_std\""), "{summary}");
+    for cmd in ["merge", "report"] {
+        let o = ispkit(&[cmd, out.to_str().unwrap()]);
+        assert!(
+            o.status.success(),
+            "{cmd}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+    let merged = ispkit(&["merge", out.to_str().unwrap()]);
+    let v: serde_json::Value = serde_json::from_slice(&merged.stdout).unwrap();
+    assert_eq!(v["total_experiments"].as_u64(), Some(2));
+    assert!(v["isolation_percent"].is_null(), "{v}");
+}
