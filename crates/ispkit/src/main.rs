@@ -18,7 +18,7 @@ mod scenario_keys;
 mod sensor_study;
 mod sweep;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 /// Control of inertially stabilized platforms: simulate the paper's closed
 /// loops, run campaigns, replay logs through the real-time blocks.
@@ -89,8 +89,34 @@ enum Command {
     Scenario(scenario_cmd::ScenarioCommand),
 }
 
+/// Every option and positional argument that takes a value accepts a
+/// negative number as that value (`--s0 -0.5`, `--ke -1`), in every
+/// subcommand, however deep.
+fn negative_numbers_allowed(cmd: clap::Command) -> clap::Command {
+    let cmd = cmd.mut_args(|a| {
+        if a.get_action().takes_values() {
+            a.allow_negative_numbers(true)
+        } else {
+            a
+        }
+    });
+    let names: Vec<String> = cmd
+        .get_subcommands()
+        .map(|s| s.get_name().to_string())
+        .collect();
+    names.iter().fold(cmd, |cmd, name| {
+        cmd.mut_subcommand(name, negative_numbers_allowed)
+    })
+}
+
+/// The command line as parsed: [`Cli`] with negative numbers allowed.
+fn parse() -> Cli {
+    let matches = negative_numbers_allowed(Cli::command()).get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+}
+
 fn main() -> std::process::ExitCode {
-    let cli = Cli::parse();
+    let cli = parse();
     progress::set_verbosity(cli.quiet, u8::from(cli.verbose));
     let result = match cli.command {
         Command::Replay(cmd) => replay::run(cmd),

@@ -24,8 +24,9 @@ pub struct SweepArgs {
     #[arg(long, required = true)]
     key: Vec<String>,
     /// The values of each `--key`, in order: a list `0.1,0.2,0.5`, a linear
-    /// range `a:b:n` or a logarithmic one `a:b:logn`.
-    #[arg(long, required = true)]
+    /// range `a:b:n` or a logarithmic one `a:b:logn`. A list may start with
+    /// a negative number (`--values -90,0`).
+    #[arg(long, required = true, allow_hyphen_values = true)]
     values: Vec<String>,
     /// Experiments per point (default: the scenario's `experiments.count`).
     #[arg(long)]
