@@ -113,6 +113,16 @@ fn envelope(points: impl Iterator<Item = (f64, f64)>, max: usize) -> Vec<(f64, f
     out
 }
 
+/// Largest magnitude an axis reaches. The tick layout takes the axis's
+/// width, a power of ten of it and ten times that, all of which must be
+/// finite: a column spanning `±9e307` has an infinite width and its ticks
+/// would never be found. Values beyond are drawn at the axis's edge.
+const AXIS_LIMIT: f64 = 1e306;
+
+/// The axis `(lo, hi)` that shows `values`: their finite range with a margin
+/// of 5 % each side, clamped to `±AXIS_LIMIT`, widened around a single value;
+/// `(0, 1)` when none is finite. Always finite with `lo < hi` or, for
+/// values too close to widen, `lo == hi`.
 fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values.filter(|v| v.is_finite()) {
@@ -122,6 +132,8 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
+    let lo = lo.clamp(-AXIS_LIMIT, AXIS_LIMIT);
+    let hi = hi.clamp(-AXIS_LIMIT, AXIS_LIMIT);
     if hi - lo <= f64::EPSILON * hi.abs().max(1e-300) {
         let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
         return (lo - d, hi + d);
@@ -374,5 +386,46 @@ mod tests {
                 .any(|p| (p.1 - 5.0).abs() < 1e-12 && (p.0 - 7777.0).abs() < 1e-9)
         );
         assert_eq!(range([f64::NAN].into_iter()), (0.0, 1.0));
+    }
+
+    /// Any finite range, however wide or narrow, gives an axis whose ticks
+    /// can be laid out, and a chart of it renders (issue 13, item 8).
+    #[test]
+    fn axes_of_extreme_and_non_finite_ranges_are_finite_and_render() {
+        let cases: [&[f64]; 10] = [
+            &[-9e307, 9e307],
+            &[-f64::MAX, f64::MAX],
+            &[f64::MAX, f64::MAX],
+            &[-f64::MAX, 0.0],
+            &[5e-324, 1e-323],
+            &[f64::MIN_POSITIVE, f64::MIN_POSITIVE],
+            &[1e15, 1e15 + 1.0],
+            &[f64::NAN, f64::INFINITY, f64::NEG_INFINITY],
+            &[f64::INFINITY, 3.0],
+            &[],
+        ];
+        for values in cases {
+            let (lo, hi) = range(values.iter().copied());
+            assert!(lo.is_finite() && hi.is_finite(), "{values:?}: {lo}..{hi}");
+            assert!(lo <= hi, "{values:?}: {lo}..{hi}");
+            assert!(((hi - lo) * 10.0).is_finite(), "{values:?}: {lo}..{hi}");
+            let x: Vec<f64> = (0..values.len()).map(|i| i as f64).collect();
+            let chart = Chart {
+                title: "extreme".into(),
+                x_label: "x".into(),
+                y_label: "y".into(),
+                series: vec![
+                    Series::line("", values, values),
+                    Series::points("", &x, values),
+                ],
+            };
+            let svg = chart.to_svg(320, 200).unwrap();
+            assert!(svg.starts_with("<svg"), "{values:?}");
+        }
+        let (lo, hi) = range([-9e307, 9e307].into_iter());
+        assert!(
+            (lo + 1.1e306).abs() < 1e294 && (hi - 1.1e306).abs() < 1e294,
+            "{lo}..{hi}"
+        );
     }
 }

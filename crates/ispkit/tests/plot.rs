@@ -118,3 +118,54 @@ fn svg_is_the_default_and_other_extensions_are_bad_input() {
     ]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// A column spanning ±9e307 (whose width overflows to infinity) plots, in
+/// SVG and in PNG, and a sweep over such values writes its figure (issue 13,
+/// item 8; these looped forever laying out the ticks).
+#[test]
+fn columns_spanning_nearly_the_whole_f64_range_plot() {
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("q.csv");
+    std::fs::write(&q, "a,b\n1,-9e307\n2,9e307\n").unwrap();
+    for ext in ["svg", "png"] {
+        let out = dir.path().join(format!("q.{ext}"));
+        let o = ispkit(&[
+            "plot",
+            q.to_str().unwrap(),
+            "--x",
+            "b",
+            "--y",
+            "b,a",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        assert!(std::fs::metadata(&out).unwrap().len() > 0);
+    }
+    let svg = std::fs::read_to_string(dir.path().join("q.svg")).unwrap();
+    assert!(svg.starts_with("<svg"));
+
+    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
+    let s = dir.path().join("short.toml");
+    std::fs::write(
+        &s,
+        base.replace("duration = 12.0", "duration = 0.5")
+            .replace("settle = 6.0", "settle = 0.25"),
+    )
+    .unwrap();
+    let sweep = dir.path().join("sweep");
+    let o = ispkit(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--key",
+        "carrier.yaw.phase_deg",
+        "--values=-9e307,9e307",
+        "--experiments",
+        "1",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(sweep.join("sweep.svg")).unwrap();
+    assert!(svg.starts_with("<svg"));
+}
