@@ -1,6 +1,58 @@
-//! Mapping of failures to exit codes and messages.
+//! Mapping of failures to exit codes and messages, and the writes to
+//! standard output that report their failure instead of panicking.
 
+use std::io::Write as _;
 use std::process::ExitCode;
+
+/// The exit code when standard output is closed before all was written (the
+/// reader of a pipe ended, as `head` does): 128 + SIGPIPE, which is what a
+/// shell reports for `cat` or `seq` in the same place, so that a pipeline
+/// under `set -o pipefail` still knows the output was cut short. Nothing is
+/// printed: the reader asked for no more.
+pub const CLOSED_PIPE: u8 = 141;
+
+/// Writing to standard output failed (a full disk, a closed pipe).
+#[derive(Debug, thiserror::Error)]
+#[error("writing to standard output: {0}")]
+pub struct OutputError(pub std::io::Error);
+
+/// Writes `args` to standard output and flushes it, returning the failure
+/// instead of panicking as `print!` does. Use through [`outln!`](crate::outln)
+/// and [`out!`](crate::out).
+pub fn print(args: std::fmt::Arguments<'_>) -> Result<(), OutputError> {
+    let mut stdout = std::io::stdout().lock();
+    stdout
+        .write_fmt(args)
+        .and_then(|()| stdout.flush())
+        .map_err(OutputError)
+}
+
+/// Runs `write` on standard output and flushes it, the failure as an
+/// [`OutputError`] (for writers such as a CSV table's).
+pub fn write_stdout(
+    write: impl FnOnce(&mut std::io::StdoutLock<'static>) -> std::io::Result<()>,
+) -> Result<(), OutputError> {
+    let mut stdout = std::io::stdout().lock();
+    write(&mut stdout)
+        .and_then(|()| stdout.flush())
+        .map_err(OutputError)
+}
+
+/// `println!` that returns a [`OutputError`] instead of panicking.
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::exit::print(format_args!("{}\n", format_args!($($arg)*)))
+    };
+}
+
+/// `print!` that returns a [`OutputError`] instead of panicking.
+#[macro_export]
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::exit::print(format_args!($($arg)*))
+    };
+}
 
 /// A failure caused by what the user gave us (a file, a flag, a value):
 /// exit code 2. Everything else that fails is a failed run: exit code 1.
@@ -20,6 +72,13 @@ pub fn finish(result: anyhow::Result<()>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
+            let closed_pipe = e.chain().any(|c| {
+                c.downcast_ref::<OutputError>()
+                    .is_some_and(|o| o.0.kind() == std::io::ErrorKind::BrokenPipe)
+            });
+            if closed_pipe {
+                return ExitCode::from(CLOSED_PIPE);
+            }
             let bad_input = e.chain().any(|c| {
                 c.is::<BadInput>()
                     || c.is::<ispkit_sim::TableError>()
@@ -28,9 +87,12 @@ pub fn finish(result: anyhow::Result<()>) -> ExitCode {
                     || c.downcast_ref::<ispkit_paper::PaperError>()
                         .is_some_and(ispkit_paper::PaperError::is_bad_input)
             });
-            eprintln!("error: {e}");
+            // Standard error may be closed too: there is then nowhere to
+            // say so, and the exit code still tells.
+            let mut stderr = std::io::stderr().lock();
+            let _ = writeln!(stderr, "error: {e}");
             for cause in e.chain().skip(1) {
-                eprintln!("  caused by: {cause}");
+                let _ = writeln!(stderr, "  caused by: {cause}");
             }
             ExitCode::from(if bad_input { 2 } else { 1 })
         }

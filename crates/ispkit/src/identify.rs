@@ -460,9 +460,9 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         }
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print_report(&report, &a.data);
+        print_report(&report, &a.data)?;
     }
     Ok(())
 }
@@ -703,12 +703,12 @@ fn one_step_response(
     out
 }
 
-fn print_report(r: &serde_json::Value, file: &Path) {
-    println!(
+fn print_report(r: &serde_json::Value, file: &Path) -> Result<(), crate::exit::OutputError> {
+    crate::outln!(
         "{}: model {}",
         file.display(),
         r["model"].as_str().unwrap_or("?")
-    );
+    )?;
     if let (Some(p), ci) = (r["parameters"].as_object(), r["ci95"].as_object()) {
         for (name, v) in p {
             let interval = ci
@@ -719,23 +719,24 @@ fn print_report(r: &serde_json::Value, file: &Path) {
                     format!("[{:.6e}, {:.6e}]", end(&c[0]), end(&c[1]))
                 })
                 .unwrap_or_default();
-            println!(
+            crate::outln!(
                 "  {name:<20} {:>14.6e}  95 % {interval}",
                 v.as_f64().unwrap_or(f64::NAN)
-            );
+            )?;
         }
     }
-    println!(
+    crate::outln!(
         "  RMSE {:.6}, {} evaluations, {:.2} s",
         r["rmse"].as_f64().unwrap_or(f64::NAN),
         r["evaluations"],
         r["seconds"].as_f64().unwrap_or(f64::NAN)
-    );
+    )?;
     // What the fit could not tell (weakly identified, on a bound, biased):
     // on the terminal too, not only in report.json.
     for w in r["warnings"].as_array().into_iter().flatten() {
         if let Some(w) = w.as_str() {
-            eprintln!("warning: {w}");
+            crate::progress::diagnostic(format_args!("warning: {w}"));
         }
     }
+    Ok(())
 }

@@ -1,7 +1,8 @@
 //! `ispkit`: the command line of the ispkit toolkit for inertially stabilized
 //! platforms.
 //!
-//! Exit codes: 0 success, 1 the run failed, 2 bad input or usage.
+//! Exit codes: 0 success, 1 the run failed (a full disk included), 2 bad
+//! input or usage, 141 standard output closed by its reader (as `head` does).
 
 mod calibrate;
 mod exit;

@@ -27,12 +27,19 @@ pub fn verbose() -> bool {
     LEVEL.load(Ordering::Relaxed) >= 2
 }
 
+/// Writes a line to standard error. A diagnostic that cannot be written (a
+/// closed or full standard error) is dropped rather than ending the run.
+pub fn diagnostic(args: std::fmt::Arguments<'_>) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "{args}");
+}
+
 /// A line on standard error with `-v` only.
 #[macro_export]
 macro_rules! verbose {
     ($($arg:tt)*) => {
         if $crate::progress::verbose() {
-            eprintln!($($arg)*);
+            $crate::progress::diagnostic(format_args!($($arg)*));
         }
     };
 }
@@ -42,7 +49,7 @@ macro_rules! verbose {
 macro_rules! status {
     ($($arg:tt)*) => {
         if !$crate::progress::quiet() {
-            eprintln!($($arg)*);
+            $crate::progress::diagnostic(format_args!($($arg)*));
         }
     };
 }

@@ -1,10 +1,8 @@
 //! `ispkit replay`: logged data through the real-time blocks, before any
 //! simulator is involved, so the core can be checked on real logs.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use clap::{Args, Subcommand, ValueEnum};
 use ispkit_core::adaptive_law::{
     AdaptiveLaw, Projection, ProjectionParams, Rls, RlsParams, Safeguards,
@@ -336,13 +334,6 @@ fn write_table(table: &Table, out: Option<&Path>) -> anyhow::Result<()> {
             crate::verbose!("wrote {} ({} row(s))", path.display(), table.rows());
             Ok(())
         }
-        None => {
-            let stdout = std::io::stdout();
-            let mut lock = stdout.lock();
-            table
-                .write_csv(&mut lock)
-                .and_then(|()| lock.flush())
-                .context("writing to standard output")
-        }
+        None => Ok(crate::exit::write_stdout(|out| table.write_csv(out))?),
     }
 }

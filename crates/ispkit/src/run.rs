@@ -113,9 +113,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         crate::verbose!("wrote {}", path.display());
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&result)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&result)?)?;
     } else {
-        print_table(&result);
+        print_table(&result)?;
     }
     Ok(())
 }
@@ -146,37 +146,42 @@ pub(crate) fn percent_or_dash(v: f64) -> String {
     }
 }
 
-fn print_table(r: &CampaignResult) {
+fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
     let percent = |v: f64, width: usize| format!("{:>width$}", percent_or_dash(v));
-    println!("scenario {}  (base seed {})", r.scenario, r.base_seed);
-    println!(
+    crate::outln!("scenario {}  (base seed {})", r.scenario, r.base_seed)?;
+    crate::outln!(
         "{:>6} {:>20} {:>14} {:>10} {:>12}",
-        "exp", "seed", "isolation %", "rms %", "max|w1| deg/s"
-    );
+        "exp",
+        "seed",
+        "isolation %",
+        "rms %",
+        "max|w1| deg/s"
+    )?;
     for e in &r.experiments {
-        println!(
+        crate::outln!(
             "{:>6} {:>20} {} {} {:>12.5}",
             e.index,
             e.seed,
             percent(e.isolation_percent, 14),
             percent(e.rms_percent, 10),
             e.max_residual_deg_s
-        );
+        )?;
     }
     if r.experiments.iter().all(|e| e.max_turbulence_deg_s == 0.0) {
-        println!(
+        crate::outln!(
             "{} experiment(s) on a still carrier: no turbulence, so no isolation (Eq. 1)",
             r.experiments.len()
-        );
-        return;
+        )?;
+        return Ok(());
     }
-    println!(
+    crate::outln!(
         "mean over {} experiment(s): isolation {:.4} % (std {:.4}), rms {:.4} %",
         r.experiments.len(),
         r.isolation_percent,
         r.isolation_std,
         r.rms_percent
-    );
+    )?;
+    Ok(())
 }
 
 /// Runs `ispkit merge`.
@@ -200,7 +205,7 @@ pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(&merged)?;
     match &a.out {
         Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
-        None => println!("{text}"),
+        None => crate::outln!("{text}")?,
     }
     Ok(())
 }

@@ -56,33 +56,33 @@ pub fn run(cmd: &ScenarioCommand) -> anyhow::Result<()> {
                         dir.join(ispkit_paper::platform::MODEL_FILE).display()
                     );
                 }
-                None => print!("{}", Scenario::default().to_toml()?),
+                None => crate::out!("{}", Scenario::default().to_toml()?)?,
             }
             Ok(())
         }
         ScenarioCommand::Keys { markdown } => {
             let reference = crate::scenario_keys::Reference::generate()?;
             if *markdown {
-                print!("{}", reference.to_markdown());
+                crate::out!("{}", reference.to_markdown())?;
             } else {
-                print!("{}", reference.to_text());
+                crate::out!("{}", reference.to_text())?;
             }
             Ok(())
         }
         ScenarioCommand::Schema => {
             let schema = schemars::schema_for!(Scenario);
-            println!("{}", serde_json::to_string_pretty(&schema)?);
+            crate::outln!("{}", serde_json::to_string_pretty(&schema)?)?;
             Ok(())
         }
         ScenarioCommand::Check { file } => {
             let e = crate::run::load(file, None)?;
-            println!(
+            crate::outln!(
                 "{}: valid ({} periods of {} s, {} experiment(s))",
                 file.display(),
                 e.periods(),
                 e.scenario().timing.ts,
                 e.scenario().experiments.count
-            );
+            )?;
             Ok(())
         }
     }

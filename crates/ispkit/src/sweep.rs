@@ -196,9 +196,9 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         );
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&points)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&points)?)?;
     } else {
-        table.write_csv(std::io::stdout().lock())?;
+        crate::exit::write_stdout(|out| table.write_csv(out))?;
     }
     Ok(())
 }
