@@ -67,6 +67,38 @@ pub struct CampaignResult {
     pub rms_percent: f64,
     /// Each experiment, by index.
     pub experiments: Vec<SimResult>,
+    /// [`fingerprint`] of the scenario as run: shards of one campaign share
+    /// it, and [`CampaignResult::merge`] refuses parts that do not. Absent
+    /// in summaries written before it was recorded.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fingerprint: Option<String>,
+}
+
+/// 64-bit FNV-1a of `bytes`: a stable hash, the same on every machine and
+/// in every release (unlike `std`'s `DefaultHasher`).
+fn fnv1a64(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// The fingerprint of a scenario as run: FNV-1a (64 bits, 16 hex digits)
+/// of its canonical form, the scenario serialized as JSON (every field, in
+/// declaration order, numbers in their shortest exact form), with
+/// `experiments.count` left out since a campaign's size is recorded apart
+/// (and `--experiments` overrides it). Two scenarios that simulate
+/// differently have different fingerprints, whatever their name and seed;
+/// the contents of files the scenario names are not included.
+///
+/// # Errors
+///
+/// [`SimError`] if the scenario does not serialize.
+pub fn fingerprint(scenario: &crate::scenario::Scenario) -> Result<String, SimError> {
+    let mut canonical = scenario.clone();
+    canonical.experiments.count = 0;
+    let text = serde_json::to_string(&canonical)
+        .map_err(|e| SimError::invalid("scenario", format!("no canonical form: {e}")))?;
+    Ok(format!("{:016x}", fnv1a64(text.as_bytes())))
 }
 
 impl CampaignResult {
@@ -101,6 +133,7 @@ impl CampaignResult {
             isolation_std: std,
             rms_percent: rms,
             experiments,
+            fingerprint: None,
         }
     }
 
@@ -115,6 +148,7 @@ impl CampaignResult {
             first.base_seed,
             first.total_experiments,
         );
+        let fingerprint = first.fingerprint.clone();
         let mut all = Vec::new();
         for p in parts {
             if p.scenario != scenario || p.base_seed != seed || p.total_experiments != total {
@@ -126,6 +160,7 @@ impl CampaignResult {
                     ),
                 ));
             }
+            p.check_part_of(fingerprint.as_deref())?;
             all.extend(p.experiments);
         }
         all.sort_by_key(|r| r.index);
@@ -149,13 +184,58 @@ impl CampaignResult {
                 ),
             ));
         }
-        Ok(CampaignResult::summarize(
-            scenario,
-            seed,
-            total,
-            Shard::WHOLE,
-            all,
-        ))
+        let mut merged = CampaignResult::summarize(scenario, seed, total, Shard::WHOLE, all);
+        merged.fingerprint = fingerprint;
+        Ok(merged)
+    }
+
+    /// Checks that this part belongs to the campaign whose scenario has
+    /// `fingerprint`: the same fingerprint, a valid shard, and experiments
+    /// that are this shard's (index below the total, of this shard, with the
+    /// seed the base seed gives them).
+    ///
+    /// # Errors
+    ///
+    /// [`SimError`] saying what disagrees.
+    pub fn check_part_of(&self, fingerprint: Option<&str>) -> Result<(), SimError> {
+        let bad = |what: String| Err(SimError::invalid("merge", what));
+        if self.fingerprint.as_deref() != fingerprint {
+            let show = |f: Option<&str>| f.map_or_else(|| "none".to_owned(), str::to_owned);
+            return bad(format!(
+                "the scenario differs from the first part's (fingerprint {} vs {}): the parts are of different campaigns",
+                show(self.fingerprint.as_deref()),
+                show(fingerprint)
+            ));
+        }
+        if self.shard.count == 0 || self.shard.index >= self.shard.count {
+            return bad(format!(
+                "shard {}/{} is no shard (expected i/n with 0 <= i < n)",
+                self.shard.index, self.shard.count
+            ));
+        }
+        for e in &self.experiments {
+            if e.index >= self.total_experiments {
+                return bad(format!(
+                    "experiment index {} of a campaign of {} (indices are 0 to {})",
+                    e.index,
+                    self.total_experiments,
+                    self.total_experiments.saturating_sub(1)
+                ));
+            }
+            if e.index % u64::from(self.shard.count) != u64::from(self.shard.index) {
+                return bad(format!(
+                    "experiment {} is not of shard {}/{}",
+                    e.index, self.shard.index, self.shard.count
+                ));
+            }
+            if e.seed != crate::environment::experiment_seed(self.base_seed, e.index) {
+                return bad(format!(
+                    "experiment {} has seed {}, not the one base seed {} gives it",
+                    e.index, e.seed, self.base_seed
+                ));
+            }
+        }
+        Ok(())
     }
 }
 
@@ -255,13 +335,15 @@ pub fn run_campaign(
             .map_err(|e| SimError::invalid("--threads", e))?
             .install(work),
     };
-    Ok(CampaignResult::summarize(
+    let mut result = CampaignResult::summarize(
         experiment.scenario().name.clone(),
         experiment.scenario().experiments.seed,
         experiments,
         shard,
         results,
-    ))
+    );
+    result.fingerprint = Some(fingerprint(experiment.scenario())?);
+    Ok(result)
 }
 
 #[cfg(test)]

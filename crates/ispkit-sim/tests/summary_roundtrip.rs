@@ -86,6 +86,7 @@ fn campaign() -> impl Strategy<Value = CampaignResult> {
             isolation_std: v[1],
             rms_percent: v[2],
             experiments,
+            fingerprint: Some("0123456789abcdef".to_owned()),
         })
 }
 
@@ -146,6 +147,7 @@ proptest! {
         prop_assert!(same(back.isolation_percent, c.isolation_percent));
         prop_assert!(same(back.isolation_std, c.isolation_std));
         prop_assert!(same(back.rms_percent, c.rms_percent));
+        prop_assert_eq!(&back.fingerprint, &c.fingerprint);
         prop_assert_eq!(back.experiments.len(), c.experiments.len());
         for (x, y) in back.experiments.iter().zip(&c.experiments) {
             prop_assert!(same_experiment(x, y), "{:?}\nread back as\n{:?}", y, x);

@@ -184,9 +184,52 @@ fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
     Ok(())
 }
 
+/// Checks that `part`, read from `file`, is a part of the campaign of
+/// `first` (the first part and its file): the same scenario (by its
+/// fingerprint), name, base seed and size, and experiments of its own shard.
+fn check_part(
+    file: &Path,
+    part: &CampaignResult,
+    first: Option<(&Path, &CampaignResult)>,
+) -> Result<(), BadInput> {
+    let Some((first_file, first)) = first else {
+        return part
+            .check_part_of(part.fingerprint.as_deref())
+            .map_err(|e| BadInput::new(format!("{}: {e}", file.display())));
+    };
+    if part.scenario != first.scenario
+        || part.base_seed != first.base_seed
+        || part.total_experiments != first.total_experiments
+    {
+        return Err(BadInput::new(format!(
+            "{}: campaign `{}` seed {} ({} experiments), but {} is of `{}` seed {} ({} experiments)",
+            file.display(),
+            part.scenario,
+            part.base_seed,
+            part.total_experiments,
+            first_file.display(),
+            first.scenario,
+            first.base_seed,
+            first.total_experiments
+        )));
+    }
+    part.check_part_of(first.fingerprint.as_deref())
+        .map_err(|e| {
+            BadInput::new(format!(
+                "{}: {e} (first part: {})",
+                file.display(),
+                first_file.display()
+            ))
+        })
+}
+
 /// Runs `ispkit merge`.
 pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
     let mut parts = Vec::new();
+    // The first part (all others must be of its campaign), and which file
+    // holds each experiment.
+    let mut first: Option<(PathBuf, CampaignResult)> = None;
+    let mut owner = std::collections::BTreeMap::<u64, PathBuf>::new();
     for p in &a.parts {
         let file = if p.is_dir() {
             p.join("summary.json")
@@ -199,6 +242,21 @@ pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
         let part: CampaignResult = serde_json::from_str(&text).map_err(|e| {
             BadInput::new(format!("{}: not a campaign summary: {e}", file.display()))
         })?;
+        check_part(&file, &part, first.as_ref().map(|(f, p)| (f.as_path(), p)))?;
+        for e in &part.experiments {
+            if let Some(other) = owner.insert(e.index, file.clone()) {
+                return Err(BadInput::new(format!(
+                    "{}: experiment {} is also in {}",
+                    file.display(),
+                    e.index,
+                    other.display()
+                ))
+                .into());
+            }
+        }
+        if first.is_none() {
+            first = Some((file.clone(), part.clone()));
+        }
         parts.push(part);
     }
     let merged = CampaignResult::merge(parts).map_err(BadInput::new)?;

@@ -262,3 +262,78 @@ fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
     assert_eq!(v["total_experiments"].as_u64(), Some(2));
     assert!(v["isolation_percent"].is_null(), "{v}");
 }
+
+/// `merge` refuses parts of different campaigns that share a name, seed and
+/// size (another controller setting), an experiment index outside the
+/// campaign and an experiment in two files, naming the file (issue 13,
+/// item 3).
+#[test]
+fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
+    let a = base
+        .replace("duration = 12.0", "duration = 1.0")
+        .replace("settle = 6.0", "settle = 0.5");
+    let b = a.replace("u_ref = 0.0", "u_ref = 0.1");
+    assert_ne!(a, b);
+    let run = |text: &str, shard: &str, name: &str| {
+        let s = dir.path().join(format!("{name}.toml"));
+        std::fs::write(&s, text).unwrap();
+        let out = dir.path().join(name);
+        let o = ispkit(&[
+            "run",
+            s.to_str().unwrap(),
+            "--experiments",
+            "4",
+            "--shard",
+            shard,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out.join("summary.json")
+    };
+    let first = run(&a, "0/2", "a0");
+    let same = run(&a, "1/2", "a1");
+    let other = run(&b, "1/2", "b1");
+    let merge = |parts: &[&Path]| {
+        let mut args = vec!["merge"];
+        args.extend(parts.iter().map(|p| p.to_str().unwrap()));
+        ispkit(&args)
+    };
+    let ok = merge(&[&first, &same]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    assert_eq!(v["experiments"].as_array().unwrap().len(), 4);
+
+    let mixed = merge(&[&first, &other]);
+    assert_eq!(mixed.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&mixed.stderr);
+    assert!(
+        err.contains(&format!("{}:", other.display()))
+            && err.contains("fingerprint")
+            && err.contains(&first.display().to_string()),
+        "{err}"
+    );
+
+    let text = std::fs::read_to_string(&first).unwrap();
+    assert!(text.contains("\"index\": 2,"));
+    let bad = dir.path().join("bad.json");
+    std::fs::write(&bad, text.replace("\"index\": 2,", "\"index\": 999,")).unwrap();
+    let out_of_range = merge(&[&bad, &same]);
+    assert_eq!(out_of_range.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out_of_range.stderr);
+    assert!(
+        err.contains(&format!("{}:", bad.display())) && err.contains("999"),
+        "{err}"
+    );
+
+    let twice = merge(&[&first, &first]);
+    assert_eq!(twice.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&twice.stderr);
+    assert!(err.contains("is also in"), "{err}");
+}
