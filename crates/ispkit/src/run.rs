@@ -113,9 +113,9 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         crate::verbose!("wrote {}", path.display());
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&result)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&result)?)?;
     } else {
-        print_table(&result);
+        print_table(&result)?;
     }
     Ok(())
 }
@@ -146,42 +146,90 @@ pub(crate) fn percent_or_dash(v: f64) -> String {
     }
 }
 
-fn print_table(r: &CampaignResult) {
+fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
     let percent = |v: f64, width: usize| format!("{:>width$}", percent_or_dash(v));
-    println!("scenario {}  (base seed {})", r.scenario, r.base_seed);
-    println!(
+    crate::outln!("scenario {}  (base seed {})", r.scenario, r.base_seed)?;
+    crate::outln!(
         "{:>6} {:>20} {:>14} {:>10} {:>12}",
-        "exp", "seed", "isolation %", "rms %", "max|w1| deg/s"
-    );
+        "exp",
+        "seed",
+        "isolation %",
+        "rms %",
+        "max|w1| deg/s"
+    )?;
     for e in &r.experiments {
-        println!(
+        crate::outln!(
             "{:>6} {:>20} {} {} {:>12.5}",
             e.index,
             e.seed,
             percent(e.isolation_percent, 14),
             percent(e.rms_percent, 10),
             e.max_residual_deg_s
-        );
+        )?;
     }
     if r.experiments.iter().all(|e| e.max_turbulence_deg_s == 0.0) {
-        println!(
+        crate::outln!(
             "{} experiment(s) on a still carrier: no turbulence, so no isolation (Eq. 1)",
             r.experiments.len()
-        );
-        return;
+        )?;
+        return Ok(());
     }
-    println!(
+    crate::outln!(
         "mean over {} experiment(s): isolation {:.4} % (std {:.4}), rms {:.4} %",
         r.experiments.len(),
         r.isolation_percent,
         r.isolation_std,
         r.rms_percent
-    );
+    )?;
+    Ok(())
+}
+
+/// Checks that `part`, read from `file`, is a part of the campaign of
+/// `first` (the first part and its file): the same scenario (by its
+/// fingerprint), name, base seed and size, and experiments of its own shard.
+fn check_part(
+    file: &Path,
+    part: &CampaignResult,
+    first: Option<(&Path, &CampaignResult)>,
+) -> Result<(), BadInput> {
+    let Some((first_file, first)) = first else {
+        return part
+            .check_part_of(part.fingerprint.as_deref())
+            .map_err(|e| BadInput::new(format!("{}: {e}", file.display())));
+    };
+    if part.scenario != first.scenario
+        || part.base_seed != first.base_seed
+        || part.total_experiments != first.total_experiments
+    {
+        return Err(BadInput::new(format!(
+            "{}: campaign `{}` seed {} ({} experiments), but {} is of `{}` seed {} ({} experiments)",
+            file.display(),
+            part.scenario,
+            part.base_seed,
+            part.total_experiments,
+            first_file.display(),
+            first.scenario,
+            first.base_seed,
+            first.total_experiments
+        )));
+    }
+    part.check_part_of(first.fingerprint.as_deref())
+        .map_err(|e| {
+            BadInput::new(format!(
+                "{}: {e} (first part: {})",
+                file.display(),
+                first_file.display()
+            ))
+        })
 }
 
 /// Runs `ispkit merge`.
 pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
     let mut parts = Vec::new();
+    // The first part (all others must be of its campaign), and which file
+    // holds each experiment.
+    let mut first: Option<(PathBuf, CampaignResult)> = None;
+    let mut owner = std::collections::BTreeMap::<u64, PathBuf>::new();
     for p in &a.parts {
         let file = if p.is_dir() {
             p.join("summary.json")
@@ -194,13 +242,28 @@ pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
         let part: CampaignResult = serde_json::from_str(&text).map_err(|e| {
             BadInput::new(format!("{}: not a campaign summary: {e}", file.display()))
         })?;
+        check_part(&file, &part, first.as_ref().map(|(f, p)| (f.as_path(), p)))?;
+        for e in &part.experiments {
+            if let Some(other) = owner.insert(e.index, file.clone()) {
+                return Err(BadInput::new(format!(
+                    "{}: experiment {} is also in {}",
+                    file.display(),
+                    e.index,
+                    other.display()
+                ))
+                .into());
+            }
+        }
+        if first.is_none() {
+            first = Some((file.clone(), part.clone()));
+        }
         parts.push(part);
     }
     let merged = CampaignResult::merge(parts).map_err(BadInput::new)?;
     let text = serde_json::to_string_pretty(&merged)?;
     match &a.out {
         Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
-        None => println!("{text}"),
+        None => crate::outln!("{text}")?,
     }
     Ok(())
 }
