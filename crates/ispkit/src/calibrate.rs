@@ -72,7 +72,7 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
     let last = &result.result;
     let say = |m: &str| {
         if !crate::progress::quiet() && !a.json {
-            eprintln!("{m}");
+            crate::progress::diagnostic(format_args!("{m}"));
         }
     };
     if a.write {
@@ -91,9 +91,9 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
         say(&format!("wrote {}", a.scenario.display()));
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&result)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&result)?)?;
     } else {
-        println!(
+        crate::outln!(
             "{} after {} evaluations ({:.0} s): kp = {:.6} V/(deg/s), ki = {:.6} V/deg, friction level x{:.6}",
             if result.converged {
                 "calibrated"
@@ -105,11 +105,14 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
             last.kp,
             result.ki_ratio * last.kp,
             last.friction_level
-        );
-        println!(
+        )?;
+        crate::outln!(
             "  PI {:.2} % (target {:.2}), PI+NFFCS {:.2} % (target {:.2})",
-            last.pi_percent, settings.targets[0], last.pi_nffcs_percent, settings.targets[1]
-        );
+            last.pi_percent,
+            settings.targets[0],
+            last.pi_nffcs_percent,
+            settings.targets[1]
+        )?;
     }
     if result.converged {
         Ok(())

@@ -54,7 +54,7 @@ impl Progress for Terminal {
             b.finish_and_clear();
         }
         if !crate::progress::quiet() && !self.silent {
-            eprintln!("{index}/{of} {what} ...");
+            crate::progress::diagnostic(format_args!("{index}/{of} {what} ..."));
         }
     }
     fn note(&mut self, message: &str) {
@@ -62,7 +62,7 @@ impl Progress for Terminal {
             b.finish_and_clear();
         }
         if !crate::progress::quiet() && !self.silent {
-            eprintln!("{message}");
+            crate::progress::diagnostic(format_args!("{message}"));
         }
     }
     fn detail(&mut self, message: &str) {
@@ -110,39 +110,39 @@ fn ci(f: &Table1Fit, key: &str) -> String {
         .map_or_else(|| "-".into(), |c| format!("[{:.4e}, {:.4e}]", c[0], c[1]))
 }
 
-fn print_tables(r: &Reproduction) {
-    println!("\nSensor chain (--json: sensor_chain, each with its figures and source)");
+fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
+    crate::outln!("\nSensor chain (--json: sensor_chain, each with its figures and source)")?;
     for e in &r.sensor_chain {
         let signal = e.signal.split(':').next().unwrap_or(&e.signal);
-        println!("  {signal:<8} {}", e.part_class);
+        crate::outln!("  {signal:<8} {}", e.part_class)?;
     }
     let vl = &r.velocity_loop;
-    println!("\nSection II.A  velocity-loop model (24 parameters)   paper      ispkit");
-    println!(
+    crate::outln!("\nSection II.A  velocity-loop model (24 parameters)   paper      ispkit")?;
+    crate::outln!(
         "  RMSE, deg/s                                 {:>10} {:>10.4}",
         paper::VELOCITY_LOOP_RMSE,
         vl.rmse_deg_s
-    );
-    println!(
+    )?;
+    crate::outln!(
         "  RMSE, % of input amplitude                  {:>10} {:>10.2}",
         paper::VELOCITY_LOOP_RMSE_PERCENT,
         vl.rmse_percent_of_input
-    );
+    )?;
     let v: Vec<String> = vl
         .validation_rmse_deg_s
         .iter()
         .map(|x| format!("{x:.4}"))
         .collect();
-    println!(
+    crate::outln!(
         "  verified on {} further records (RMSE, deg/s): {}; input delay {} period(s)",
         v.len(),
         v.join(" "),
         vl.delay
-    );
-    println!(
+    )?;
+    crate::outln!(
         "  steady-state friction against the simulator's truth: RMS error {:.1} % of its static level",
         vl.curve_error_percent
-    );
+    )?;
     if !vl.fixed_parameters.is_empty() {
         // One entry per family and value (every sub-movement shares them).
         let mut names: Vec<String> = Vec::new();
@@ -158,23 +158,27 @@ fn print_tables(r: &Reproduction) {
                 names.push(item);
             }
         }
-        println!(
+        crate::outln!(
             "  held at stated values (the record does not place them; reasons in --json): {}",
             names.join(", ")
-        );
+        )?;
     }
     for w in &vl.warnings {
-        println!("  warning: {w}");
+        crate::outln!("  warning: {w}")?;
     }
     let t = &r.table1;
-    println!(
+    crate::outln!(
         "\nTable I  general controlled process, Eq. (19), at the MRAC period {} ms",
         t.mrac_period_ms
-    );
-    println!(
+    )?;
+    crate::outln!(
         "  {:<12} {:>12} {:>14} {:>30} {:>14}",
-        "", "paper", "GA, output err", "95 % interval", "one-step LS"
-    );
+        "",
+        "paper",
+        "GA, output err",
+        "95 % interval",
+        "one-step LS"
+    )?;
     let (g, o) = (&t.simulation_ga, &t.one_step);
     let rows = [
         ("a+", "a_pos", paper::TABLE1[0], g.a_pos, o.a_pos),
@@ -191,34 +195,39 @@ fn print_tables(r: &Reproduction) {
         } else {
             ""
         };
-        println!(
+        crate::outln!(
             "  {n:<12} {p:>12} {a:>14.4e} {:>30} {b:>14.4e}{mark}",
             if key.is_empty() {
                 "-".into()
             } else {
                 ci(g, key)
             }
-        );
+        )?;
     }
-    println!("  {}", g.s0_rule);
+    crate::outln!("  {}", g.s0_rule)?;
     for w in &g.warnings {
-        println!("  warning (GA): {w}");
+        crate::outln!("  warning (GA): {w}")?;
     }
     for w in &o.warnings {
-        println!("  warning (one-step): {w}");
+        crate::outln!("  warning (one-step): {w}")?;
     }
-    println!("  the MRAC rows with each fit's b0 and s0(0):");
+    crate::outln!("  the MRAC rows with each fit's b0 and s0(0):")?;
     for m in &r.mrac_by_fit {
-        println!(
+        crate::outln!(
             "    {:<11} b0 {:.4e} s0(0) {:.4e}: PA {:.2} %, RLS {:.2} %, start-up peak |w1| {:.3} deg/s",
-            m.fit, m.b0, m.s0, m.pa_percent, m.rls_percent, m.startup_peak_deg_s
-        );
+            m.fit,
+            m.b0,
+            m.s0,
+            m.pa_percent,
+            m.rls_percent,
+            m.startup_peak_deg_s
+        )?;
     }
     let tr = &r.tracking_simulation;
-    println!(
+    crate::outln!(
         "\nSection III.D  tracking simulation, compensation halved, MRAC at {} ms   paper   ispkit   diff",
         tr.mrac_period_ms
-    );
+    )?;
     for (name, p, o) in [
         (
             "PA-MRAC isolation %",
@@ -231,64 +240,67 @@ fn print_tables(r: &Reproduction) {
             tr.rls_isolation_percent,
         ),
     ] {
-        println!("  {name:<24} {p:>36} {o:>8.2} {:>+6.2}", o - p);
+        crate::outln!("  {name:<24} {p:>36} {o:>8.2} {:>+6.2}", o - p)?;
     }
-    println!(
+    crate::outln!(
         "  (the identified model as the plant, as the paper; on the simulated platform: PA {:.2} %, RLS {:.2} %)",
-        tr.platform_isolation_percent[0], tr.platform_isolation_percent[1]
-    );
-    println!(
+        tr.platform_isolation_percent[0],
+        tr.platform_isolation_percent[1]
+    )?;
+    crate::outln!(
         "  RMS tracking error over the same window: PA {:.3} %, RLS {:.3} % of the turbulence's RMS (Eq. 1 takes the maximum)",
-        tr.rms_percent[0], tr.rms_percent[1]
-    );
-    println!(
+        tr.rms_percent[0],
+        tr.rms_percent[1]
+    )?;
+    crate::outln!(
         "  first 60 ms: peak error PA {:.3}, RLS {:.3} deg/s; settled after PA {:.0} ms, RLS {:.0} ms (paper: RLS faster, larger initial error)",
         tr.initial_error_deg_s[0],
         tr.initial_error_deg_s[1],
         tr.convergence_ms[0],
         tr.convergence_ms[1]
-    );
-    println!(
+    )?;
+    crate::outln!(
         "\nTables II-III  isolation %, {} experiments each      paper   ispkit     diff  start-up peak |w1| deg/s",
         r.rows.pi.experiments.len()
-    );
+    )?;
     for (name, row) in [
         ("PI", &r.rows.pi),
         ("PI+NFFCS", &r.rows.pi_nffcs),
         ("PA-MRAC", &r.rows.pa_mrac),
         ("RLS-MRAC", &r.rows.rls_mrac),
     ] {
-        println!(
+        crate::outln!(
             "  {name:<10} {:>36} {:>8.2} {:>+8.2} {:>10.3}",
             row.paper_percent,
             row.isolation_percent,
             row.isolation_percent - row.paper_percent,
             row.startup_peak_deg_s
-        );
+        )?;
         let each: Vec<String> = row.experiments.iter().map(|v| format!("{v:.2}")).collect();
-        println!(
+        crate::outln!(
             "             experiments 0-{}: {}",
             each.len().saturating_sub(1),
             each.join(" ")
-        );
+        )?;
     }
-    println!(
+    crate::outln!(
         "  improvement of PI+NFFCS over PI: paper {} %, ispkit {:.2} %",
         paper::NFFCS_IMPROVEMENT,
         r.nffcs_improvement_percent
-    );
-    println!(
+    )?;
+    crate::outln!(
         "  improvement over PI+NFFCS: PA paper {} %, ispkit {:.2} %; RLS paper {} %, ispkit {:.2} %",
         paper::MRAC_IMPROVEMENT[0],
         r.improvement_over_nffcs_percent[0],
         paper::MRAC_IMPROVEMENT[1],
         r.improvement_over_nffcs_percent[1]
-    );
+    )?;
     let w = r.s0_statistics.window_s;
-    println!(
+    crate::outln!(
         "\nSection IV.F  s0 statistics over t in [{}, {}] s   max        min      range   norm. std",
-        w[0], w[1]
-    );
+        w[0],
+        w[1]
+    )?;
     let fmt = |v: [f64; 4]| {
         format!(
             "{:>12.4} {:>10.4} {:>10.4} {:>11.3}",
@@ -299,31 +311,36 @@ fn print_tables(r: &Reproduction) {
     let ours = |s: Option<ispkit_sim::experiment::S0Statistics>| {
         s.map_or([f64::NAN; 4], |s| [s.max, s.min, s.range, s.normalized_std])
     };
-    println!("  {:<12} {}", "PA paper", p(paper::S0_PA));
-    println!("  {:<12} {}", "PA ispkit", fmt(ours(r.s0_statistics.pa)));
-    println!("  {:<12} {}", "RLS paper", p(paper::S0_RLS));
-    println!("  {:<12} {}", "RLS ispkit", fmt(ours(r.s0_statistics.rls)));
+    crate::outln!("  {:<12} {}", "PA paper", p(paper::S0_PA))?;
+    crate::outln!("  {:<12} {}", "PA ispkit", fmt(ours(r.s0_statistics.pa)))?;
+    crate::outln!("  {:<12} {}", "RLS paper", p(paper::S0_RLS))?;
+    crate::outln!("  {:<12} {}", "RLS ispkit", fmt(ours(r.s0_statistics.rls)))?;
     if !r.what_if.is_empty() {
-        println!(
+        crate::outln!(
             "\nWhat-ifs, each on all four rows (isolation %)   PI   PI+NFFCS   PA-MRAC   RLS-MRAC"
-        );
+        )?;
         let base = &r.rows;
-        println!(
+        crate::outln!(
             "  {:<44} {:>6.2} {:>10.2} {:>9.2} {:>10.2}",
             "as run",
             base.pi.isolation_percent,
             base.pi_nffcs.isolation_percent,
             base.pa_mrac.isolation_percent,
             base.rls_mrac.isolation_percent
-        );
+        )?;
         for w in &r.what_if {
-            println!(
+            crate::outln!(
                 "  {:<44} {:>6.2} {:>10.2} {:>9.2} {:>10.2}",
-                w.change, w.rows.pi, w.rows.pi_nffcs, w.rows.pa_mrac, w.rows.rls_mrac
-            );
+                w.change,
+                w.rows.pi,
+                w.rows.pi_nffcs,
+                w.rows.pa_mrac,
+                w.rows.rls_mrac
+            )?;
         }
     }
-    println!("\n{:.1} s", r.seconds);
+    crate::outln!("\n{:.1} s", r.seconds)?;
+    Ok(())
 }
 
 /// Runs `ispkit reproduce`.
@@ -348,10 +365,10 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     runs.model.write(&a.out.join("identified-model.toml"))?;
     crate::reproduce_report::write(&a.out, &reproduction, &runs)?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&reproduction)?);
+        crate::outln!("{}", serde_json::to_string_pretty(&reproduction)?)?;
     } else {
-        print_tables(&reproduction);
-        println!("report: {}", a.out.join("index.html").display());
+        print_tables(&reproduction)?;
+        crate::outln!("report: {}", a.out.join("index.html").display())?;
     }
     Ok(())
 }

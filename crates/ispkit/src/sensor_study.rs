@@ -94,11 +94,15 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
     std::fs::write(&mp, markdown(&study, &files, a))
         .with_context(|| format!("writing {}", mp.display()))?;
     if a.json {
-        println!("{json}");
+        crate::outln!("{json}")?;
     } else {
-        print!("{}", table(&study, false));
+        crate::out!("{}", table(&study, false))?;
         if !crate::progress::quiet() {
-            eprintln!("wrote {} and {}", mp.display(), jp.display());
+            crate::progress::diagnostic(format_args!(
+                "wrote {} and {}",
+                mp.display(),
+                jp.display()
+            ));
         }
     }
     Ok(())
