@@ -222,6 +222,9 @@ fn sample_time(a: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
 
 /// Runs `ispkit identify`.
 pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &a.out {
+        crate::out_path::check_dir(dir)?;
+    }
     let started = Instant::now();
     let table = Table::read_csv(&a.data)?;
     crate::verbose!(

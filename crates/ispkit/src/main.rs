@@ -7,6 +7,7 @@
 mod calibrate;
 mod exit;
 mod identify;
+mod out_path;
 mod plot;
 mod progress;
 mod replay;

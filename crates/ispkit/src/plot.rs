@@ -294,18 +294,6 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 /// Runs `ispkit plot`.
 pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let table = Table::read_csv(&a.file)?;
-    crate::verbose!(
-        "read {}: {} row(s), columns {}",
-        a.file.display(),
-        table.rows(),
-        table.names().join(",")
-    );
-    let x = table.column(&a.x)?;
-    let mut series = Vec::new();
-    for name in &a.y {
-        series.push(Series::line(name, x, table.column(name)?));
-    }
     let out = a
         .out
         .clone()
@@ -326,6 +314,22 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
             .into());
         }
     };
+    // The default lies beside FILE: a missing FILE is reported as such.
+    if a.out.is_some() || a.file.exists() {
+        crate::out_path::check_file(&out)?;
+    }
+    let table = Table::read_csv(&a.file)?;
+    crate::verbose!(
+        "read {}: {} row(s), columns {}",
+        a.file.display(),
+        table.rows(),
+        table.names().join(",")
+    );
+    let x = table.column(&a.x)?;
+    let mut series = Vec::new();
+    for name in &a.y {
+        series.push(Series::line(name, x, table.column(name)?));
+    }
     let chart = Chart {
         title: a.title.clone().unwrap_or_else(|| {
             a.file

@@ -114,6 +114,14 @@ pub struct ControllerArgs {
 
 /// Runs a replay command.
 pub fn run(cmd: ReplayCommand) -> anyhow::Result<()> {
+    let out = match &cmd {
+        ReplayCommand::AdaptiveLaw(a) => a.out.as_deref(),
+        ReplayCommand::Controller(a) => a.out.as_deref(),
+        ReplayCommand::Observer(a) => a.out.as_deref(),
+    };
+    if let Some(p) = out {
+        crate::out_path::check_file(p)?;
+    }
     match cmd {
         ReplayCommand::AdaptiveLaw(a) => adaptive_law(&a),
         ReplayCommand::Controller(a) => controller(&a),

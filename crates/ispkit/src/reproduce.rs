@@ -345,6 +345,7 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
 
 /// Runs `ispkit reproduce`.
 pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
+    crate::out_path::check_dir(&a.out)?;
     let (platform, base) = platform(a.scenario.as_deref())?;
     let mut plan = if a.quick {
         Plan::quick()

@@ -65,6 +65,9 @@ pub fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Experiment> {
 
 /// Runs `ispkit run`.
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &a.out {
+        crate::out_path::check_dir(dir)?;
+    }
     let experiment = load(&a.scenario, a.seed)?;
     let n = a
         .experiments
@@ -225,6 +228,9 @@ fn check_part(
 
 /// Runs `ispkit merge`.
 pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
+    if let Some(p) = &a.out {
+        crate::out_path::check_file(p)?;
+    }
     let mut parts = Vec::new();
     // The first part (all others must be of its campaign), and which file
     // holds each experiment.

@@ -48,6 +48,7 @@ pub struct SensorStudyArgs {
 
 /// Runs `ispkit sensor-study`.
 pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
+    crate::out_path::check_dir(&a.out)?;
     let (platform, base) = crate::reproduce::platform(a.scenario.as_deref())?;
     let list: Vec<Chain> = if a.chains.is_empty() {
         chains().map_err(crate::reproduce::procedure_error)?

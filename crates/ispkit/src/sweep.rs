@@ -99,6 +99,9 @@ pub struct Point {
 
 /// Runs `ispkit sweep`.
 pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &a.out {
+        crate::out_path::check_dir(dir)?;
+    }
     if a.key.len() != a.values.len() {
         return Err(BadInput::new(format!(
             "{} --key but {} --values: give one --values per --key",
