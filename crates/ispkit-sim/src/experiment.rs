@@ -141,6 +141,16 @@ pub struct SimResult {
     pub s0: Option<S0Statistics>,
     /// The environment this experiment drew.
     pub environment: EnvironmentDraw,
+    /// When the plant state became non-finite (NaN or infinite), s: the
+    /// experiment ended there, and its statistics cover the periods before.
+    /// `None` for a run that stayed finite: then absent from the summary,
+    /// which is the summary of earlier releases.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged_at_s: Option<f64>,
+    /// The non-finite state variables at [`SimResult::diverged_at_s`]
+    /// (`w_payload = NaN, twist = inf`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diverged_state: Option<String>,
     /// The recorded signals, when asked for.
     #[serde(skip)]
     pub signals: Option<Signals>,
@@ -387,7 +397,18 @@ impl Experiment {
         let converters =
             self.resolvers[0].converter().is_some() || self.resolvers[1].converter().is_some();
         let has_faults = !self.faults.is_empty();
+        // Lanes whose plant state is no longer finite: they run no more periods.
+        let mut diverged = 0;
+        for (l, lane) in lanes.iter_mut().enumerate() {
+            if let Some(what) = non_finite(&state, l) {
+                lane.diverged = Some((0.0, what));
+                diverged += 1;
+            }
+        }
         for k in 0..self.periods {
+            if diverged == L {
+                break;
+            }
             let t = k as f64 * ts;
             let faults = if has_faults {
                 self.faults.at(k as u64)
@@ -454,6 +475,9 @@ impl Experiment {
             let w_turb = yaw.first().copied().unwrap_or([0.0; L]);
             let mut v = [0.0; L];
             for (l, lane) in lanes.iter_mut().enumerate() {
+                if lane.diverged.is_some() {
+                    continue;
+                }
                 let period = Period {
                     k,
                     t,
@@ -536,9 +560,41 @@ impl Experiment {
                 self.plant
                     .step_lanes(&mut state, &constants, &v, &inputs, |_: &[f64; L]| {});
             }
+            // Only reads the state: a finite run's arithmetic is untouched.
+            for (l, lane) in lanes.iter_mut().enumerate() {
+                if lane.diverged.is_none()
+                    && let Some(what) = non_finite(&state, l)
+                {
+                    lane.diverged = Some(((k + 1) as f64 * ts, what));
+                    diverged += 1;
+                }
+            }
         }
         lanes.map(|lane| lane.finish(self))
     }
+}
+
+/// The non-finite (NaN or infinite) state variables of lane `l`, as
+/// `name = value` (`w_payload = NaN, twist = inf`); `None` when all are finite.
+fn non_finite<const L: usize>(state: &PlantLanes<L>, l: usize) -> Option<String> {
+    let vars = [
+        ("theta", state.theta[l]),
+        ("w_shaft", state.w_shaft[l]),
+        ("w_payload", state.w_payload[l]),
+        ("twist", state.twist[l]),
+        ("current", state.current[l]),
+        ("bristle", state.bristle[l]),
+        ("theta_oag", state.theta_oag[l]),
+    ];
+    if vars.iter().all(|(_, v)| v.is_finite()) {
+        return None;
+    }
+    let bad: Vec<String> = vars
+        .iter()
+        .filter(|(_, v)| !v.is_finite())
+        .map(|(name, v)| format!("{name} = {v}"))
+        .collect();
+    Some(bad.join(", "))
 }
 
 /// What one lane sees at the start of period `k`.
@@ -573,6 +629,9 @@ struct LaneRun {
     controller: Controller<ImprovedStribeckConfig>,
     gyro: Gyro,
     resolvers: [Resolver; 4],
+    /// When the plant state became non-finite, s, and which variables:
+    /// the lane's periods stop there.
+    diverged: Option<(f64, String)>,
     /// The OAG, IEG and OEG resolvers' last `(input bits, reading)`, kept
     /// when they are noise-free: a reading is then a function of the angle
     /// alone, and these angles rarely change.
@@ -625,6 +684,7 @@ impl LaneRun {
             s0_values,
             saturated: 0,
             gyro_held: 0.0,
+            diverged: None,
         }
     }
 
@@ -768,6 +828,8 @@ impl LaneRun {
             saturated_fraction: self.saturated as f64 / e.periods as f64,
             s0: self.s0_values.statistics(),
             environment: self.draw,
+            diverged_at_s: self.diverged.as_ref().map(|d| d.0),
+            diverged_state: self.diverged.map(|d| d.1),
             signals: self.signals.map(|table| Signals { table }),
         }
     }

@@ -66,6 +66,8 @@ fn experiment() -> impl Strategy<Value = SimResult> {
             saturated_fraction: v[6],
             s0,
             environment,
+            diverged_at_s: (samples % 3 == 0).then_some(samples as f64 * 1e-3),
+            diverged_state: (samples % 3 == 0).then(|| "w_payload = NaN".to_owned()),
             signals: None,
         })
 }

@@ -11,6 +11,17 @@ use std::process::ExitCode;
 /// printed: the reader asked for no more.
 pub const CLOSED_PIPE: u8 = 141;
 
+/// The exit code when a simulation diverged (its plant state became NaN or
+/// infinite): the run went to its end and wrote its outputs, but some of
+/// its numbers are not numbers.
+pub const DIVERGED: u8 = 3;
+
+/// Experiments whose plant state became non-finite: exit code
+/// [`DIVERGED`]. The message names each, with the time and the state.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct Diverged(pub String);
+
 /// Writing to standard output failed (a full disk, a closed pipe).
 #[derive(Debug, thiserror::Error)]
 #[error("writing to standard output: {0}")]
@@ -79,6 +90,7 @@ pub fn finish(result: anyhow::Result<()>) -> ExitCode {
             if closed_pipe {
                 return ExitCode::from(CLOSED_PIPE);
             }
+            let diverged = e.chain().any(|c| c.is::<Diverged>());
             let bad_input = e.chain().any(|c| {
                 c.is::<BadInput>()
                     || c.is::<ispkit_sim::TableError>()
@@ -94,7 +106,13 @@ pub fn finish(result: anyhow::Result<()>) -> ExitCode {
             for cause in e.chain().skip(1) {
                 let _ = writeln!(stderr, "  caused by: {cause}");
             }
-            ExitCode::from(if bad_input { 2 } else { 1 })
+            ExitCode::from(if diverged {
+                DIVERGED
+            } else if bad_input {
+                2
+            } else {
+                1
+            })
         }
     }
 }

@@ -2,7 +2,9 @@
 //! platforms.
 //!
 //! Exit codes: 0 success, 1 the run failed (a full disk included), 2 bad
-//! input or usage, 141 standard output closed by its reader (as `head` does).
+//! input or usage, 3 a simulation diverged (its plant state became NaN or
+//! infinite; the outputs are written, the experiment named), 141 standard
+//! output closed by its reader (as `head` does).
 
 mod calibrate;
 mod exit;

@@ -120,7 +120,38 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     } else {
         print_table(&result)?;
     }
+    diverged(&result)?;
     Ok(())
+}
+
+/// The experiments whose plant state became non-finite, as a
+/// [`Diverged`](crate::exit::Diverged) error (exit code 3); `Ok` if none.
+fn diverged(r: &CampaignResult) -> Result<(), crate::exit::Diverged> {
+    let lines: Vec<String> = r
+        .experiments
+        .iter()
+        .filter_map(|e| {
+            e.diverged_at_s.map(|t| {
+                format!(
+                    "experiment {} (seed {}) diverged at t = {t} s: {}",
+                    e.index,
+                    e.seed,
+                    e.diverged_state.as_deref().unwrap_or("non-finite state")
+                )
+            })
+        })
+        .collect();
+    if lines.is_empty() {
+        return Ok(());
+    }
+    Err(crate::exit::Diverged(format!(
+        "{} of {} experiment(s) of scenario {} diverged (the plant state became NaN or infinite; \
+         a smaller timing.ts or more timing.substeps may hold it):\n  {}",
+        lines.len(),
+        r.experiments.len(),
+        r.scenario,
+        lines.join("\n  ")
+    )))
 }
 
 fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
@@ -169,6 +200,18 @@ fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
             percent(e.rms_percent, 10),
             e.max_residual_deg_s
         )?;
+    }
+    let diverged = r
+        .experiments
+        .iter()
+        .filter(|e| e.diverged_at_s.is_some())
+        .count();
+    if diverged > 0 {
+        crate::outln!(
+            "{diverged} of {} experiment(s) diverged: no mean",
+            r.experiments.len()
+        )?;
+        return Ok(());
     }
     if r.experiments.iter().all(|e| e.max_turbulence_deg_s == 0.0) {
         crate::outln!(
