@@ -124,11 +124,10 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The experiments whose plant state became non-finite, as a
-/// [`Diverged`](crate::exit::Diverged) error (exit code 3); `Ok` if none.
-fn diverged(r: &CampaignResult) -> Result<(), crate::exit::Diverged> {
-    let lines: Vec<String> = r
-        .experiments
+/// One line per experiment of `r` whose plant state became non-finite: its
+/// index, seed, time and state.
+pub(crate) fn divergences(r: &CampaignResult) -> Vec<String> {
+    r.experiments
         .iter()
         .filter_map(|e| {
             e.diverged_at_s.map(|t| {
@@ -140,18 +139,33 @@ fn diverged(r: &CampaignResult) -> Result<(), crate::exit::Diverged> {
                 )
             })
         })
-        .collect();
+        .collect()
+}
+
+/// The error of the diverged experiments `which` (`2 of 5 experiment(s) of
+/// scenario x`), `lines` naming each: exit code 3.
+pub(crate) fn diverged_error(which: &str, lines: &[String]) -> crate::exit::Diverged {
+    crate::exit::Diverged(format!(
+        "{which} diverged (the plant state became NaN or infinite; \
+         a smaller timing.ts or more timing.substeps may hold it):\n  {}",
+        lines.join("\n  ")
+    ))
+}
+
+/// The experiments whose plant state became non-finite, as a
+/// [`Diverged`](crate::exit::Diverged) error (exit code 3); `Ok` if none.
+fn diverged(r: &CampaignResult) -> Result<(), crate::exit::Diverged> {
+    let lines = divergences(r);
     if lines.is_empty() {
         return Ok(());
     }
-    Err(crate::exit::Diverged(format!(
-        "{} of {} experiment(s) of scenario {} diverged (the plant state became NaN or infinite; \
-         a smaller timing.ts or more timing.substeps may hold it):\n  {}",
+    let which = format!(
+        "{} of {} experiment(s) of scenario {}",
         lines.len(),
         r.experiments.len(),
-        r.scenario,
-        lines.join("\n  ")
-    )))
+        r.scenario
+    );
+    Err(diverged_error(&which, &lines))
 }
 
 fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {

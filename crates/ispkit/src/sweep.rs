@@ -147,6 +147,8 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let bar = crate::progress::bar(grid.len() as u64, "points", a.json);
     let mut points = Vec::with_capacity(grid.len());
+    // Each diverged experiment, at its point.
+    let mut diverged = Vec::new();
     for values in grid {
         let point_started = std::time::Instant::now();
         let mut s = scenario.clone();
@@ -156,6 +158,9 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         let e = Experiment::new(&s, base)
             .map_err(|e| BadInput::new(format!("at {}: {e}", describe(&a.key, &values))))?;
         let r = run_campaign(&e, n, Shard::WHOLE, a.threads, false, &|_| {})?;
+        for line in crate::run::divergences(&r) {
+            diverged.push(format!("at {}: {line}", describe(&a.key, &values)));
+        }
         bar.suspend(|| {
             crate::verbose!(
                 "{}: isolation {:.4} % ({:.3} s)",
@@ -202,6 +207,14 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         crate::outln!("{}", serde_json::to_string_pretty(&points)?)?;
     } else {
         crate::exit::write_stdout(|out| table.write_csv(out))?;
+    }
+    if !diverged.is_empty() {
+        let which = format!(
+            "{} experiment(s) of the sweep of {}",
+            diverged.len(),
+            a.scenario.display()
+        );
+        return Err(crate::run::diverged_error(&which, &diverged).into());
     }
     Ok(())
 }

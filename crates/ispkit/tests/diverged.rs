@@ -123,3 +123,34 @@ fn a_finite_run_exits_0_with_the_summary_of_earlier_releases() {
         assert!(e.get("diverged_state").is_none(), "{e}");
     }
 }
+
+#[test]
+fn a_sweep_through_a_diverging_value_writes_its_points_and_exits_3() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = scenarios().join("paper-platform.toml");
+    let out = dir.path().join("sweep");
+    let o = ispkit(&[
+        "sweep",
+        s.to_str().unwrap(),
+        "--key",
+        "plant.inertia",
+        "--values",
+        "1e-8,0.029",
+        "--experiments",
+        "1",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{stderr}");
+    let line = stderr
+        .lines()
+        .find(|l| l.contains("at plant.inertia = 0.00000001: experiment 0 (seed "))
+        .unwrap_or_else(|| panic!("the diverged point not named: {stderr}"));
+    assert!(line.contains("diverged at t = 0."), "{line}");
+    assert!(!stderr.contains("plant.inertia = 0.029"), "{stderr}");
+    // Both points are written: the finite one with its number.
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(csv.lines().nth(2).unwrap().starts_with("0.029,2"), "{csv}");
+}
