@@ -65,6 +65,9 @@ pub fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Experiment> {
 
 /// Runs `ispkit run`.
 pub fn run(a: &RunArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &a.out {
+        crate::out_path::check_dir(dir)?;
+    }
     let experiment = load(&a.scenario, a.seed)?;
     let n = a
         .experiments
@@ -117,7 +120,52 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     } else {
         print_table(&result)?;
     }
+    diverged(&result)?;
     Ok(())
+}
+
+/// One line per experiment of `r` whose plant state became non-finite: its
+/// index, seed, time and state.
+pub(crate) fn divergences(r: &CampaignResult) -> Vec<String> {
+    r.experiments
+        .iter()
+        .filter_map(|e| {
+            e.diverged_at_s.map(|t| {
+                format!(
+                    "experiment {} (seed {}) diverged at t = {t} s: {}",
+                    e.index,
+                    e.seed,
+                    e.diverged_state.as_deref().unwrap_or("non-finite state")
+                )
+            })
+        })
+        .collect()
+}
+
+/// The error of the diverged experiments `which` (`2 of 5 experiment(s) of
+/// scenario x`), `lines` naming each: exit code 3.
+pub(crate) fn diverged_error(which: &str, lines: &[String]) -> crate::exit::Diverged {
+    crate::exit::Diverged(format!(
+        "{which} diverged (the plant state became NaN or infinite; \
+         a smaller timing.ts or more timing.substeps may hold it):\n  {}",
+        lines.join("\n  ")
+    ))
+}
+
+/// The experiments whose plant state became non-finite, as a
+/// [`Diverged`](crate::exit::Diverged) error (exit code 3); `Ok` if none.
+fn diverged(r: &CampaignResult) -> Result<(), crate::exit::Diverged> {
+    let lines = divergences(r);
+    if lines.is_empty() {
+        return Ok(());
+    }
+    let which = format!(
+        "{} of {} experiment(s) of scenario {}",
+        lines.len(),
+        r.experiments.len(),
+        r.scenario
+    );
+    Err(diverged_error(&which, &lines))
 }
 
 fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
@@ -166,6 +214,18 @@ fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
             percent(e.rms_percent, 10),
             e.max_residual_deg_s
         )?;
+    }
+    let diverged = r
+        .experiments
+        .iter()
+        .filter(|e| e.diverged_at_s.is_some())
+        .count();
+    if diverged > 0 {
+        crate::outln!(
+            "{diverged} of {} experiment(s) diverged: no mean",
+            r.experiments.len()
+        )?;
+        return Ok(());
     }
     if r.experiments.iter().all(|e| e.max_turbulence_deg_s == 0.0) {
         crate::outln!(
@@ -225,6 +285,9 @@ fn check_part(
 
 /// Runs `ispkit merge`.
 pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
+    if let Some(p) = &a.out {
+        crate::out_path::check_file(p)?;
+    }
     let mut parts = Vec::new();
     // The first part (all others must be of its campaign), and which file
     // holds each experiment.
