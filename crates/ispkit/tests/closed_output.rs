@@ -151,3 +151,39 @@ fn a_closed_pipe_ends_quietly_with_141() {
         assert!(err.is_empty(), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_paper_commands_report_a_full_standard_output_too() {
+    // reproduce and calibrate print long tables through the same writer.
+    let dir = tempfile::tempdir().unwrap();
+    let platform = scenarios().join("paper-platform.toml");
+    let out = dir.path().join("r");
+    let runs: [Vec<&str>; 2] = [
+        vec!["reproduce", "--quick", "--out", out.to_str().unwrap()],
+        vec![
+            "calibrate",
+            platform.to_str().unwrap(),
+            "--max-evaluations",
+            "1",
+        ],
+    ];
+    for args in runs {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_ispkit"))
+            .args(&args)
+            .current_dir(dir.path())
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("error: writing to standard output: No space left on device"),
+            "{args:?}: {err}"
+        );
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
