@@ -248,8 +248,10 @@ pub fn calibrate(
         ));
     }
     let mut evals: Vec<Evaluation> = Vec::new();
-    let mut files: Vec<ModelFile> = Vec::new();
-    let mut inner_ok: Vec<bool> = Vec::new();
+    // Per evaluation: the outer coordinate it was made at (Brent's method
+    // returns that coordinate), its model file and whether its inner solve
+    // met the tolerance.
+    let mut made: Vec<(f64, ModelFile, bool)> = Vec::new();
     // The last solved (ln f, ln kp), to start the next inner solve from the
     // kp the PI row's scaling predicts: the PI row's kp is about
     // proportional to the friction level (measured on the 64X and 1X chains
@@ -288,8 +290,7 @@ pub fn calibrate(
             ));
             let g = e.pi_nffcs_percent - t_nffcs;
             evals.push(e);
-            files.push(file);
-            inner_ok.push(ok);
+            made.push((x, file, ok));
             if g.is_finite() {
                 Ok(g)
             } else {
@@ -310,17 +311,14 @@ pub fn calibrate(
         },
     )?;
     // The result is the evaluation Brent's method returned (the best).
-    let k = evals
+    let k = made
         .iter()
-        .position(|e| e.friction_level.ln().to_bits() == outer.x.to_bits())
-        .or(evals.len().checked_sub(1))
+        .position(|(x, _, _)| x.to_bits() == outer.x.to_bits())
+        .or(made.len().checked_sub(1))
         .ok_or_else(|| PaperError::Failed("no evaluation was made".into()))?;
-    let file = files
-        .get(k)
-        .cloned()
-        .ok_or_else(|| PaperError::Failed("no evaluation was made".into()))?;
+    let (_, file, inner_ok) = made.swap_remove(k);
     let result = evals[k].clone();
-    let converged = outer.is_converged() && inner_ok.get(k).copied().unwrap_or(false);
+    let converged = outer.is_converged() && inner_ok;
     Ok((
         Calibration {
             targets: settings.targets,

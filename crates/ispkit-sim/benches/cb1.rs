@@ -9,7 +9,6 @@ use std::path::Path;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use ispkit_sim::campaign::{Shard, run_campaign};
-use ispkit_sim::converter::ConverterParams;
 use ispkit_sim::experiment::Experiment;
 use ispkit_sim::scenario::Scenario;
 use ispkit_sim::sensors::{RateEstimatorParams, ResolverParams, TrackingOutput};
@@ -64,43 +63,25 @@ fn cb1(c: &mut Criterion) {
 fn paper_platform(old_chain: bool) -> Experiment {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-platform.toml");
     let mut s = Scenario::read(&path).unwrap();
-    let (resolver, rate) = if old_chain {
-        (
-            ResolverParams {
-                bits: 18,
-                noise_deg: 0.0002,
-                ..ResolverParams::default()
-            },
-            RateEstimatorParams::TrackingLoop {
-                bandwidth_hz: 50.0,
-                damping: std::f64::consts::FRAC_1_SQRT_2,
-                output: TrackingOutput::Integrator,
-            },
-        )
-    } else {
-        (
-            ResolverParams {
-                converter: Some(ConverterParams {
-                    speed_ratio: 64,
-                    bits: 16,
-                    bandwidth_hz: 23.7,
-                    damping: 1.22,
-                    velocity_lsb: 125.0 * 360.0 / 32768.0,
-                    max_rate: 45_000.0,
-                    noise_lsb: 6.0,
-                    update_hz: 67_000.0,
-                }),
-                ..ResolverParams::default()
-            },
-            RateEstimatorParams::Converter,
-        )
-    };
-    s.sensors.iag_resolver = resolver.clone();
-    s.sensors.oag_resolver = resolver.clone();
-    s.sensors.ieg_resolver = resolver.clone();
-    s.sensors.oeg_resolver = resolver;
-    s.sensors.iag_rate = rate.clone();
-    s.sensors.oag_rate = rate;
+    // The platform carries the converter chain; the stand-in replaces it.
+    if old_chain {
+        let resolver = ResolverParams {
+            bits: 18,
+            noise_deg: 0.0002,
+            ..ResolverParams::default()
+        };
+        let rate = RateEstimatorParams::TrackingLoop {
+            bandwidth_hz: 50.0,
+            damping: std::f64::consts::FRAC_1_SQRT_2,
+            output: TrackingOutput::Integrator,
+        };
+        s.sensors.iag_resolver = resolver.clone();
+        s.sensors.oag_resolver = resolver.clone();
+        s.sensors.ieg_resolver = resolver.clone();
+        s.sensors.oeg_resolver = resolver;
+        s.sensors.iag_rate = rate.clone();
+        s.sensors.oag_rate = rate;
+    }
     Experiment::new(&s, path.parent().unwrap()).unwrap()
 }
 

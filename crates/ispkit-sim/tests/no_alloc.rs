@@ -7,10 +7,9 @@
 use std::alloc::System;
 use std::path::Path;
 
-use ispkit_sim::converter::ConverterParams;
 use ispkit_sim::experiment::Experiment;
 use ispkit_sim::scenario::Scenario;
-use ispkit_sim::sensors::{RateEstimatorParams, ResolverParams};
+use ispkit_sim::sensors::RateEstimatorParams;
 use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 
 #[global_allocator]
@@ -45,8 +44,14 @@ fn allocations_do_not_grow_with_the_run_length() {
     // The paper platform's converter chain (converters stepped inside the
     // plant integration) allocates nothing per period either.
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-platform.toml");
-    let mut s = Scenario::read(&path).unwrap();
-    converter_chain(&mut s);
+    let s = Scenario::read(&path).unwrap();
+    // The platform as shipped carries the named chain: 64X resolvers on
+    // 16-bit tracking converters, the IAG and OAG rates their velocity words.
+    assert!(
+        s.sensors.iag_resolver.converter.is_some()
+            && s.sensors.iag_rate == RateEstimatorParams::Converter
+            && s.sensors.oag_rate == RateEstimatorParams::Converter
+    );
     let count = |duration: f64| {
         let mut s = s.clone();
         s.timing.duration = duration;
@@ -59,29 +64,4 @@ fn allocations_do_not_grow_with_the_run_length() {
     };
     let (short, long) = (count(0.5), count(1.5));
     assert_eq!(short, long, "converter chain: {short} vs {long}");
-}
-
-/// The named chain (as `scenarios/paper-platform.toml` documents it): a 64X
-/// resolver on a 16-bit tracking converter on every gimbal, the IAG and OAG
-/// rates the converters' velocity words.
-fn converter_chain(s: &mut Scenario) {
-    let resolver = ResolverParams {
-        converter: Some(ConverterParams {
-            speed_ratio: 64,
-            bits: 16,
-            bandwidth_hz: 23.7,
-            damping: 1.22,
-            velocity_lsb: 125.0 * 360.0 / 32768.0,
-            max_rate: 45_000.0,
-            noise_lsb: 6.0,
-            update_hz: 67_000.0,
-        }),
-        ..ResolverParams::default()
-    };
-    s.sensors.iag_resolver = resolver.clone();
-    s.sensors.oag_resolver = resolver.clone();
-    s.sensors.ieg_resolver = resolver.clone();
-    s.sensors.oeg_resolver = resolver;
-    s.sensors.iag_rate = RateEstimatorParams::Converter;
-    s.sensors.oag_rate = RateEstimatorParams::Converter;
 }
