@@ -235,7 +235,7 @@ fn cli_replay(scenario: &Path, log: &Path, name: &str) -> Option<Vec<Row>> {
     )
 }
 
-fn check_replay(name: &str, law: &str, extra: &str) {
+fn check_replay(name: &str, law: &str, extra: &str) -> Vec<Row> {
     let scenario = mrac_scenario(name, law, extra);
     let log = record(&scenario, name);
     let out = scratch().join(format!("{name}-c.txt"));
@@ -260,11 +260,12 @@ fn check_replay(name: &str, law: &str, extra: &str) {
             assert_eq!(cli, row, "{name}: row {k} differs from `ispkit replay controller`");
         }
     }
+    rust
 }
 
 #[test]
 fn pa_mrac_log_replays_bit_for_bit() {
-    check_replay(
+    let _ = check_replay(
         "pa",
         "[controller.law.projection]\nlambda = 0.99\nrho0 = 1.0",
         "",
@@ -273,11 +274,17 @@ fn pa_mrac_log_replays_bit_for_bit() {
 
 #[test]
 fn rls_mrac_log_with_the_supervisor_replays_bit_for_bit() {
-    check_replay(
+    let rows = check_replay(
         "rls",
         "[controller.law.rls]\nlambda = 0.95\np0 = 1000.0",
-        "\n[controller.supervisor]\nenabled = true\nerror_threshold = 0.02\nerror_time = 0.005\n",
+        "\n[controller.supervisor]\nenabled = true\nerror_threshold = 0.2\nerror_time = 0.005\n\
+         recovery_time = 0.2\nblend_time = 0.02\n",
     );
+    // The supervisor's every state was replayed: MRAC, blends, fallback.
+    let weights: Vec<f64> = rows.iter().map(|r| f64::from_bits(r.0[5])).collect();
+    assert!(weights.iter().any(|&w| w <= 0.0));
+    assert!(weights.iter().any(|&w| w > 0.0 && w < 1.0));
+    assert!(weights.iter().any(|&w| w >= 1.0));
 }
 
 // ---------------------------------------------------------------------------
