@@ -6,6 +6,9 @@
 //!
 //! `cargo bench -p ispkit-ffi` prints both medians and their ratio.
 
+// Test and bench helpers: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::hint::black_box;
 use std::path::{Path, PathBuf};
 use std::process::Command;

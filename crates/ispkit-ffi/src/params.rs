@@ -621,7 +621,7 @@ impl ispkit_supervisor_params {
 
 impl ispkit_controller_params {
     /// The core's settings and compensator model.
-    pub(crate) fn to_core(&self) -> Result<(ControllerParams, ImprovedStribeckParams), Failure> {
+    pub(crate) fn to_core(self) -> Result<(ControllerParams, ImprovedStribeckParams), Failure> {
         let mode = match self.mode {
             ISPKIT_MODE_PI => Mode::Pi,
             ISPKIT_MODE_PI_NFFCS => Mode::PiNffcs,

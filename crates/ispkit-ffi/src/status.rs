@@ -72,8 +72,10 @@ mod tests {
 
     #[test]
     fn names_are_the_rust_constants_in_snake_case() {
-        // SAFETY (test): the function returns static NUL-terminated strings.
-        let name = |b| unsafe { core::ffi::CStr::from_ptr(ispkit_status_name(b)) };
+        let name = |b| {
+            // SAFETY: the function returns static NUL-terminated strings.
+            unsafe { core::ffi::CStr::from_ptr(ispkit_status_name(b)) }
+        };
         assert_eq!(name(0).to_bytes(), b"ok");
         assert_eq!(name(4).to_bytes(), b"saturated");
         assert_eq!(name(1 << 6).to_bytes(), b"singular");

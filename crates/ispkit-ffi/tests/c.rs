@@ -16,6 +16,9 @@
 //! `ISPKIT_FFI_VALGRIND=1` runs the C program under valgrind's memcheck,
 //! failing on any error.
 
+// Test and bench helpers: a failure is the test failing.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
@@ -580,8 +583,13 @@ fn every_error_path_reports_the_rust_validations_code_and_message() {
 // ---------------------------------------------------------------------------
 // loop
 
+/// One step of the loop: v, u, ff, w_obs, s0 (bits) and the flags.
+type LoopRow = ([u64; 5], u32);
+/// Eq. (1) at the end: phi and the rms ratio (bits), samples measured.
+type LoopReport = (u64, u64, u64);
+
 /// The loop of `closed_loop` in ispkit_test.c, on the core's blocks.
-fn rust_loop() -> (Vec<([u64; 5], u32)>, (u64, u64, u64)) {
+fn rust_loop() -> (Vec<LoopRow>, LoopReport) {
     let ts = 1e-3;
     let mut pi = Pi::new(PiParams::default().try_build(ts).unwrap());
     let mut notch = Notch::new(

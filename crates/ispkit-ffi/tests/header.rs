@@ -1,6 +1,8 @@
 //! The committed header `include/ispkit.h` is what cbindgen generates from
 //! the crate now; `UPDATE_HEADER=1` rewrites it.
 
+#![allow(clippy::unwrap_used)]
+
 use std::path::Path;
 
 #[test]
