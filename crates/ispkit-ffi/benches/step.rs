@@ -95,7 +95,16 @@ fn main() {
     let bytes: Vec<u8> = inputs
         .iter()
         .flat_map(|i| {
-            [i.w1, i.w2, i.theta2, i.theta_e, i.theta_E, i.w2a, i.w_obs, f64::from(i.flags)]
+            [
+                i.w1,
+                i.w2,
+                i.theta2,
+                i.theta_e,
+                i.theta_E,
+                i.w2a,
+                i.w_obs,
+                f64::from(i.flags),
+            ]
         })
         .flat_map(f64::to_ne_bytes)
         .collect();
@@ -117,7 +126,11 @@ fn main() {
         .arg(REPEATS.to_string())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8(out.stdout).unwrap();
     let c_ns: f64 = text.split(' ').next().unwrap().parse().unwrap();
     println!(

@@ -147,7 +147,9 @@ fn validate(c: &ispkit_core::controller::ControllerParams, ts: f64) -> Result<()
     c.nffcs
         .try_build(ts)
         .map_err(Failure::core("controller.nffcs"))?;
-    c.mrac.try_build().map_err(Failure::core("controller.mrac"))?;
+    c.mrac
+        .try_build()
+        .map_err(Failure::core("controller.mrac"))?;
     match &c.law {
         LawParams::Projection(p) => p
             .try_build()
@@ -249,9 +251,7 @@ pub fn step(c: &mut CoreController, i: &ispkit_inputs) -> ispkit_outputs {
 /// # Safety
 /// `p` is NULL or valid for writes of an `ispkit_controller_params`.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn ispkit_controller_params_default(
-    p: *mut ispkit_controller_params,
-) -> i32 {
+pub unsafe extern "C" fn ispkit_controller_params_default(p: *mut ispkit_controller_params) -> i32 {
     // SAFETY: `p` is NULL or valid for writes (caller).
     match unsafe { p.as_mut() } {
         Some(p) => {

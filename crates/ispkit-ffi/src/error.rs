@@ -35,10 +35,7 @@ pub const ISPKIT_ERR_NO_RESULT: i32 = -8;
 #[derive(Debug)]
 pub(crate) enum Failure {
     /// A core block rejected its parameters; `prefix` is the block's path.
-    Core {
-        prefix: &'static str,
-        error: Error,
-    },
+    Core { prefix: &'static str, error: Error },
     /// A selector field has a value that selects nothing.
     Choice {
         field: &'static str,

@@ -114,7 +114,12 @@ pub unsafe extern "C" fn ispkit_mrac_reset(b: *mut ispkit_mrac) {
 /// `b` NULL or valid for reads and writes of an `ispkit_mrac`; `status` NULL
 /// or valid for writes.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn ispkit_mrac_update(b: *mut ispkit_mrac, w2: f64, r: f64, status: *mut u32) -> f64 {
+pub unsafe extern "C" fn ispkit_mrac_update(
+    b: *mut ispkit_mrac,
+    w2: f64,
+    r: f64,
+    status: *mut u32,
+) -> f64 {
     // SAFETY: forwarded from the caller.
     let (u, s) = match unsafe { opaque::value_mut(b) } {
         Some(m) => {

@@ -27,7 +27,11 @@ pub struct ispkit_nffcs {
     opaque: [u64; ISPKIT_NFFCS_WORDS],
 }
 
-opaque_storage!(ispkit_nffcs, Nffcs<ImprovedStribeckConfig>, 0x6973_706b_6666_6373);
+opaque_storage!(
+    ispkit_nffcs,
+    Nffcs<ImprovedStribeckConfig>,
+    0x6973_706b_6666_6373
+);
 
 /// The defaults: CB-1's feed-forward, `gamma = 0.9`, `Ke = 0.6 N m/V`,
 /// `alpha = 0.2`. Returns `ISPKIT_ERR_NULL` for a NULL `p`.

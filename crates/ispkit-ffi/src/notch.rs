@@ -60,7 +60,10 @@ pub unsafe extern "C" fn ispkit_notch_init(
 ) -> i32 {
     let build = |p: &ispkit_notch_params| {
         crate::sample_time(ts_s)?;
-        let config = p.to_core().try_build(ts_s).map_err(Failure::core("notch"))?;
+        let config = p
+            .to_core()
+            .try_build(ts_s)
+            .map_err(Failure::core("notch"))?;
         Ok(Notch::new(config))
     };
     // SAFETY: forwarded from the caller.
@@ -87,7 +90,11 @@ pub unsafe extern "C" fn ispkit_notch_reset(b: *mut ispkit_notch) {
 /// `b` NULL or valid for reads and writes of an `ispkit_notch`; `status`
 /// NULL or valid for writes.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn ispkit_notch_update(b: *mut ispkit_notch, x: f64, status: *mut u32) -> f64 {
+pub unsafe extern "C" fn ispkit_notch_update(
+    b: *mut ispkit_notch,
+    x: f64,
+    status: *mut u32,
+) -> f64 {
     // SAFETY: forwarded from the caller.
     let (y, s) = match unsafe { opaque::value_mut(b) } {
         Some(n) => {

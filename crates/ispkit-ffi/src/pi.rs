@@ -83,7 +83,12 @@ pub unsafe extern "C" fn ispkit_pi_reset(b: *mut ispkit_pi) {
 /// `b` is NULL or valid for reads and writes of an `ispkit_pi`; `status` is
 /// NULL or valid for writes.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn ispkit_pi_update(b: *mut ispkit_pi, e: f64, ff: f64, status: *mut u32) -> f64 {
+pub unsafe extern "C" fn ispkit_pi_update(
+    b: *mut ispkit_pi,
+    e: f64,
+    ff: f64,
+    status: *mut u32,
+) -> f64 {
     // SAFETY: forwarded from the caller.
     let (v, s) = match unsafe { opaque::value_mut(b) } {
         Some(pi) => {

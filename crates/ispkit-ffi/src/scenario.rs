@@ -72,5 +72,7 @@ fn read(path: &CStr) -> Result<ispkit_controller_params, Failure> {
 
 #[cfg(not(feature = "std"))]
 fn read(_path: &CStr) -> Result<ispkit_controller_params, Failure> {
-    Err(Failure::Unsupported("ispkit_controller_params_from_scenario"))
+    Err(Failure::Unsupported(
+        "ispkit_controller_params_from_scenario",
+    ))
 }

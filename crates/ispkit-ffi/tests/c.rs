@@ -70,7 +70,11 @@ fn compile(compiler: &str, args: &[&str], source: &Path, out: &Path) {
         .arg(out)
         .status()
         .unwrap_or_else(|e| panic!("running {compiler}: {e}"));
-    assert!(status.success(), "{compiler} failed on {}", source.display());
+    assert!(
+        status.success(),
+        "{compiler} failed on {}",
+        source.display()
+    );
 }
 
 /// The C test program, built once.
@@ -123,7 +127,10 @@ fn hex(s: &str) -> u64 {
 fn mrac_scenario(name: &str, law: &str, extra: &str) -> PathBuf {
     let root = Path::new(CRATE).join("../../scenarios");
     let text = std::fs::read_to_string(root.join("paper-platform.toml")).unwrap();
-    let model = root.join("paper-platform-model.toml").canonicalize().unwrap();
+    let model = root
+        .join("paper-platform-model.toml")
+        .canonicalize()
+        .unwrap();
     let replace = |t: String, from: &str, to: &str| {
         assert!(t.contains(from), "paper-platform.toml has no {from:?}");
         t.replacen(from, to, 1)
@@ -150,10 +157,16 @@ fn mrac_scenario(name: &str, law: &str, extra: &str) -> PathBuf {
 /// records it, and writes the log.
 fn record(scenario: &Path, name: &str) -> PathBuf {
     let s = Scenario::read(scenario).unwrap();
-    let experiment = ispkit_sim::experiment::Experiment::new(&s, scenario.parent().unwrap()).unwrap();
+    let experiment =
+        ispkit_sim::experiment::Experiment::new(&s, scenario.parent().unwrap()).unwrap();
     let result = experiment.run(0, true);
     let log = scratch().join(format!("{name}.csv"));
-    result.signals.unwrap().table().write_csv_file(&log).unwrap();
+    result
+        .signals
+        .unwrap()
+        .table()
+        .write_csv_file(&log)
+        .unwrap();
     log
 }
 
@@ -248,19 +261,28 @@ fn check_replay(name: &str, law: &str, extra: &str) -> Vec<Row> {
     assert_eq!(c.len(), rust.len());
     assert!(rust.len() >= 2000, "{} rows", rust.len());
     for (k, ((row, fallback), expected)) in c.iter().zip(&rust).enumerate() {
-        assert_eq!(row, expected, "{name}: row {k} differs from the Rust replay");
+        assert_eq!(
+            row, expected,
+            "{name}: row {k} differs from the Rust replay"
+        );
         // The flag is the weight's sign.
         assert_eq!(*fallback, u32::from(f64::from_bits(row.0[5]) > 0.0));
     }
     // Not a trivial run: s0 adapted, the voltage moved.
     let s0: Vec<f64> = rust.iter().map(|r| f64::from_bits(r.0[4])).collect();
     let v: Vec<f64> = rust.iter().map(|r| f64::from_bits(r.0[0])).collect();
-    assert!(s0.iter().any(|x| (x - s0[0]).abs() > 1e-6), "{name}: s0 never moved");
+    assert!(
+        s0.iter().any(|x| (x - s0[0]).abs() > 1e-6),
+        "{name}: s0 never moved"
+    );
     assert!(v.iter().any(|x| x.abs() > 1e-3), "{name}: v stayed at 0");
     if let Some(cli) = cli_replay(&scenario, &log, name) {
         assert_eq!(cli.len(), c.len());
         for (k, (cli, (row, _))) in cli.iter().zip(&c).enumerate() {
-            assert_eq!(cli, row, "{name}: row {k} differs from `ispkit replay controller`");
+            assert_eq!(
+                cli, row,
+                "{name}: row {k} differs from `ispkit replay controller`"
+            );
         }
     }
     rust
@@ -357,7 +379,10 @@ fn expected(case: &str) -> (i32, String) {
     };
     let core = |prefix: &str, e: ispkit_core::Error| SimError::core(prefix, e).to_string();
     let choice = |field: &str, value: u32, accepted: &str| {
-        (INVALID_CHOICE, format!("`{field}` = {value} is not one of {accepted}"))
+        (
+            INVALID_CHOICE,
+            format!("`{field}` = {value} is not one of {accepted}"),
+        )
     };
     const SMOOTHING: &str = "0 (ISPKIT_SMOOTHING_ALPHA), 1 (ISPKIT_SMOOTHING_CUTOFF_HZ), 2 (ISPKIT_SMOOTHING_TIME_CONSTANT)";
     match case {
@@ -450,7 +475,9 @@ fn expected(case: &str) -> (i32, String) {
         "observer_theta_e_cutoff" => controller_case(OUT_OF_RANGE, |c, _| {
             c.observer.theta_e_filter = SmoothingParams::CutoffHz(0.0)
         }),
-        "observer_filter_kind" => choice("controller.observer.theta_big_e_filter.kind", 4, SMOOTHING),
+        "observer_filter_kind" => {
+            choice("controller.observer.theta_big_e_filter.kind", 4, SMOOTHING)
+        }
         "observer_min_denominator" => {
             controller_case(OUT_OF_RANGE, |c, _| c.observer.min_denominator = 0.0)
         }
@@ -481,9 +508,7 @@ fn expected(case: &str) -> (i32, String) {
         "compensator_stribeck_velocity" => {
             controller_case(OUT_OF_RANGE, |_, m| m.pos_right.stribeck_velocity = 0.0)
         }
-        "compensator_bias_left" => {
-            controller_case(NON_FINITE, |_, m| m.bias_left = f64::INFINITY)
-        }
+        "compensator_bias_left" => controller_case(NON_FINITE, |_, m| m.bias_left = f64::INFINITY),
         "ts_zero" => (
             OUT_OF_RANGE,
             "`ts_s` = 0 is outside the accepted range (0, inf)".into(),
@@ -550,7 +575,10 @@ fn expected(case: &str) -> (i32, String) {
                 w2a_filter: SmoothingParams::TimeConstant(0.0),
                 ..ObserverParams::default()
             };
-            (OUT_OF_RANGE, core("observer", p.try_build(1e-3).unwrap_err()))
+            (
+                OUT_OF_RANGE,
+                core("observer", p.try_build(1e-3).unwrap_err()),
+            )
         }
         "block_isolation_length" => {
             let p = IsolationParams {
@@ -653,7 +681,8 @@ fn rust_loop() -> (Vec<LoopRow>, LoopReport) {
         let n = notch.update(u - w2);
         let v = pi.update(n, ff);
         meter.update(w1, omega);
-        let status = observer.status() | mrac.status() | nffcs.status() | notch.status() | pi.status();
+        let status =
+            observer.status() | mrac.status() | nffcs.status() | notch.status() | pi.status();
         rows.push((
             [v, u, ff, w_obs, mrac.s0()].map(f64::to_bits),
             u32::from(status.bits()),
@@ -686,7 +715,10 @@ fn a_closed_loop_through_the_blocks_matches_the_rust_loop() {
     assert_eq!(lines.len(), rows.len() + 1);
     for (k, (line, want)) in lines.iter().zip(&rows).enumerate() {
         let f: Vec<&str> = line.split(' ').collect();
-        let got = ([0, 1, 2, 3, 4].map(|i| hex(f[i])), f[5].parse::<u32>().unwrap());
+        let got = (
+            [0, 1, 2, 3, 4].map(|i| hex(f[i])),
+            f[5].parse::<u32>().unwrap(),
+        );
         assert_eq!(&got, want, "step {k}");
     }
     let f: Vec<&str> = lines[rows.len()].split(' ').collect();
@@ -723,7 +755,15 @@ fn the_readme_firmware_example_compiles_as_c99() {
     let source = scratch().join("firmware.c");
     std::fs::write(&source, &readme[start..start + len]).unwrap();
     let status = Command::new("cc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c", "-o"])
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-c",
+            "-o",
+        ])
         .arg(scratch().join("firmware.o"))
         .arg("-I")
         .arg(Path::new(CRATE).join("include"))
