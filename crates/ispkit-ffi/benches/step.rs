@@ -2,7 +2,7 @@
 //! same inputs: the paper platform's PA-MRAC controller over 20 000 periods
 //! of a turbulence-like input, median ns per step over repeated passes.
 //! The C side (tests/c/bench.c) is built with `cc -O2` against the static
-//! library of this bench build (`target/release/libispkit_ffi.a`).
+//! library of this bench build (`target/release/deps/libispkit_ffi.a`).
 //!
 //! `cargo bench -p ispkit-ffi` prints both medians and their ratio.
 
@@ -88,7 +88,8 @@ fn main() {
     // C: the same inputs through the C ABI.
     let exe = std::env::current_exe().unwrap();
     let profile_dir: PathBuf = exe.parent().and_then(Path::parent).unwrap().to_owned();
-    let lib = profile_dir.join("libispkit_ffi.a");
+    // Beside the bench executable: this build's library.
+    let lib = exe.parent().unwrap().join("libispkit_ffi.a");
     let dir = profile_dir.join("ispkit-ffi-bench");
     std::fs::create_dir_all(&dir).unwrap();
     let data = dir.join("inputs.bin");

@@ -44,11 +44,12 @@ fn scratch() -> PathBuf {
     d
 }
 
-/// The static library built with this test: `target/<profile>/libispkit_ffi.a`.
+/// The static library built with this test: `target/<profile>/deps/libispkit_ffi.a`,
+/// beside the test executable (cargo refreshes the copy one folder up only
+/// on `cargo build`, so that one can be stale).
 fn static_lib() -> PathBuf {
     let exe = std::env::current_exe().unwrap();
-    let profile_dir = exe.parent().and_then(Path::parent).unwrap();
-    let lib = profile_dir.join("libispkit_ffi.a");
+    let lib = exe.parent().unwrap().join("libispkit_ffi.a");
     assert!(lib.exists(), "{} not built", lib.display());
     lib
 }

@@ -3,6 +3,7 @@
  * by benches/step.rs), REPEATS passes, median ns per step on stdout.
  *
  *   bench SCENARIO INPUTS REPEATS */
+#define _POSIX_C_SOURCE 199309L /* clock_gettime */
 #include "ispkit.h"
 
 #include <stdio.h>
