@@ -134,10 +134,8 @@ fn the_defaults_are_a_scenarios_defaults() {
     let mut p = ispkit_ffi::controller::default_params();
     p.u_ref = 1.0;
     // SAFETY: valid parameters.
-    assert_eq!(
-        unsafe { ispkit_controller_params_default(&mut p) },
-        ISPKIT_OK
-    );
+    let rc = unsafe { ispkit_controller_params_default(&mut p) };
+    assert_eq!(rc, ISPKIT_OK);
     let s = Scenario::default();
     let CompensatorParams::Curve(curve) = s.compensator else {
         unreachable!()
