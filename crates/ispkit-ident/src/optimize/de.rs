@@ -4,7 +4,7 @@ use rand::RngExt as _;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{IterState, Problem, Solver, Termination, argmin, latin_hypercube, sane};
+use super::{IterState, Problem, Solver, Termination, argmin, initial_population, sane};
 use crate::error::IdentError;
 
 /// How a mutant vector is built.
@@ -137,18 +137,15 @@ impl<P: Problem + ?Sized> Solver<P> for DifferentialEvolution {
         self.validate()?;
         let b = problem.bounds();
         let np = self.population_for(b.dimension());
-        let mut rng = ispkit_data::seed::rng(self.seed);
-        let mut pop = latin_hypercube(b, np, &mut rng);
-        if let Some(s) = start {
-            pop[0] = s.to_vec();
-        }
-        let costs = problem.cost_many(&pop);
-        let i = argmin(&costs);
-        let best = IterState {
-            x: pop[i].clone(),
-            cost: costs[i],
-        };
-        Ok((DeState { pop, costs, rng }, best))
+        let g = initial_population(problem, np, self.seed, start);
+        Ok((
+            DeState {
+                pop: g.pop,
+                costs: g.costs,
+                rng: g.rng,
+            },
+            g.best,
+        ))
     }
 
     fn next_iter(

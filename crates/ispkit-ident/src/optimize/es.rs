@@ -205,17 +205,28 @@ mod tests {
         };
         // [[1, 2], [2, 1]] has eigenvalues 3 and -1: not positive definite,
         // refused before any evaluation, naming the setting.
-        let e = Executor::new(&p, es).run().unwrap_err().to_string();
-        assert!(
-            e.contains("es.covariance") && e.contains("positive definite"),
-            "{e}"
-        );
+        let e = Executor::new(&p, es).run().unwrap_err();
+        match &e {
+            IdentError::InvalidSetting { name, value, rule } => {
+                assert_eq!(name, "es.covariance");
+                assert_eq!(value, "matrix");
+                assert_eq!(rule, "must be symmetric positive definite");
+            }
+            other => panic!("expected InvalidSetting, got {other:?}"),
+        }
         // A covariance of the wrong size names the size it needs.
         let es = EvolutionStrategy {
             covariance: Some(vec![1.0, 0.0, 1.0]),
             ..Default::default()
         };
-        let e = Executor::new(&p, es).run().unwrap_err().to_string();
-        assert!(e.contains("needs 4 entries"), "{e}");
+        let e = Executor::new(&p, es).run().unwrap_err();
+        match &e {
+            IdentError::InvalidSetting { name, value, rule } => {
+                assert_eq!(name, "es.covariance");
+                assert_eq!(value, "3");
+                assert_eq!(rule, "needs 4 entries");
+            }
+            other => panic!("expected InvalidSetting, got {other:?}"),
+        }
     }
 }

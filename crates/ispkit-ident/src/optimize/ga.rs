@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
-use super::{Bounds, IterState, Problem, Solver, Termination, argmin, latin_hypercube, sane};
+use super::{Bounds, IterState, Problem, Solver, Termination, argmin, initial_population, sane};
 use crate::error::IdentError;
 
 /// Crossover of two parents.
@@ -263,25 +263,15 @@ impl<P: Problem + ?Sized> Solver<P> for GeneticAlgorithm {
         let b = problem.bounds();
         let np = self.population_for(b.dimension());
         self.validate(np)?;
-        let mut rng = ispkit_data::seed::rng(self.seed);
-        let mut pop = latin_hypercube(b, np, &mut rng);
-        if let Some(s) = start {
-            pop[0] = s.to_vec();
-        }
-        let costs = problem.cost_many(&pop);
-        let i = argmin(&costs);
-        let best = IterState {
-            x: pop[i].clone(),
-            cost: costs[i],
-        };
+        let g = initial_population(problem, np, self.seed, start);
         Ok((
             GaState {
-                pop,
-                costs,
-                rng,
+                pop: g.pop,
+                costs: g.costs,
+                rng: g.rng,
                 stall: 0,
             },
-            best,
+            g.best,
         ))
     }
 

@@ -628,6 +628,45 @@ pub(crate) fn latin_hypercube(
     pts
 }
 
+/// The first generation of a population method (GA, DE).
+pub(crate) struct Generation {
+    /// The members.
+    pub pop: Vec<Vec<f64>>,
+    /// Their costs.
+    pub costs: Vec<f64>,
+    /// The generator, to draw the next generations from.
+    pub rng: rand_chacha::ChaCha8Rng,
+    /// The best member.
+    pub best: IterState,
+}
+
+/// A seeded Latin hypercube of `np` members over the problem's bounds, the
+/// start (if any) in place of the first, evaluated in one batch.
+pub(crate) fn initial_population<P: Problem + ?Sized>(
+    problem: &P,
+    np: usize,
+    seed: u64,
+    start: Option<&[f64]>,
+) -> Generation {
+    let mut rng = ispkit_data::seed::rng(seed);
+    let mut pop = latin_hypercube(problem.bounds(), np, &mut rng);
+    if let Some(s) = start {
+        pop[0] = s.to_vec();
+    }
+    let costs = problem.cost_many(&pop);
+    let i = argmin(&costs);
+    let best = IterState {
+        x: pop[i].clone(),
+        cost: costs[i],
+    };
+    Generation {
+        pop,
+        costs,
+        rng,
+        best,
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod test_problems {
     use super::*;
@@ -783,5 +822,27 @@ mod tests {
             cells.sort_unstable();
             assert_eq!(cells, (0..10).collect::<Vec<_>>());
         }
+    }
+
+    #[test]
+    fn the_first_generation_is_the_seeded_hypercube_with_the_start_first() {
+        let p = Rosenbrock::new(3);
+        let start = [1.0, 1.0, 1.0];
+        let g = initial_population(&p, 8, 5, Some(&start));
+        // The same draw as the hypercube alone, but for the first member.
+        let lh = latin_hypercube(p.bounds(), 8, &mut ispkit_data::seed::rng(5));
+        assert_eq!(g.pop[0], start);
+        assert_eq!(g.pop[1..], lh[1..]);
+        for (x, c) in g.pop.iter().zip(&g.costs) {
+            assert_eq!(c.to_bits(), p.cost(x).to_bits());
+        }
+        // Rosenbrock's minimum, 0 at (1, 1, 1): the start is the best.
+        assert_eq!(g.best.x, start);
+        assert_eq!(g.best.cost.to_bits(), 0.0f64.to_bits());
+        // Without a start, the best is the hypercube's own minimum.
+        let h = initial_population(&p, 8, 5, None);
+        assert_eq!(h.pop, lh);
+        let i = argmin(&h.costs);
+        assert_eq!(h.best.x, lh[i]);
     }
 }
