@@ -88,6 +88,32 @@ pub enum TableError {
         /// What the CSV reader reported.
         message: String,
     },
+    /// A MAT-file could not be read as a log (see [`crate::mat`]).
+    #[error("{file}: {message}")]
+    Mat {
+        /// The file.
+        file: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// A MAT-file of version 7.3 (HDF5), which is not read.
+    #[error(
+        "{file}: a MATLAB version 7.3 (HDF5) MAT-file, which ispkit does not read: save it as version 7 in MATLAB with `save(FILE, VARIABLES..., '-v7')`"
+    )]
+    MatVersion {
+        /// The file.
+        file: PathBuf,
+    },
+    /// A MAT-file's variable that is not a column of the log.
+    #[error("{file}: variable `{variable}` is {reason}, so it is not a column of the log")]
+    MatVariable {
+        /// The file.
+        file: PathBuf,
+        /// The variable.
+        variable: String,
+        /// Why it is left out.
+        reason: String,
+    },
 }
 
 /// Columns of numbers with names.
@@ -96,6 +122,8 @@ pub struct Table {
     names: Vec<String>,
     columns: Vec<Vec<f64>>,
     source: PathBuf,
+    /// Variables of a MAT-file that are not columns, and why.
+    skipped: Vec<(String, String)>,
 }
 
 impl Table {
@@ -105,6 +133,36 @@ impl Table {
             names: names.iter().map(|s| s.as_ref().to_owned()).collect(),
             columns: vec![Vec::new(); names.len()],
             source: PathBuf::new(),
+            skipped: Vec::new(),
+        }
+    }
+
+    /// A table of the given columns (all of one length) read from `source`,
+    /// with the variables left out of it and why.
+    pub(crate) fn from_parts(
+        names: Vec<String>,
+        columns: Vec<Vec<f64>>,
+        source: PathBuf,
+        skipped: Vec<(String, String)>,
+    ) -> Self {
+        Table {
+            names,
+            columns,
+            source,
+            skipped,
+        }
+    }
+
+    /// Reads a log by its extension: a MATLAB MAT-file (`.mat`, version
+    /// 5/7; see [`crate::mat`]) or CSV (anything else).
+    pub fn read_any(path: &Path) -> Result<Self, TableError> {
+        let is_mat = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mat"));
+        if is_mat {
+            crate::mat::read_mat(path)
+        } else {
+            Self::read_csv(path)
         }
     }
 
@@ -176,6 +234,7 @@ impl Table {
             names,
             columns,
             source: name.to_owned(),
+            skipped: Vec::new(),
         })
     }
 
@@ -193,10 +252,17 @@ impl Table {
     pub fn column(&self, name: &str) -> Result<&[f64], TableError> {
         match self.names.iter().position(|n| n == name) {
             Some(i) => Ok(self.columns.get(i).map_or(&[][..], Vec::as_slice)),
-            None => Err(TableError::MissingColumn {
-                file: self.source.clone(),
-                column: name.to_owned(),
-                available: self.names.join(", "),
+            None => Err(match self.skipped.iter().find(|(v, _)| v == name) {
+                Some((v, why)) => TableError::MatVariable {
+                    file: self.source.clone(),
+                    variable: v.clone(),
+                    reason: why.clone(),
+                },
+                None => TableError::MissingColumn {
+                    file: self.source.clone(),
+                    column: name.to_owned(),
+                    available: self.names.join(", "),
+                },
             }),
         }
     }

@@ -151,7 +151,8 @@ pub struct IdentifyArgs {
     /// Objective evaluations of the global search (velocity-loop).
     #[arg(long, default_value_t = 8000)]
     evaluations: u64,
-    /// The log (CSV with a header).
+    /// The log: CSV with a header, or a MATLAB .mat file (version 5/7; its
+    /// vectors are the columns).
     data: PathBuf,
     /// Print the report as JSON.
     #[arg(long)]
@@ -226,7 +227,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         crate::out_path::check_dir(dir)?;
     }
     let started = Instant::now();
-    let table = Table::read_csv(&a.data)?;
+    let table = Table::read_any(&a.data)?;
     crate::verbose!(
         "read {}: {} rows, columns {}",
         a.data.display(),

@@ -257,7 +257,7 @@ impl Chart {
 /// Arguments of `ispkit plot`.
 #[derive(Debug, Args)]
 pub struct PlotArgs {
-    /// A CSV file (any table ispkit writes, or a log).
+    /// A CSV file (any table ispkit writes, or a log), or a MATLAB .mat log.
     file: PathBuf,
     /// Column on the x axis.
     #[arg(long)]
@@ -318,7 +318,7 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
     if a.out.is_some() || a.file.exists() {
         crate::out_path::check_file(&out)?;
     }
-    let table = Table::read_csv(&a.file)?;
+    let table = Table::read_any(&a.file)?;
     crate::verbose!(
         "read {}: {} row(s), columns {}",
         a.file.display(),

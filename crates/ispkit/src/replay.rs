@@ -74,7 +74,7 @@ pub struct AdaptiveLawArgs {
     /// Run exactly the paper's recursion, without safeguards.
     #[arg(long)]
     pure: bool,
-    /// Input CSV with columns `w2` and `u` (deg/s), one row per sample.
+    /// Input CSV (or MATLAB .mat) with columns `w2` and `u` (deg/s), one row per sample.
     input: PathBuf,
     /// Output CSV (`k,s0,rho` or `k,s0,p`); standard output if absent.
     #[arg(long)]
@@ -93,7 +93,7 @@ pub struct ObserverArgs {
     /// Cut-off of the first-order filter on each measured value, Hz (ignored with --raw).
     #[arg(long, default_value_t = 50.0)]
     cutoff_hz: f64,
-    /// Input CSV with columns `w1`, `w2`, `theta_e`, `theta_E`, `w2A` (deg/s, deg).
+    /// Input CSV (or MATLAB .mat) with columns `w1`, `w2`, `theta_e`, `theta_E`, `w2A` (deg/s, deg).
     input: PathBuf,
     /// Output CSV (`k,w_obs`); standard output if absent.
     #[arg(long)]
@@ -324,7 +324,7 @@ fn flag_error(e: ispkit_core::Error) -> BadInput {
 /// Reads a log, saying so with `-v`.
 fn read_log(path: &Path) -> anyhow::Result<Table> {
     let started = std::time::Instant::now();
-    let table = Table::read_csv(path)?;
+    let table = Table::read_any(path)?;
     crate::verbose!(
         "read {}: {} row(s), columns {} ({:.3} s)",
         path.display(),
