@@ -8,8 +8,8 @@ use serde::{Deserialize, Serialize};
 
 use super::bias;
 use super::{
-    LinearSettings, ModelForm, Objective, RigidBodyData, RigidBodyParams, SegmentSurrogate,
-    SimulationError, fit_linear,
+    IdimSettings, LinearSettings, ModelForm, Objective, OutputKind, RigidBodyData, RigidBodyParams,
+    SegmentSurrogate, SimulationError, fit_idim, fit_linear,
 };
 use crate::error::IdentError;
 use crate::filter::{central_difference, zero_phase_lowpass};
@@ -96,6 +96,22 @@ pub struct FitSettings {
     pub polish: Polish,
     /// How the 95 % intervals are computed.
     pub confidence: CiMethod,
+    /// Where the local search starts.
+    pub start: Start,
+}
+
+/// Where the simulation-error fit starts.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", tag = "kind")]
+pub enum Start {
+    /// The equation-error fit of [`FitSettings::linear`].
+    #[default]
+    EquationError,
+    /// The inverse-model least squares ([`fit_idim`]) on the record's rate,
+    /// for the laws linear in their parameters (Coulomb, symmetric or
+    /// asymmetric); for a Stribeck law, or where it fails, the equation-error
+    /// fit, with a warning that says why.
+    Idim(IdimSettings),
 }
 
 impl Default for FitSettings {
@@ -103,7 +119,7 @@ impl Default for FitSettings {
     /// integral equation-error start; no global search; LM with 1 %
     /// central-difference steps (at most 30 iterations); the surrogate polish
     /// (λ = 16, 4 rounds of 1200 evaluations, step 3e-5); bias-aware
-    /// intervals.
+    /// intervals; started from the equation error.
     fn default() -> Self {
         FitSettings {
             objective: Objective::Segmented {
@@ -135,6 +151,7 @@ impl Default for FitSettings {
                 threshold: None,
             },
             confidence: CiMethod::BiasAware,
+            start: Start::EquationError,
         }
     }
 }
@@ -287,12 +304,45 @@ pub fn fit(
     }
     let mut stages: Vec<Stage> = Vec::new();
     let mut evaluations = 0u64;
-    // 1. Equation-error start, clamped into the bounds.
-    let lin = fit_linear(data, form, &settings.linear, Some(bounds))?;
-    let start_params = lin.params;
+    // 1. The start (equation error, or IDIM-LS), clamped into the bounds.
+    let mut start_warnings = Vec::new();
+    let idim = match &settings.start {
+        Start::EquationError => None,
+        Start::Idim(_) if form.has_stribeck() => {
+            start_warnings.push(
+                "started from the equation error: the inverse-model least squares fits the Coulomb laws only".to_owned(),
+            );
+            None
+        }
+        Start::Idim(s) => {
+            match fit_idim(
+                &data.torque,
+                &data.velocity,
+                OutputKind::Velocity,
+                data.ts,
+                form,
+                s,
+            ) {
+                Ok(r) => Some(r),
+                Err(e) => {
+                    start_warnings.push(format!(
+                        "started from the equation error: the inverse-model least squares failed ({e})"
+                    ));
+                    None
+                }
+            }
+        }
+    };
+    let (start_params, start_stages) = match idim {
+        Some(r) => (r.params, r.report.stages),
+        None => {
+            let lin = fit_linear(data, form, &settings.linear, Some(bounds))?;
+            (lin.params, lin.report.stages)
+        }
+    };
     let mut x = start_params.to_vector(form);
     bounds.clamp(&mut x);
-    stages.extend(lin.report.stages.iter().cloned());
+    stages.extend(start_stages);
     // 2. Global search.
     match &settings.global {
         GlobalSearch::None => {}
@@ -396,7 +446,8 @@ pub fn fit(
     evaluations += ci.evaluations;
     let params = problem.params(&x);
     let names = form.names();
-    let mut warnings = ci.warnings.clone();
+    let mut warnings = start_warnings;
+    warnings.extend(ci.warnings.iter().cloned());
     for (i, n) in names.iter().enumerate() {
         let (lo, hi) = (bounds.lower()[i], bounds.upper()[i]);
         let tol = 1e-9 * (hi - lo);
@@ -658,6 +709,64 @@ mod tests {
             r.report.termination.is_converged(),
             "{:?}",
             r.report.termination
+        );
+    }
+
+    #[test]
+    fn an_inverse_model_start_recovers_the_offset_and_says_where_it_applies() {
+        // The noise-free stick-slip record of the equation-error tests, with
+        // an offset, fitted by simulation error from IDIM-LS on its rate.
+        let p = RigidBodyParams {
+            offset: 0.004,
+            ..truth()
+        };
+        let data = synthetic(&p, 6000, 1e-3);
+        let form = ModelForm {
+            friction: Friction::Coulomb,
+            offset: true,
+        };
+        let bounds = Bounds::new(&[
+            ("inertia", 0.01, 0.2),
+            ("coulomb", 0.0, 0.2),
+            ("viscous", 0.0, 0.1),
+            ("offset", -0.05, 0.05),
+        ])
+        .unwrap();
+        let settings = FitSettings {
+            local_budget: Budget::iterations(12),
+            polish: Polish::None,
+            confidence: CiMethod::SegmentSandwich,
+            start: Start::Idim(IdimSettings::default()),
+            ..FitSettings::default()
+        };
+        let r = fit(&data, form, &bounds, &settings).unwrap();
+        assert_eq!(r.report.stages[0].solver, "idim-ls");
+        let x = p.to_vector(form);
+        for (i, (name, v)) in r.report.parameters.iter().enumerate().take(3) {
+            assert!((v / x[i] - 1.0).abs() < 0.01, "{name}: {v} vs {}", x[i]);
+        }
+        assert!((r.params.offset - 0.004).abs() < 3e-4, "{:?}", r.params);
+        assert!(r.report.rmse < 1e-3, "{}", r.report.rmse);
+        // A Stribeck law: the equation-error start, and a warning that says so.
+        let sb = FitSettings {
+            local_budget: Budget::iterations(2),
+            polish: Polish::None,
+            confidence: CiMethod::Jacobian,
+            start: Start::Idim(IdimSettings::default()),
+            ..FitSettings::default()
+        };
+        let r = fit(
+            &data,
+            ModelForm::new(Friction::Stribeck),
+            &stribeck_bounds(),
+            &sb,
+        )
+        .unwrap();
+        assert_ne!(r.report.stages[0].solver, "idim-ls");
+        assert!(
+            r.report.warnings[0].contains("fits the Coulomb laws only"),
+            "{:?}",
+            r.report.warnings
         );
     }
 }

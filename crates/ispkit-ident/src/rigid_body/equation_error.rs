@@ -154,7 +154,7 @@ fn grid_ssr(
 
 /// What a friction column stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Column {
+pub(super) enum Column {
     /// `sgn(w)` → Coulomb (both directions).
     Sign,
     /// `[w > 0]` → Coulomb+.
@@ -178,7 +178,7 @@ enum Column {
 }
 
 impl Column {
-    fn value(self, w: f64, ws: f64, delta: f64) -> f64 {
+    pub(super) fn value(self, w: f64, ws: f64, delta: f64) -> f64 {
         match self {
             Column::Sign => sign(w),
             Column::Pos => f64::from(u8::from(w > 0.0)),
@@ -236,7 +236,7 @@ impl Column {
         }
     }
 
-    fn of(form: ModelForm) -> Vec<Column> {
+    pub(super) fn of(form: ModelForm) -> Vec<Column> {
         let mut c = match form.friction {
             Friction::Coulomb => vec![Column::Sign, Column::Rate],
             Friction::AsymmetricCoulomb => {

@@ -48,6 +48,11 @@
 //!      moves by less than 1e-9) — and no optimizer gets anywhere on it.
 //!      Offered for checking a fit, not for fitting.
 //!
+//! The inverse-model least squares ([`fit_idim`], IDIM-LS: derivatives of
+//! the position from a zero-phase filter, parallel decimation, least
+//! squares with standard errors) fits the laws linear in their parameters
+//! in milliseconds, and can start step 2 ([`Start::Idim`]).
+//!
 //! # Why the polish
 //!
 //! Even the segmented objective is rough at a fine scale: a breakaway from
@@ -79,15 +84,17 @@
 mod bias;
 mod driver;
 mod equation_error;
+mod idim;
 pub(crate) mod kernel;
 mod model;
 mod simulation_error;
 mod surrogate;
 
 pub use driver::{
-    FitSettings, GlobalSearch, Polish, RigidBodyFit, cross_validate, default_bounds, fit,
+    FitSettings, GlobalSearch, Polish, RigidBodyFit, Start, cross_validate, default_bounds, fit,
 };
 pub use equation_error::{EquationError, LinearFitResult, LinearSettings, fit_linear};
+pub use idim::{IdimFit, IdimSettings, fit_idim, idim_relative_error};
 pub use model::{Friction, MIN_SAMPLES, ModelForm, OutputKind, RigidBodyData, RigidBodyParams};
 pub use simulation_error::{Objective, SimulationError};
 pub use surrogate::SegmentSurrogate;
