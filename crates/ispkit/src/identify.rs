@@ -36,6 +36,26 @@ pub enum FrictionArg {
     Stribeck,
 }
 
+/// The method of a rigid-body fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MethodArg {
+    /// Simulation error (the --objective), started as --start says.
+    SimulationError,
+    /// The inverse-model least squares (IDIM-LS): closed form, Coulomb laws.
+    IdimLs,
+}
+
+/// Where a simulation-error fit starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StartArg {
+    /// idim-ls for a Coulomb law, the equation error for a Stribeck law.
+    Auto,
+    /// The equation error (integral form).
+    EquationError,
+    /// The inverse-model least squares.
+    IdimLs,
+}
+
 /// The objective of a rigid-body fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ObjectiveArg {
@@ -113,6 +133,28 @@ pub struct IdentifyArgs {
     /// Direction-dependent Coulomb and viscous levels (rigid-body).
     #[arg(long)]
     asymmetric: bool,
+    /// Identify a constant torque offset too (rigid-body, symmetric laws;
+    /// `offset` in the report, torque units).
+    #[arg(long)]
+    offset: bool,
+    /// Method (rigid-body).
+    #[arg(long, value_enum, default_value = "simulation-error")]
+    method: MethodArg,
+    /// Cut-off of the idim-ls derivative filter, Hz (default: 40 x the
+    /// record's RMS frequency, at most a tenth of the sample rate).
+    #[arg(long)]
+    cutoff: Option<f64>,
+    /// Decimation factor of idim-ls (default: ceil(fs / (2 cutoff))).
+    #[arg(long)]
+    decimate: Option<usize>,
+    /// Start of a simulation-error fit (rigid-body).
+    #[arg(long, value_enum, default_value = "auto")]
+    start: StartArg,
+    /// A second record (same columns, CSV or .mat) on which the fitted model
+    /// is validated (rigid-body): the objective's RMSE and, for a Coulomb
+    /// law, the inverse model's relative torque error.
+    #[arg(long)]
+    validate: Option<PathBuf>,
     /// Objective (rigid-body).
     #[arg(long, value_enum, default_value = "segmented")]
     objective: ObjectiveArg,
@@ -260,6 +302,9 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
             (serde_json::to_value(&fit.report)?, None, None)
         }
+        ModelArg::RigidBody if a.method == MethodArg::IdimLs => {
+            (rigid_body_idim(a, ts, input, output)?, None, None)
+        }
         ModelArg::RigidBody => {
             let kind = match a.output_kind {
                 OutputKindArg::Velocity => OutputKind::Velocity,
@@ -273,7 +318,10 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 (FrictionArg::Stribeck, false) => Friction::Stribeck,
                 (FrictionArg::Stribeck, true) => Friction::AsymmetricStribeck,
             };
-            let form = ModelForm::new(friction);
+            let form = ModelForm {
+                friction,
+                offset: a.offset,
+            };
             let names = form.names();
             let mut bounds = rigid_body::default_bounds(&data, form)?;
             if let Some(spec) = &a.bounds {
@@ -331,6 +379,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 objective,
                 global,
                 confidence: a.intervals.into(),
+                start: start_of(a, friction),
                 ..rigid_body::FitSettings::default()
             };
             let fit = rigid_body::fit(&data, form, &bounds, &settings)
@@ -433,11 +482,9 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 linear: None,
                 rmse: Some(fit.report.rmse),
             };
-            (
-                serde_json::to_value(&fit.report)?,
-                Some(chart.to_svg(900, 420)?),
-                Some(model),
-            )
+            let report = serde_json::to_value(&fit.report)?;
+            let report = with_validation(a, report, &p, form, objective, settings.substeps, ts)?;
+            (report, Some(chart.to_svg(900, 420)?), Some(model))
         }
     };
     let mut report = report;
@@ -469,6 +516,170 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         print_report(&report, &a.data)?;
     }
     Ok(())
+}
+
+/// The friction law of `--friction` and `--asymmetric`.
+fn friction_of(a: &IdentifyArgs) -> Friction {
+    match (a.friction, a.asymmetric) {
+        (FrictionArg::Coulomb, false) => Friction::Coulomb,
+        (FrictionArg::Coulomb, true) => Friction::AsymmetricCoulomb,
+        (FrictionArg::Stribeck, false) => Friction::Stribeck,
+        (FrictionArg::Stribeck, true) => Friction::AsymmetricStribeck,
+    }
+}
+
+/// The settings of idim-ls from `--cutoff` and `--decimate`.
+fn idim_settings(a: &IdentifyArgs) -> rigid_body::IdimSettings {
+    rigid_body::IdimSettings {
+        cutoff_hz: a.cutoff,
+        decimate: a.decimate,
+        deadband: None,
+    }
+}
+
+/// The start of a simulation-error fit (`--start`).
+fn start_of(a: &IdentifyArgs, friction: Friction) -> rigid_body::Start {
+    match (a.start, friction) {
+        (StartArg::EquationError, _)
+        | (StartArg::Auto, Friction::Stribeck | Friction::AsymmetricStribeck) => {
+            rigid_body::Start::EquationError
+        }
+        _ => rigid_body::Start::Idim(idim_settings(a)),
+    }
+}
+
+fn output_kind(a: &IdentifyArgs) -> OutputKind {
+    match a.output_kind {
+        OutputKindArg::Velocity => OutputKind::Velocity,
+        OutputKindArg::Position => OutputKind::Position,
+    }
+}
+
+/// `--method idim-ls`: the report, with the standard errors, the relative
+/// torque error, the filter and decimation used, and the validation.
+fn rigid_body_idim(
+    a: &IdentifyArgs,
+    ts: f64,
+    input: &[f64],
+    output: &[f64],
+) -> anyhow::Result<serde_json::Value> {
+    let form = ModelForm {
+        friction: friction_of(a),
+        offset: a.offset,
+    };
+    let kind = output_kind(a);
+    let torque: Vec<f64> = input.iter().map(|v| v * a.input_gain).collect();
+    let fit = rigid_body::fit_idim(&torque, output, kind, ts, form, &idim_settings(a))
+        .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
+    let mut report = serde_json::to_value(&fit.report)?;
+    let validation = match &a.validate {
+        Some(path) => {
+            let (vu, vy, vts) = validation_record(a, path, ts)?;
+            let e = rigid_body::idim_relative_error(
+                &fit.params,
+                form,
+                &fit.settings(),
+                &vu,
+                &vy,
+                kind,
+                vts,
+            )
+            .map_err(|e| BadInput::new(format!("{}: {e}", path.display())))?;
+            Some(serde_json::json!({
+                "file": path.display().to_string(),
+                "relative_error_percent": e,
+            }))
+        }
+        None => None,
+    };
+    if let Some(obj) = report.as_object_mut() {
+        obj.insert("method".into(), "idim-ls".into());
+        obj.insert(
+            "standard_errors".into(),
+            serde_json::json!(fit.standard_errors),
+        );
+        obj.insert(
+            "relative_error_percent".into(),
+            serde_json::json!(fit.relative_error),
+        );
+        obj.insert("bandwidth_hz".into(), serde_json::json!(fit.bandwidth_hz));
+        obj.insert("cutoff_hz".into(), serde_json::json!(fit.cutoff_hz));
+        obj.insert("decimate".into(), serde_json::json!(fit.decimate));
+        if let Some(v) = validation {
+            obj.insert("validation".into(), v);
+        }
+    }
+    Ok(report)
+}
+
+/// The record of `--validate`: torque (input x gain), output and sample
+/// period (its `t` column, else the estimation record's, which it must match).
+fn validation_record(
+    a: &IdentifyArgs,
+    path: &Path,
+    ts: f64,
+) -> anyhow::Result<(Vec<f64>, Vec<f64>, f64)> {
+    let table = Table::read_any(path)?;
+    let bad = |m: String| BadInput::new(format!("{}: {m}", path.display()));
+    let vts = match table.column("t") {
+        Ok(t) => ispkit_ident::error::sample_time_of("t", t).map_err(|e| bad(e.to_string()))?,
+        Err(_) => ts,
+    };
+    if (vts - ts).abs() > 0.01 * ts {
+        return Err(bad(format!(
+            "sample period {vts} s differs from the estimation record's {ts} s"
+        ))
+        .into());
+    }
+    let u = table
+        .column(&a.input)?
+        .iter()
+        .map(|v| v * a.input_gain)
+        .collect();
+    Ok((u, table.column(&a.output)?.to_vec(), vts))
+}
+
+/// Adds `--validate`'s figures to a simulation-error report: the objective's
+/// RMSE on the second record and, for a Coulomb law, the inverse model's
+/// relative torque error.
+fn with_validation(
+    a: &IdentifyArgs,
+    mut report: serde_json::Value,
+    p: &rigid_body::RigidBodyParams,
+    form: ModelForm,
+    objective: Objective,
+    substeps: usize,
+    ts: f64,
+) -> anyhow::Result<serde_json::Value> {
+    let Some(path) = &a.validate else {
+        return Ok(report);
+    };
+    let (u, y, vts) = validation_record(a, path, ts)?;
+    let kind = output_kind(a);
+    let bad =
+        |e: ispkit_ident::error::IdentError| BadInput::new(format!("{}: {e}", path.display()));
+    let data = RigidBodyData::from_columns(&u, 1.0, &y, kind, vts, 20.0).map_err(bad)?;
+    let rmse = rigid_body::cross_validate(p, form, objective, substeps, &[data])
+        .map_err(bad)?
+        .first()
+        .copied();
+    let relative = if form.has_stribeck() {
+        None
+    } else {
+        let s = idim_settings(a);
+        Some(rigid_body::idim_relative_error(p, form, &s, &u, &y, kind, vts).map_err(bad)?)
+    };
+    if let Some(obj) = report.as_object_mut() {
+        obj.insert(
+            "validation".into(),
+            serde_json::json!({
+                "file": path.display().to_string(),
+                "rmse": rmse,
+                "relative_error_percent": relative,
+            }),
+        );
+    }
+    Ok(report)
 }
 
 /// The JSON report, the model file and the SVG plots (file name, SVG).
@@ -735,6 +946,20 @@ fn print_report(r: &serde_json::Value, file: &Path) -> Result<(), crate::exit::O
         r["evaluations"],
         r["seconds"].as_f64().unwrap_or(f64::NAN)
     )?;
+    if let Some(e) = r["relative_error_percent"].as_f64() {
+        crate::outln!("  relative torque error {e:.3} %")?;
+    }
+    let v = &r["validation"];
+    if let Some(f) = v["file"].as_str() {
+        let mut line = format!("  validation on {f}:");
+        if let Some(x) = v["rmse"].as_f64() {
+            line.push_str(&format!(" RMSE {x:.6}"));
+        }
+        if let Some(x) = v["relative_error_percent"].as_f64() {
+            line.push_str(&format!(" relative torque error {x:.3} %"));
+        }
+        crate::outln!("{line}")?;
+    }
     // What the fit could not tell (weakly identified, on a bound, biased):
     // on the terminal too, not only in report.json.
     for w in r["warnings"].as_array().into_iter().flatten() {

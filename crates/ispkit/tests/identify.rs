@@ -342,3 +342,179 @@ fn the_sample_period_comes_from_the_logs_time_column() {
     let j1 = inertia(fit(&write("plain.csv", 1.0), None));
     assert!((j2 / j1 - 2.0).abs() < 0.05, "{j2} vs {j1}");
 }
+
+/// A closed-loop record of the demonstration axis (`t`, `u` N m, `q` deg),
+/// written as CSV or as a MAT-file (compressed or not).
+fn demo_record(path: &Path, n: usize, seed: u64, compressed: bool) {
+    use ispkit_ident::rigid_body::demo;
+    let (u, q) = demo::pd_record(&demo::axis(), n, 2e-4, seed);
+    let mut t = ispkit_sim::Table::with_columns(&["t", "u", "q"]);
+    for k in 0..n {
+        t.push_row(&[k as f64 * 1e-3, u[k], q[k]]);
+    }
+    if path.extension().is_some_and(|e| e == "mat") {
+        let f = std::fs::File::create(path).unwrap();
+        ispkit_data::mat::write_mat(&t, f, compressed).unwrap();
+    } else {
+        t.write_csv_file(path).unwrap();
+    }
+}
+
+fn json_of(out: &std::process::Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let est = dir.path().join("axis.mat");
+    let val = dir.path().join("second.csv");
+    demo_record(&est, 25_000, 1, true);
+    demo_record(&val, 15_000, 2, false);
+    let r = json_of(&ispkit(&[
+        "identify",
+        "--model",
+        "rigid-body",
+        "--friction",
+        "coulomb",
+        "--offset",
+        "--method",
+        "idim-ls",
+        "--input",
+        "u",
+        "--output",
+        "q",
+        "--output-kind",
+        "position",
+        "--validate",
+        val.to_str().unwrap(),
+        "--json",
+        est.to_str().unwrap(),
+    ]));
+    // Every parameter of the truth inside its 95 % interval.
+    for (name, truth) in [
+        ("inertia", 5e-4),
+        ("coulomb", 0.1),
+        ("viscous", 2e-3),
+        ("offset", 0.03),
+    ] {
+        let ci = &r["ci95"][name];
+        let (lo, hi) = (ci[0].as_f64().unwrap(), ci[1].as_f64().unwrap());
+        assert!(
+            lo <= truth && truth <= hi,
+            "{name}: {truth} not in [{lo}, {hi}]"
+        );
+        assert!(
+            (hi - lo) / truth < 0.02,
+            "{name}: [{lo}, {hi}] is not informative"
+        );
+    }
+    assert_eq!(r["method"], "idim-ls");
+    assert_eq!(r["standard_errors"].as_array().unwrap().len(), 4);
+    let e = r["relative_error_percent"].as_f64().unwrap();
+    let v = r["validation"]["relative_error_percent"].as_f64().unwrap();
+    assert!(e < 2.0 && v < 2.0, "estimation {e} %, validation {v} %");
+    // Defaults: nd = ceil(fs / (2 fc)).
+    let fc = r["cutoff_hz"].as_f64().unwrap();
+    assert_eq!(r["decimate"].as_u64().unwrap(), (500.0 / fc).ceil() as u64);
+}
+
+#[test]
+fn a_simulation_error_fit_with_an_offset_starts_from_idim_ls_and_validates() {
+    let dir = tempfile::tempdir().unwrap();
+    let est = dir.path().join("axis.csv");
+    let val = dir.path().join("second.mat");
+    demo_record(&est, 6_000, 3, false);
+    demo_record(&val, 4_000, 4, false);
+    let r = json_of(&ispkit(&[
+        "identify",
+        "--model",
+        "rigid-body",
+        "--friction",
+        "coulomb",
+        "--offset",
+        "--input",
+        "u",
+        "--output",
+        "q",
+        "--output-kind",
+        "position",
+        "--validate",
+        val.to_str().unwrap(),
+        "--json",
+        est.to_str().unwrap(),
+    ]));
+    assert_eq!(r["stages"][0]["solver"], "idim-ls");
+    let offset = r["parameters"]["offset"].as_f64().unwrap();
+    assert!((offset / 0.03 - 1.0).abs() < 0.05, "offset {offset}");
+    let v = &r["validation"];
+    assert!(v["rmse"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(v["relative_error_percent"].as_f64().unwrap() < 5.0, "{v}");
+}
+
+#[test]
+fn bad_mat_logs_exit_2_naming_the_variable_or_the_version() {
+    let dir = tempfile::tempdir().unwrap();
+    // `q` shorter than the other vectors: left out, and named.
+    let mut a = ispkit_sim::Table::with_columns(&["u", "w"]);
+    let mut b = ispkit_sim::Table::with_columns(&["q"]);
+    for k in 0..100 {
+        a.push_row(&[f64::from(k), 1.0]);
+    }
+    for k in 0..5 {
+        b.push_row(&[f64::from(k)]);
+    }
+    let (mut bytes, mut more) = (Vec::new(), Vec::new());
+    ispkit_data::mat::write_mat(&a, &mut bytes, false).unwrap();
+    ispkit_data::mat::write_mat(&b, &mut more, true).unwrap();
+    bytes.extend_from_slice(&more[128..]);
+    let short = dir.path().join("short.mat");
+    std::fs::write(&short, bytes).unwrap();
+    let args = |file: &Path| -> Vec<String> {
+        [
+            "identify",
+            "--model",
+            "rigid-body",
+            "--method",
+            "idim-ls",
+            "--friction",
+            "coulomb",
+            "--input",
+            "u",
+            "--output",
+            "q",
+            "--ts",
+            "0.001",
+            file.to_str().unwrap(),
+        ]
+        .iter()
+        .map(|s| (*s).to_owned())
+        .collect()
+    };
+    let run = |file: &Path| {
+        let v = args(file);
+        let v: Vec<&str> = v.iter().map(String::as_str).collect();
+        ispkit(&v)
+    };
+    let out = run(&short);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("short.mat") && err.contains("`q`") && err.contains("5 samples"),
+        "{err}"
+    );
+    // A version 7.3 (HDF5) file: the advice to save as version 7.
+    let mut h = vec![b' '; 600];
+    h[..19].copy_from_slice(b"MATLAB 7.3 MAT-file");
+    let v73 = dir.path().join("v73.mat");
+    std::fs::write(&v73, h).unwrap();
+    let out = run(&v73);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("v73.mat") && err.contains("-v7"), "{err}");
+}

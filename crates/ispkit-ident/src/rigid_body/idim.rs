@@ -89,6 +89,17 @@ pub struct IdimFit {
     pub decimate: usize,
 }
 
+impl IdimFit {
+    /// The settings that reproduce this fit's filter and decimation.
+    pub fn settings(&self) -> IdimSettings {
+        IdimSettings {
+            cutoff_hz: Some(self.cutoff_hz),
+            decimate: Some(self.decimate),
+            deadband: None,
+        }
+    }
+}
+
 /// The filtered, decimated regression of a record.
 struct Regression {
     columns: Vec<Vec<f64>>,
@@ -325,22 +336,19 @@ pub fn fit_idim(
 
 /// Cross-validation by the inverse model: the relative error
 /// `100 ||u - û|| / ||u||` % of the torque that `params` predict on another
-/// record, through the same filter and decimation as `fit` used.
+/// record, through the filter and decimation of `settings` (for the figure
+/// of a fit, its own: [`IdimFit::settings`]).
 pub fn idim_relative_error(
     params: &RigidBodyParams,
     form: ModelForm,
-    fit: &IdimFit,
+    settings: &IdimSettings,
     torque: &[f64],
     output: &[f64],
     kind: OutputKind,
     ts: f64,
 ) -> Result<f64, IdentError> {
     let cols = columns_of(form)?;
-    let s = IdimSettings {
-        cutoff_hz: Some(fit.cutoff_hz),
-        decimate: Some(fit.decimate),
-        deadband: None,
-    };
+    let s = *settings;
     let reg = Regression::new(torque, output, kind, ts, &cols, &s)?;
     let theta = params.to_vector(form);
     let mut ssr = 0.0;
@@ -368,65 +376,8 @@ pub fn idim_relative_error(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rand::RngExt as _;
 
-    /// The axis of the tests: deg, deg/s, N m.
-    fn axis() -> RigidBodyParams {
-        RigidBodyParams {
-            inertia: 5e-4,
-            coulomb_pos: 0.1,
-            coulomb_neg: 0.1,
-            static_pos: 0.1,
-            static_neg: 0.1,
-            viscous_pos: 2e-3,
-            viscous_neg: 2e-3,
-            offset: 0.03,
-            ..RigidBodyParams::default()
-        }
-    }
-
-    /// A closed-loop record of `p`: a PD loop on the measured position
-    /// (encoder noise `sigma` deg) tracks a two-tone reference; the body
-    /// `J dw/dt = u - offset - Tf(w)` is integrated by RK4, 10 substeps per
-    /// period, the torque held. Returns (torque, measured position).
-    fn closed_loop(p: &RigidBodyParams, n: usize, sigma: f64, seed: u64) -> (Vec<f64>, Vec<f64>) {
-        let ts = 1e-3;
-        let mut rng = ispkit_data::seed::rng(seed);
-        let (kp, kd) = (2.0, 0.044);
-        // Faded in over the first second, so that the loop starts at rest.
-        let r = |t: f64| {
-            let fade = (t.clamp(0.0, 1.0) * std::f64::consts::FRAC_PI_2)
-                .sin()
-                .powi(2);
-            fade * (10.0 * (std::f64::consts::TAU * 0.4 * t).sin()
-                + 4.0 * (std::f64::consts::TAU * 1.1 * t + 1.0).sin())
-        };
-        let f = |w: f64, u: f64| (u - p.offset - p.friction(w)) / p.inertia;
-        let (mut q, mut w) = (0.0f64, 0.0f64);
-        let mut prev = 0.0;
-        let mut torque = Vec::with_capacity(n);
-        let mut position = Vec::with_capacity(n);
-        for k in 0..n {
-            let t = k as f64 * ts;
-            let y = q + sigma * rng.sample::<f64, _>(rand_distr::StandardNormal);
-            let rd = (r(t) - r(t - ts)) / ts;
-            let yd = if k == 0 { 0.0 } else { (y - prev) / ts };
-            prev = y;
-            let u = kp * (r(t) - y) + kd * (rd - yd);
-            position.push(y);
-            torque.push(u);
-            let h = ts / 10.0;
-            for _ in 0..10 {
-                let (k1q, k1w) = (w, f(w, u));
-                let (k2q, k2w) = (w + 0.5 * h * k1w, f(w + 0.5 * h * k1w, u));
-                let (k3q, k3w) = (w + 0.5 * h * k2w, f(w + 0.5 * h * k2w, u));
-                let (k4q, k4w) = (w + h * k3w, f(w + h * k3w, u));
-                q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
-                w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
-            }
-        }
-        (torque, position)
-    }
+    use super::super::demo::axis;
 
     fn coulomb_offset() -> ModelForm {
         ModelForm {
@@ -438,7 +389,7 @@ mod tests {
     #[test]
     fn idim_ls_recovers_a_noise_free_axis_with_its_offset() {
         let p = axis();
-        let (u, q) = closed_loop(&p, 20_000, 0.0, 1);
+        let (u, q) = super::super::demo::pd_record(&p, 20_000, 0.0, 1);
         let r = fit_idim(
             &u,
             &q,
@@ -474,7 +425,7 @@ mod tests {
         let mut se = [0.0; 4];
         let reps = 40;
         for seed in 1..=reps {
-            let (u, q) = closed_loop(&p, 10_000, 2e-4, seed);
+            let (u, q) = super::super::demo::pd_record(&p, 10_000, 2e-4, seed);
             let r = fit_idim(
                 &u,
                 &q,
@@ -522,7 +473,7 @@ mod tests {
     fn cross_validation_by_the_inverse_model() {
         let p = axis();
         let form = coulomb_offset();
-        let (u, q) = closed_loop(&p, 10_000, 2e-4, 3);
+        let (u, q) = super::super::demo::pd_record(&p, 10_000, 2e-4, 3);
         let r = fit_idim(
             &u,
             &q,
@@ -532,9 +483,17 @@ mod tests {
             &IdimSettings::default(),
         )
         .unwrap();
-        let (u2, q2) = closed_loop(&p, 8_000, 2e-4, 4);
-        let e =
-            idim_relative_error(&r.params, form, &r, &u2, &q2, OutputKind::Position, 1e-3).unwrap();
+        let (u2, q2) = super::super::demo::pd_record(&p, 8_000, 2e-4, 4);
+        let e = idim_relative_error(
+            &r.params,
+            form,
+            &r.settings(),
+            &u2,
+            &q2,
+            OutputKind::Position,
+            1e-3,
+        )
+        .unwrap();
         // As good on the second record as on the first, within a factor 1.5.
         assert!(
             e < 1.5 * r.relative_error && e > r.relative_error / 1.5,
@@ -546,8 +505,16 @@ mod tests {
             offset: 0.0,
             ..r.params
         };
-        let worse =
-            idim_relative_error(&biased, form, &r, &u2, &q2, OutputKind::Position, 1e-3).unwrap();
+        let worse = idim_relative_error(
+            &biased,
+            form,
+            &r.settings(),
+            &u2,
+            &q2,
+            OutputKind::Position,
+            1e-3,
+        )
+        .unwrap();
         assert!(worse > 2.0 * e, "{worse} vs {e}");
     }
 
@@ -561,7 +528,7 @@ mod tests {
             ..axis()
         };
         let form = ModelForm::new(Friction::AsymmetricCoulomb);
-        let (u, q) = closed_loop(&p, 20_000, 0.0, 1);
+        let (u, q) = super::super::demo::pd_record(&p, 20_000, 0.0, 1);
         let r = fit_idim(
             &u,
             &q,

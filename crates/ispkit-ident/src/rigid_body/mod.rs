@@ -82,6 +82,7 @@
 //! viscous -9.5 % of -15 %), which is why the interval is widened by it as
 //! well as shifted.
 mod bias;
+pub mod demo;
 mod driver;
 mod equation_error;
 mod idim;
