@@ -62,11 +62,11 @@ enum Command {
     ///
     /// Example: ispkit sensor-study --out docs
     SensorStudy(sensor_study::SensorStudyArgs),
-    /// Identify a model from a CSV log: Eq. (19) (first-order-pm) or a
+    /// Identify a model from a CSV or MATLAB .mat log: Eq. (19) (first-order-pm) or a
     /// rigid-body friction model, with 95 % intervals.
     ///
     /// Example: ispkit identify --model rigid-body --friction stribeck --input v --input-gain 0.6 --output w --ts 0.001 --objective segmented --segment 50 ident1.csv --json
-    Identify(identify::IdentifyArgs),
+    Identify(Box<identify::IdentifyArgs>),
     /// Run a scenario: one experiment or a seeded campaign, in parallel.
     ///
     /// Example: ispkit run scenarios/cb1-pa.toml --experiments 100 --json

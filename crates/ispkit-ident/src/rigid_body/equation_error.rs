@@ -449,7 +449,7 @@ impl Design {
 /// (filtered derivative, whose filter correlates neighbouring rows)
 /// covariance of the regression, mapped to the parameters by the delta
 /// method. `ws` and `δ` get no interval here (a warning says so): use
-/// [`fit`] for them.
+/// [`fit`](super::fit) for them.
 pub fn fit_linear(
     data: &RigidBodyData,
     form: ModelForm,

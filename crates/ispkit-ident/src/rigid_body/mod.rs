@@ -68,7 +68,7 @@
 //!
 //! # Intervals
 //!
-//! [`CiMethod::BiasAware`] (the default): the segment sandwich with the
+//! [`CiMethod::BiasAware`](crate::uncertainty::CiMethod::BiasAware) (the default): the segment sandwich with the
 //! objective's secant Hessian over the Gauss–Newton interval as its bread
 //! (see [`crate::uncertainty`]: the Coulomb–viscous valley is flat and
 //! curved, and `JᵀJ` understates the spread along it by about half), shifted
