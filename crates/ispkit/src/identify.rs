@@ -268,6 +268,14 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
         crate::out_path::check_dir(dir)?;
     }
+    if a.model != ModelArg::RigidBody
+        && (a.offset || a.validate.is_some() || a.method == MethodArg::IdimLs)
+    {
+        return Err(BadInput::new(
+            "--offset, --method idim-ls and --validate are for --model rigid-body",
+        )
+        .into());
+    }
     let started = Instant::now();
     let table = Table::read_any(&a.data)?;
     crate::verbose!(

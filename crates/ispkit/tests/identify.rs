@@ -518,3 +518,46 @@ fn bad_mat_logs_exit_2_naming_the_variable_or_the_version() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("v73.mat") && err.contains("-v7"), "{err}");
 }
+
+#[test]
+fn rigid_body_options_with_another_model_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    demo_record(&log, 100, 1, false);
+    let out = ispkit(&[
+        "identify",
+        "--model",
+        "first-order-pm",
+        "--input",
+        "u",
+        "--output",
+        "q",
+        "--offset",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--model rigid-body"), "{err}");
+    // An asymmetric law with an offset: unidentifiable, said with the reason.
+    let out = ispkit(&[
+        "identify",
+        "--model",
+        "rigid-body",
+        "--friction",
+        "coulomb",
+        "--asymmetric",
+        "--offset",
+        "--method",
+        "idim-ls",
+        "--input",
+        "u",
+        "--output",
+        "q",
+        "--output-kind",
+        "position",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("cannot be told apart"), "{err}");
+}
