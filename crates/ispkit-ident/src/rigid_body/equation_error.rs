@@ -764,4 +764,38 @@ mod tests {
         .unwrap_err();
         assert!(matches!(e, IdentError::TooFewSamples { .. }), "{e}");
     }
+
+    #[test]
+    fn a_stribeck_body_with_an_offset_is_recovered() {
+        let p = RigidBodyParams {
+            static_pos: 0.06,
+            static_neg: 0.06,
+            stribeck_velocity: 0.01,
+            offset: 0.004,
+            ..truth()
+        };
+        let data = synthetic(&p, 6000, 1e-3);
+        let form = ModelForm {
+            friction: Friction::Stribeck,
+            offset: true,
+        };
+        let r = fit_linear(&data, form, &LinearSettings::default(), None).unwrap();
+        assert_eq!(r.report.parameters.len(), 7);
+        assert!((r.params.offset - 0.004).abs() < 3e-4, "{:?}", r.params);
+        assert!(
+            (r.params.coulomb_pos / 0.04 - 1.0).abs() < 0.02,
+            "{:?}",
+            r.params
+        );
+        assert!(
+            (r.params.static_pos / 0.06 - 1.0).abs() < 0.02,
+            "{:?}",
+            r.params
+        );
+        assert!(
+            (r.params.inertia / 0.05 - 1.0).abs() < 0.02,
+            "{:?}",
+            r.params
+        );
+    }
 }
