@@ -43,6 +43,17 @@ impl Shard {
             .filter(|k| k % u64::from(self.count) == u64::from(self.index))
             .collect()
     }
+
+    /// The number of experiments of this shard in a campaign of `experiments`.
+    pub fn len(&self, experiments: u64) -> u64 {
+        let n = u64::from(self.count);
+        let i = u64::from(self.index);
+        if experiments > i {
+            (experiments - i).div_ceil(n)
+        } else {
+            0
+        }
+    }
 }
 
 /// What a campaign (or a shard of one) produced.
@@ -72,6 +83,124 @@ pub struct CampaignResult {
     /// in summaries written before it was recorded.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub fingerprint: Option<String>,
+    /// Present only in the result of a partial merge (`ispkit merge
+    /// --partial`): what is missing from it. Its statistics cover only the
+    /// experiments here, and a later [`CampaignResult::merge`] refuses it
+    /// unless the parts merged with it bring the missing experiments.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub partial: Option<Missing>,
+}
+
+/// The experiments of a campaign that the parts of a merge do not hold.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Missing {
+    /// The number of shards the parts were run as, when they agree on one
+    /// (absent if the parts were run with different shard counts).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard_count: Option<u32>,
+    /// The shards (of `shard_count`) with none of their experiments present.
+    #[serde(default)]
+    pub missing_shards: Vec<u32>,
+    /// The shards (of `shard_count`) with some but not all of their
+    /// experiments present.
+    #[serde(default)]
+    pub incomplete_shards: Vec<u32>,
+    /// The indices of the experiments (of a sweep: the points) not
+    /// present, in order.
+    pub experiments: Vec<u64>,
+}
+
+impl Missing {
+    /// What is missing from the experiments `present` (sorted, unique) of
+    /// a campaign of `total` run as `shard_count` shards; `None` if nothing.
+    pub fn find(total: u64, shard_count: Option<u32>, present: &[u64]) -> Option<Missing> {
+        let mut have = present.iter().peekable();
+        let mut experiments = Vec::new();
+        for k in 0..total {
+            if have.next_if(|&&p| p == k).is_none() {
+                experiments.push(k);
+            }
+        }
+        if experiments.is_empty() {
+            return None;
+        }
+        let (mut missing_shards, mut incomplete_shards) = (Vec::new(), Vec::new());
+        if let Some(n) = shard_count {
+            for i in 0..n {
+                let shard = Shard { index: i, count: n };
+                let lacking = experiments
+                    .iter()
+                    .filter(|&&k| k % u64::from(n) == u64::from(i))
+                    .count();
+                if lacking == 0 {
+                    continue;
+                }
+                if lacking as u64 == shard.len(total) {
+                    missing_shards.push(i);
+                } else {
+                    incomplete_shards.push(i);
+                }
+            }
+        }
+        Some(Missing {
+            shard_count,
+            missing_shards,
+            incomplete_shards,
+            experiments,
+        })
+    }
+
+    /// One line per missing or incomplete shard (`shard 2/4 missing:
+    /// experiments 2, 6, 10`), or one line naming the missing items if the
+    /// shard count is not known; `items` names what is counted
+    /// (`experiments`, or the `points` of a sweep).
+    pub fn describe(&self, total: u64, items: &str) -> Vec<String> {
+        let Some(n) = self.shard_count else {
+            return vec![format!(
+                "{} of {} {items} missing: {}",
+                self.experiments.len(),
+                total,
+                list(&self.experiments)
+            )];
+        };
+        let of = |i: u32| -> Vec<u64> {
+            self.experiments
+                .iter()
+                .copied()
+                .filter(|k| k % u64::from(n) == u64::from(i))
+                .collect()
+        };
+        let mut lines = Vec::new();
+        for &i in &self.missing_shards {
+            lines.push(format!("shard {i}/{n} missing: {items} {}", list(&of(i))));
+        }
+        for &i in &self.incomplete_shards {
+            let lacking = of(i);
+            let shard = Shard { index: i, count: n };
+            lines.push(format!(
+                "shard {i}/{n} incomplete: {} of its {} {items} present, missing {}",
+                shard.len(total) - lacking.len() as u64,
+                shard.len(total),
+                list(&lacking)
+            ));
+        }
+        lines
+    }
+}
+
+/// `a, b, c`, at most eight numbers, then how many more.
+fn list(v: &[u64]) -> String {
+    const SHOWN: usize = 8;
+    let mut s = v
+        .iter()
+        .take(SHOWN)
+        .map(u64::to_string)
+        .collect::<Vec<_>>()
+        .join(", ");
+    if v.len() > SHOWN {
+        s.push_str(&format!(" and {} more", v.len() - SHOWN));
+    }
+    s
 }
 
 /// 64-bit FNV-1a of `bytes`: a stable hash, the same on every machine and
@@ -134,12 +263,57 @@ impl CampaignResult {
             rms_percent: rms,
             experiments,
             fingerprint: None,
+            partial: None,
         }
+    }
+
+    /// The number of shards `parts` were run as, if they agree on one (a
+    /// partial merge counts as the shards it was merged from).
+    pub fn shard_count(parts: &[CampaignResult]) -> Option<u32> {
+        let mut counts = parts.iter().map(|p| match &p.partial {
+            Some(m) => m.shard_count,
+            None => Some(p.shard.count),
+        });
+        let first = counts.next().flatten()?;
+        counts.all(|c| c == Some(first)).then_some(first)
     }
 
     /// Joins the results of the shards of one campaign into the result a
     /// single run of the whole campaign gives.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError`] if the parts are of different campaigns, hold an
+    /// experiment twice, or do not hold every experiment (the message names
+    /// the missing and incomplete shards).
     pub fn merge(parts: Vec<CampaignResult>) -> Result<CampaignResult, SimError> {
+        let merged = CampaignResult::merge_partial(parts)?;
+        match &merged.partial {
+            None => Ok(merged),
+            Some(missing) => Err(SimError::invalid(
+                "merge",
+                format!(
+                    "{} of {} experiments present: {}",
+                    merged.experiments.len(),
+                    merged.total_experiments,
+                    missing
+                        .describe(merged.total_experiments, "experiments")
+                        .join("; ")
+                ),
+            )),
+        }
+    }
+
+    /// Joins what there is of the shards of one campaign: as
+    /// [`CampaignResult::merge`] when every experiment is present, else the
+    /// statistics of the experiments present, with
+    /// [`partial`](CampaignResult::partial) saying what is missing.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError`] if there are no parts, the parts are of different
+    /// campaigns or hold an experiment twice.
+    pub fn merge_partial(parts: Vec<CampaignResult>) -> Result<CampaignResult, SimError> {
         let first = parts
             .first()
             .ok_or_else(|| SimError::invalid("merge", "no results to merge"))?;
@@ -149,6 +323,7 @@ impl CampaignResult {
             first.total_experiments,
         );
         let fingerprint = first.fingerprint.clone();
+        let shard_count = CampaignResult::shard_count(&parts);
         let mut all = Vec::new();
         for p in parts {
             if p.scenario != scenario || p.base_seed != seed || p.total_experiments != total {
@@ -174,18 +349,14 @@ impl CampaignResult {
                 ));
             }
         }
-        if all.len() as u64 != total {
-            return Err(SimError::invalid(
-                "merge",
-                format!(
-                    "{} of {} experiments present: a shard is missing",
-                    all.len(),
-                    total
-                ),
-            ));
+        let present: Vec<u64> = all.iter().map(|r| r.index).collect();
+        let missing = Missing::find(total, shard_count, &present);
+        if all.is_empty() {
+            return Err(SimError::invalid("merge", "the parts hold no experiments"));
         }
         let mut merged = CampaignResult::summarize(scenario, seed, total, Shard::WHOLE, all);
         merged.fingerprint = fingerprint;
+        merged.partial = missing;
         Ok(merged)
     }
 

@@ -89,6 +89,7 @@ fn campaign() -> impl Strategy<Value = CampaignResult> {
             rms_percent: v[2],
             experiments,
             fingerprint: Some("0123456789abcdef".to_owned()),
+            partial: None,
         })
 }
 

@@ -9,6 +9,7 @@
 mod calibrate;
 mod exit;
 mod identify;
+mod merge;
 mod out_path;
 mod plot;
 mod progress;
@@ -75,10 +76,11 @@ enum Command {
     ///
     /// Example: ispkit sweep scenarios/cb1-pa.toml --key carrier.yaw.frequency_hz --values 0.05:2:log8 --out sweep
     Sweep(sweep::SweepArgs),
-    /// Join the `summary.json` of the shards of a campaign (`run --shard i/n`).
+    /// Join the shards of a campaign (`run --shard i/n`) or of a sweep
+    /// (`sweep --shard i/n`), naming any that is missing or unfinished.
     ///
     /// Example: ispkit merge part0/ part1/ --out summary.json
-    Merge(run::MergeArgs),
+    Merge(merge::MergeArgs),
     /// Plot columns of any CSV file as a line chart (SVG or PNG).
     ///
     /// Example: ispkit plot out/experiment-0000.csv --x t --y w,w1 --out w1.svg
@@ -129,7 +131,7 @@ fn main() -> std::process::ExitCode {
         Command::Reproduce(a) => reproduce::run(&a),
         Command::Calibrate(a) => calibrate::run(&a),
         Command::SensorStudy(a) => sensor_study::run(&a),
-        Command::Merge(a) => run::merge(&a),
+        Command::Merge(a) => merge::run(&a),
         Command::Sweep(a) => sweep::run(&a),
         Command::Plot(a) => plot::run(&a),
         Command::Report(a) => report::run(&a),

@@ -180,6 +180,16 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         ))
     })?;
     let mut r = Report::new(&format!("ispkit run: {}", result.scenario));
+    if let Some(missing) = &result.partial {
+        r.paragraph(&format!(
+            "A partial merge: {} of the campaign's {} experiments, the statistics over those alone. {}.",
+            result.experiments.len(),
+            result.total_experiments,
+            missing
+                .describe(result.total_experiments, "experiments")
+                .join("; ")
+        ));
+    }
     let still = result.isolation_percent.is_nan();
     if still {
         r.paragraph(&format!(
@@ -286,6 +296,18 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         .filter(|c| !results.contains(c))
         .collect();
     let mut r = Report::new(&format!("ispkit sweep: {}", keys.join(" x ")));
+    if let Some(part) = std::fs::read_to_string(dir.join("sweep-part.json"))
+        .ok()
+        .and_then(|t| serde_json::from_str::<crate::sweep::SweepPart>(&t).ok())
+        && let Some(missing) = &part.partial
+    {
+        r.paragraph(&format!(
+            "A partial merge: {} of the sweep's {} points. {}.",
+            part.points.len(),
+            part.total_points,
+            missing.describe(part.total_points, "points").join("; ")
+        ));
+    }
     r.paragraph(&format!(
         "{} point(s) over {}; isolation (Eq. 1) is the mean over each point's experiments.",
         table.rows(),

@@ -36,17 +36,6 @@ pub struct RunArgs {
     json: bool,
 }
 
-/// Arguments of `ispkit merge`.
-#[derive(Debug, Args)]
-pub struct MergeArgs {
-    /// `summary.json` files (or folders holding one) of the shards.
-    #[arg(required = true)]
-    parts: Vec<PathBuf>,
-    /// Write the merged summary here instead of standard output.
-    #[arg(long)]
-    out: Option<PathBuf>,
-}
-
 /// The folder a scenario's relative file paths are resolved from.
 fn base_of(scenario: &Path) -> &Path {
     scenario.parent().unwrap_or(Path::new("."))
@@ -177,9 +166,13 @@ fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
             crate::verbose!("wrote {}", path.display());
         }
     }
+    // Written whole and renamed into place: a `summary.json` is there only
+    // if its shard finished (`merge` names a folder without one).
     let path = dir.join("summary.json");
-    std::fs::write(&path, serde_json::to_string_pretty(result)?)
-        .with_context(|| format!("writing {}", path.display()))?;
+    let partial = dir.join("summary.json.partial");
+    std::fs::write(&partial, serde_json::to_string_pretty(result)?)
+        .with_context(|| format!("writing {}", partial.display()))?;
+    std::fs::rename(&partial, &path).with_context(|| format!("writing {}", path.display()))?;
     crate::verbose!("wrote {}", path.display());
     Ok(())
 }
@@ -241,92 +234,5 @@ fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
         r.isolation_std,
         r.rms_percent
     )?;
-    Ok(())
-}
-
-/// Checks that `part`, read from `file`, is a part of the campaign of
-/// `first` (the first part and its file): the same scenario (by its
-/// fingerprint), name, base seed and size, and experiments of its own shard.
-fn check_part(
-    file: &Path,
-    part: &CampaignResult,
-    first: Option<(&Path, &CampaignResult)>,
-) -> Result<(), BadInput> {
-    let Some((first_file, first)) = first else {
-        return part
-            .check_part_of(part.fingerprint.as_deref())
-            .map_err(|e| BadInput::new(format!("{}: {e}", file.display())));
-    };
-    if part.scenario != first.scenario
-        || part.base_seed != first.base_seed
-        || part.total_experiments != first.total_experiments
-    {
-        return Err(BadInput::new(format!(
-            "{}: campaign `{}` seed {} ({} experiments), but {} is of `{}` seed {} ({} experiments)",
-            file.display(),
-            part.scenario,
-            part.base_seed,
-            part.total_experiments,
-            first_file.display(),
-            first.scenario,
-            first.base_seed,
-            first.total_experiments
-        )));
-    }
-    part.check_part_of(first.fingerprint.as_deref())
-        .map_err(|e| {
-            BadInput::new(format!(
-                "{}: {e} (first part: {})",
-                file.display(),
-                first_file.display()
-            ))
-        })
-}
-
-/// Runs `ispkit merge`.
-pub fn merge(a: &MergeArgs) -> anyhow::Result<()> {
-    if let Some(p) = &a.out {
-        crate::out_path::check_file(p)?;
-    }
-    let mut parts = Vec::new();
-    // The first part (all others must be of its campaign), and which file
-    // holds each experiment.
-    let mut first: Option<(PathBuf, CampaignResult)> = None;
-    let mut owner = std::collections::BTreeMap::<u64, PathBuf>::new();
-    for p in &a.parts {
-        let file = if p.is_dir() {
-            p.join("summary.json")
-        } else {
-            p.clone()
-        };
-        crate::verbose!("reading {}", file.display());
-        let text = std::fs::read_to_string(&file)
-            .map_err(|e| BadInput::new(format!("{}: {e}", file.display())))?;
-        let part: CampaignResult = serde_json::from_str(&text).map_err(|e| {
-            BadInput::new(format!("{}: not a campaign summary: {e}", file.display()))
-        })?;
-        check_part(&file, &part, first.as_ref().map(|(f, p)| (f.as_path(), p)))?;
-        for e in &part.experiments {
-            if let Some(other) = owner.insert(e.index, file.clone()) {
-                return Err(BadInput::new(format!(
-                    "{}: experiment {} is also in {}",
-                    file.display(),
-                    e.index,
-                    other.display()
-                ))
-                .into());
-            }
-        }
-        if first.is_none() {
-            first = Some((file.clone(), part.clone()));
-        }
-        parts.push(part);
-    }
-    let merged = CampaignResult::merge(parts).map_err(BadInput::new)?;
-    let text = serde_json::to_string_pretty(&merged)?;
-    match &a.out {
-        Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
-        None => crate::outln!("{text}")?,
-    }
     Ok(())
 }

@@ -6,10 +6,10 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use ispkit_sim::Table;
-use ispkit_sim::campaign::{Shard, run_campaign};
+use ispkit_sim::campaign::{Missing, Shard, run_campaign};
 use ispkit_sim::experiment::Experiment;
 use ispkit_sim::scenario::Scenario;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::exit::BadInput;
 use crate::plot::{Chart, Series};
@@ -34,6 +34,11 @@ pub struct SweepArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// Run only part `i/n` of the sweep (the grid points p, in grid order,
+    /// with p mod n = i); with --out it also writes `sweep-part.json`, and
+    /// `ispkit merge` joins the parts.
+    #[arg(long)]
+    shard: Option<String>,
     /// Folder for `sweep.csv`, `sweep.json` and `sweep.svg` (default: print only).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -97,6 +102,102 @@ pub struct Point {
     pub rms_percent: f64,
 }
 
+/// A point of a [`SweepPart`]: its place in the grid and its results,
+/// non-finite values kept (a still carrier has no isolation).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PartPoint {
+    /// Index of the point in the grid (first key slowest).
+    pub index: u64,
+    /// The keys' values.
+    pub values: Vec<f64>,
+    /// Mean isolation, %.
+    #[serde(with = "ispkit_sim::serde_nan")]
+    pub isolation_percent: f64,
+    /// Standard deviation over the experiments, percentage points.
+    #[serde(with = "ispkit_sim::serde_nan")]
+    pub isolation_std: f64,
+    /// Mean RMS ratio, %.
+    #[serde(with = "ispkit_sim::serde_nan")]
+    pub rms_percent: f64,
+    /// Each diverged experiment of this point, named with the point.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub diverged: Vec<String>,
+}
+
+/// What `sweep --shard i/n --out DIR` writes as `sweep-part.json`: the
+/// sweep it is a part of and its points, for `ispkit merge`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SweepPart {
+    /// The scenario's name.
+    pub scenario: String,
+    /// [`fingerprint`](ispkit_sim::campaign::fingerprint) of the swept
+    /// scenario (before the keys are set).
+    pub fingerprint: String,
+    /// The base seed of every point's campaign.
+    pub base_seed: u64,
+    /// The swept keys.
+    pub keys: Vec<String>,
+    /// The values of each key, in `keys` order.
+    pub axes: Vec<Vec<f64>>,
+    /// Experiments per point.
+    pub experiments: u64,
+    /// Points in the whole grid.
+    pub total_points: u64,
+    /// The shard of the grid these points are (the whole grid after a merge).
+    pub shard: Shard,
+    /// The points, by index.
+    pub points: Vec<PartPoint>,
+    /// Present only in a partial merge: the points missing.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub partial: Option<Missing>,
+}
+
+impl SweepPart {
+    /// Each diverged experiment, in grid order.
+    pub fn diverged(&self) -> Vec<String> {
+        self.points
+            .iter()
+            .flat_map(|p| p.diverged.iter().cloned())
+            .collect()
+    }
+
+    /// The sweep's points in the form `sweep.json` has.
+    pub fn plain_points(&self) -> Vec<Point> {
+        self.points
+            .iter()
+            .map(|p| Point {
+                values: p.values.clone(),
+                isolation_percent: p.isolation_percent,
+                isolation_std: p.isolation_std,
+                rms_percent: p.rms_percent,
+            })
+            .collect()
+    }
+}
+
+/// The grid of `axes`, first axis slowest.
+fn grid_of(axes: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
+    for axis in axes {
+        grid = grid
+            .into_iter()
+            .flat_map(|p| {
+                axis.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push(*v);
+                    q
+                })
+            })
+            .collect();
+    }
+    grid
+}
+
+/// The same numbers, bit for bit.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// Runs `ispkit sweep`.
 pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
@@ -118,20 +219,18 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     crate::verbose!("reading scenario {}", a.scenario.display());
     let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
     let base = a.scenario.parent().unwrap_or(Path::new("."));
-    // The grid, first key slowest.
-    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
-    for axis in &axes {
-        grid = grid
-            .into_iter()
-            .flat_map(|p| {
-                axis.iter().map(move |v| {
-                    let mut q = p.clone();
-                    q.push(*v);
-                    q
-                })
-            })
-            .collect();
-    }
+    let shard = match &a.shard {
+        Some(s) => Shard::parse(s).map_err(BadInput::new)?,
+        None => Shard::WHOLE,
+    };
+    let grid = grid_of(&axes);
+    let total_points = grid.len() as u64;
+    let mine: Vec<(u64, Vec<f64>)> = grid
+        .into_iter()
+        .zip(0u64..)
+        .filter(|(_, g)| g % u64::from(shard.count) == u64::from(shard.index))
+        .map(|(v, g)| (g, v))
+        .collect();
     let n = a
         .experiments
         .unwrap_or(u64::from(scenario.experiments.count))
@@ -140,16 +239,15 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         crate::verbose!("{key}: {} value(s) {axis:?}", axis.len());
     }
     crate::verbose!(
-        "{} point(s), {n} experiment(s) each, base seed {}",
-        grid.len(),
+        "{} of {total_points} point(s), {n} experiment(s) each, base seed {}",
+        mine.len(),
         scenario.experiments.seed
     );
+    let fingerprint = ispkit_sim::campaign::fingerprint(&scenario)?;
     let started = std::time::Instant::now();
-    let bar = crate::progress::bar(grid.len() as u64, "points", a.json);
-    let mut points = Vec::with_capacity(grid.len());
-    // Each diverged experiment, at its point.
-    let mut diverged = Vec::new();
-    for values in grid {
+    let bar = crate::progress::bar(mine.len() as u64, "points", a.json);
+    let mut points = Vec::with_capacity(mine.len());
+    for (index, values) in mine {
         let point_started = std::time::Instant::now();
         let mut s = scenario.clone();
         for (key, v) in a.key.iter().zip(&values) {
@@ -158,9 +256,10 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         let e = Experiment::new(&s, base)
             .map_err(|e| BadInput::new(format!("at {}: {e}", describe(&a.key, &values))))?;
         let r = run_campaign(&e, n, Shard::WHOLE, a.threads, false, &|_| {})?;
-        for line in crate::run::divergences(&r) {
-            diverged.push(format!("at {}: {line}", describe(&a.key, &values)));
-        }
+        let diverged = crate::run::divergences(&r)
+            .into_iter()
+            .map(|line| format!("at {}: {line}", describe(&a.key, &values)))
+            .collect();
         bar.suspend(|| {
             crate::verbose!(
                 "{}: isolation {:.4} % ({:.3} s)",
@@ -169,17 +268,55 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
                 point_started.elapsed().as_secs_f64()
             );
         });
-        points.push(Point {
+        points.push(PartPoint {
+            index,
             values,
             isolation_percent: r.isolation_percent,
             isolation_std: r.isolation_std,
             rms_percent: r.rms_percent,
+            diverged,
         });
         bar.inc(1);
     }
     bar.finish_and_clear();
     crate::verbose!("swept in {:.3} s", started.elapsed().as_secs_f64());
-    let mut names: Vec<&str> = a.key.iter().map(String::as_str).collect();
+    let part = SweepPart {
+        scenario: scenario.name.clone(),
+        fingerprint,
+        base_seed: scenario.experiments.seed,
+        keys: a.key.clone(),
+        axes,
+        experiments: n,
+        total_points,
+        shard,
+        points,
+        partial: None,
+    };
+    let write_part = a.shard.is_some();
+    write_outputs(&part, a.out.as_deref(), a.json, write_part)?;
+    let diverged = part.diverged();
+    if !diverged.is_empty() {
+        let which = format!(
+            "{} experiment(s) of the sweep of {}",
+            diverged.len(),
+            a.scenario.display()
+        );
+        return Err(crate::run::diverged_error(&which, &diverged).into());
+    }
+    Ok(())
+}
+
+/// Writes the results of `part`: `sweep.csv`, `sweep.json`, `sweep.svg` (and
+/// `sweep-part.json` if `write_part`) in `out`, and the CSV (or with `json`
+/// the points as JSON) on standard output.
+fn write_outputs(
+    part: &SweepPart,
+    out: Option<&Path>,
+    json: bool,
+    write_part: bool,
+) -> anyhow::Result<()> {
+    let points = part.plain_points();
+    let mut names: Vec<&str> = part.keys.iter().map(String::as_str).collect();
     names.extend(["isolation_percent", "isolation_std", "rms_percent"]);
     let mut table = Table::with_columns(&names);
     for p in &points {
@@ -187,7 +324,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         row.extend([p.isolation_percent, p.isolation_std, p.rms_percent]);
         table.push_row(&row);
     }
-    if let Some(dir) = &a.out {
+    if let Some(dir) = out {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         table.write_csv_file(&dir.join("sweep.csv"))?;
         std::fs::write(
@@ -196,23 +333,184 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         )?;
         std::fs::write(
             dir.join("sweep.svg"),
-            chart(a, &axes, &points).to_svg(900, 500)?,
+            chart(&part.keys, &part.axes, &points).to_svg(900, 500)?,
         )?;
+        if write_part {
+            // Written last and renamed into place: a `sweep-part.json` is
+            // there only if the part finished.
+            let path = dir.join("sweep-part.json");
+            let partial = dir.join("sweep-part.json.partial");
+            std::fs::write(&partial, serde_json::to_string_pretty(part)?)
+                .with_context(|| format!("writing {}", partial.display()))?;
+            std::fs::rename(&partial, &path)
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
         crate::verbose!(
             "wrote sweep.csv, sweep.json and sweep.svg in {}",
             dir.display()
         );
     }
-    if a.json {
+    if json {
         crate::outln!("{}", serde_json::to_string_pretty(&points)?)?;
     } else {
         crate::exit::write_stdout(|out| table.write_csv(out))?;
     }
+    Ok(())
+}
+
+/// Checks that `part`, read from `file`, is a part of the sweep of `first`
+/// (and its file): the same scenario, keys, values and experiments per
+/// point, and points of its own shard at their place in the grid.
+fn check_part(
+    file: &Path,
+    part: &SweepPart,
+    first: &SweepPart,
+    first_file: &Path,
+) -> Result<(), BadInput> {
+    let bad = |why: String| BadInput::new(format!("{}: {why}", file.display()));
+    if part.scenario != first.scenario
+        || part.fingerprint != first.fingerprint
+        || part.base_seed != first.base_seed
+        || part.keys != first.keys
+        || part.keys.is_empty()
+        || part.keys.len() != part.axes.len()
+        || part.axes.len() != first.axes.len()
+        || part
+            .axes
+            .iter()
+            .zip(&first.axes)
+            .any(|(a, b)| !same_bits(a, b))
+        || part.experiments != first.experiments
+        || part.total_points != first.total_points
+    {
+        return Err(bad(format!(
+            "a part of another sweep than {} (the scenario, its fingerprint, seed, keys, values or experiments per point differ)",
+            first_file.display()
+        )));
+    }
+    let shard = part.shard;
+    if shard.count == 0 || shard.index >= shard.count {
+        return Err(bad(format!(
+            "shard {}/{} is no shard (expected i/n with 0 <= i < n)",
+            shard.index, shard.count
+        )));
+    }
+    let grid = grid_of(&part.axes);
+    if grid.len() as u64 != part.total_points {
+        return Err(bad(format!(
+            "{} points, but its values make a grid of {}",
+            part.total_points,
+            grid.len()
+        )));
+    }
+    for p in &part.points {
+        let at = usize::try_from(p.index).ok().and_then(|i| grid.get(i));
+        let Some(values) = at else {
+            return Err(bad(format!(
+                "point {} of a grid of {}",
+                p.index, part.total_points
+            )));
+        };
+        if p.index % u64::from(shard.count) != u64::from(shard.index) {
+            return Err(bad(format!(
+                "point {} is not of shard {}/{}",
+                p.index, shard.index, shard.count
+            )));
+        }
+        if !same_bits(values, &p.values) {
+            return Err(bad(format!(
+                "point {} has values {:?}, not the grid's {values:?}",
+                p.index, p.values
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Joins the `sweep-part.json` files `files` into the sweep a single run
+/// gives: its `sweep.csv`, `sweep.json` and `sweep.svg` in `out` (without,
+/// the CSV on standard output). `unfinished` are the part folders without
+/// a `sweep-part.json`. With `partial`, missing points are allowed: the
+/// outputs hold the points there are and `out` also gets a
+/// `sweep-part.json` whose `partial` names the points missing.
+pub fn merge(
+    files: &[PathBuf],
+    unfinished: &[PathBuf],
+    out: Option<&Path>,
+    partial: bool,
+) -> anyhow::Result<()> {
+    if let Some(dir) = out {
+        crate::out_path::check_dir(dir)?;
+    }
+    let mut first: Option<(PathBuf, SweepPart)> = None;
+    let mut owner = std::collections::BTreeMap::<u64, (PathBuf, PartPoint)>::new();
+    let mut parts = Vec::new();
+    for file in files {
+        crate::verbose!("reading {}", file.display());
+        let text = std::fs::read_to_string(file)
+            .map_err(|e| BadInput::new(format!("{}: {e}", file.display())))?;
+        let part: SweepPart = serde_json::from_str(&text)
+            .map_err(|e| BadInput::new(format!("{}: not a sweep part: {e}", file.display())))?;
+        match &first {
+            Some((f, p)) => check_part(file, &part, p, f)?,
+            None => check_part(file, &part, &part, file)?,
+        }
+        for p in &part.points {
+            if let Some((other, _)) = owner.insert(p.index, (file.clone(), p.clone())) {
+                return Err(BadInput::new(format!(
+                    "{}: point {} is also in {}",
+                    file.display(),
+                    p.index,
+                    other.display()
+                ))
+                .into());
+            }
+        }
+        parts.push((part.shard, part.partial.clone()));
+        if first.is_none() {
+            first = Some((file.clone(), part));
+        }
+    }
+    let Some((_, first)) = first else {
+        return Err(crate::merge::no_parts(unfinished, "sweep-part.json").into());
+    };
+    let counts: Vec<Option<u32>> = parts
+        .iter()
+        .map(|(shard, p)| match p {
+            Some(m) => m.shard_count,
+            None => Some(shard.count),
+        })
+        .collect();
+    let shard_count = counts
+        .first()
+        .copied()
+        .flatten()
+        .filter(|c| counts.iter().all(|d| *d == Some(*c)));
+    let present: Vec<u64> = owner.keys().copied().collect();
+    let missing = Missing::find(first.total_points, shard_count, &present);
+    crate::merge::incomplete(
+        &format!("the sweep of `{}`", first.scenario),
+        missing.as_ref(),
+        first.total_points,
+        "points",
+        unfinished,
+        "sweep-part.json",
+        partial,
+    )?;
+    let merged = SweepPart {
+        shard: Shard::WHOLE,
+        points: owner.into_values().map(|(_, p)| p).collect(),
+        partial: missing,
+        ..first
+    };
+    let is_partial = merged.partial.is_some();
+    write_outputs(&merged, out, false, is_partial)?;
+    let diverged = merged.diverged();
     if !diverged.is_empty() {
         let which = format!(
-            "{} experiment(s) of the sweep of {}",
+            "{} experiment(s) of the sweep of scenario {}",
             diverged.len(),
-            a.scenario.display()
+            merged.scenario
         );
         return Err(crate::run::diverged_error(&which, &diverged).into());
     }
@@ -227,23 +525,30 @@ fn describe(keys: &[String], values: &[f64]) -> String {
         .join(", ")
 }
 
-/// Isolation against the first key; one line per value of the second key.
-fn chart(a: &SweepArgs, axes: &[Vec<f64>], points: &[Point]) -> Chart {
+/// Isolation against the first key; one line per value of the second key
+/// (the points of a partial merge included).
+fn chart(keys: &[String], axes: &[Vec<f64>], points: &[Point]) -> Chart {
     let inner = axes.get(1).map_or(1, Vec::len);
     let mut series = Vec::new();
     for j in 0..inner {
-        let pts: Vec<&Point> = points.iter().skip(j).step_by(inner.max(1)).collect();
+        let pts: Vec<&Point> = match axes.get(1).and_then(|v| v.get(j)) {
+            Some(v) => points
+                .iter()
+                .filter(|p| p.values.get(1).is_some_and(|w| w.to_bits() == v.to_bits()))
+                .collect(),
+            None => points.iter().collect(),
+        };
         let x: Vec<f64> = pts.iter().map(|p| p.values[0]).collect();
         let y: Vec<f64> = pts.iter().map(|p| p.isolation_percent).collect();
         let name = match axes.get(1).and_then(|v| v.get(j)) {
-            Some(v) => format!("{} = {v}", a.key[1]),
+            Some(v) => format!("{} = {v}", keys[1]),
             None => "isolation".to_owned(),
         };
         series.push(Series::line(&name, &x, &y));
     }
     Chart {
-        title: format!("Isolation (Eq. 1) against {}", a.key[0]),
-        x_label: a.key[0].clone(),
+        title: format!("Isolation (Eq. 1) against {}", keys[0]),
+        x_label: keys[0].clone(),
         y_label: "isolation (%)".into(),
         series,
     }

@@ -1,0 +1,22 @@
+#!/usr/bin/env bash
+# Submits a sweep as a Slurm array of TASKS shards (grid points shared out)
+# and the merge job that runs once every shard has succeeded:
+#
+#   examples/slurm/submit-sweep.sh SCENARIO TASKS OUTDIR --key K --values V [SWEEP OPTIONS...]
+#
+# The merged sweep.csv, sweep.json and sweep.svg go to OUTDIR/merged.
+# Prints the two job ids.
+set -euo pipefail
+if [ $# -lt 5 ]; then
+    echo "usage: submit-sweep.sh SCENARIO TASKS OUTDIR --key K --values V [SWEEP OPTIONS...]" >&2
+    exit 2
+fi
+here=$(cd "$(dirname "$0")" && pwd)
+scenario=$1 tasks=$2 outdir=$3
+shift 3
+array=$(sbatch --parsable --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
+    "$here/sweep.sbatch" "$scenario" "$outdir" "$@")
+array=${array%%;*}
+merge=$(sbatch --parsable --dependency="afterok:$array" --kill-on-invalid-dep=yes \
+    "$here/merge.sbatch" sweep "$outdir")
+echo "$array ${merge%%;*}"

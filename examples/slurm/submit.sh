@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Submits a campaign as a Slurm array of TASKS shards and the merge job that
+# runs once every shard has succeeded:
+#
+#   examples/slurm/submit.sh SCENARIO EXPERIMENTS TASKS [OUTDIR]
+#
+# The merged summary is OUTDIR/summary.json (OUTDIR defaults to
+# campaign-<scenario name>). Extra sbatch options (partition, time,
+# cpus per task, memory) go in SBATCH_* variables, e.g.
+# SBATCH_PARTITION=batch SBATCH_TIMELIMIT=1:00:00. Prints the two job ids.
+set -euo pipefail
+if [ $# -lt 3 ]; then
+    echo "usage: submit.sh SCENARIO EXPERIMENTS TASKS [OUTDIR]" >&2
+    exit 2
+fi
+here=$(cd "$(dirname "$0")" && pwd)
+scenario=$1 experiments=$2 tasks=$3
+outdir=${4:-campaign-$(basename "$scenario" .toml)}
+array=$(sbatch --parsable --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
+    "$here/campaign.sbatch" "$scenario" "$experiments" "$outdir")
+array=${array%%;*}
+merge=$(sbatch --parsable --dependency="afterok:$array" --kill-on-invalid-dep=yes \
+    "$here/merge.sbatch" campaign "$outdir")
+echo "$array ${merge%%;*}"
