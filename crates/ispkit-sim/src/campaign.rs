@@ -638,6 +638,66 @@ mod tests {
     }
 
     #[test]
+    fn shard_len_counts_the_shard_indices() {
+        for total in 0..30u64 {
+            for count in 1..7u32 {
+                for index in 0..count {
+                    let shard = Shard { index, count };
+                    assert_eq!(shard.len(total), shard.indices(total).len() as u64);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn missing_names_missing_and_incomplete_shards() {
+        assert_eq!(Missing::find(6, Some(3), &[0, 1, 2, 3, 4, 5]), None);
+        // Shard 1/3 gone, shard 2/3 without experiment 5.
+        let m = Missing::find(9, Some(3), &[0, 2, 3, 6, 8]).unwrap();
+        assert_eq!(m.missing_shards, [1]);
+        assert_eq!(m.incomplete_shards, [2]);
+        assert_eq!(m.experiments, [1, 4, 5, 7]);
+        assert_eq!(
+            m.describe(9, "experiments"),
+            [
+                "shard 1/3 missing: experiments 1, 4, 7",
+                "shard 2/3 incomplete: 2 of its 3 experiments present, missing 5"
+            ]
+        );
+        // Shards of different counts: the experiments are named.
+        let m = Missing::find(12, None, &(0..11).collect::<Vec<_>>()).unwrap();
+        assert_eq!(m.describe(12, "points"), ["1 of 12 points missing: 11"]);
+        let long = Missing::find(20, None, &[]).unwrap();
+        assert!(long.describe(20, "experiments")[0].ends_with("6, 7 and 12 more"));
+    }
+
+    #[test]
+    fn a_partial_merge_is_refused_by_a_whole_merge_and_completed_by_its_missing_shard() {
+        let e = Experiment::new(&varied(scenario("cb1-pa")), Path::new(".")).unwrap();
+        let whole = run_campaign(&e, 7, Shard::WHOLE, Some(1), false, &|_| {}).unwrap();
+        let part = |i| run_campaign(&e, 7, Shard { index: i, count: 3 }, Some(1), false, &|_| {});
+        let (a, b, c) = (part(0).unwrap(), part(1).unwrap(), part(2).unwrap());
+        let partial = CampaignResult::merge_partial(vec![a.clone(), c.clone()]).unwrap();
+        let missing = partial.partial.clone().unwrap();
+        assert_eq!(missing.shard_count, Some(3));
+        assert_eq!(missing.missing_shards, [1]);
+        assert_eq!(missing.experiments, [1, 4]);
+        assert_eq!(partial.experiments.len(), 5);
+        let err = CampaignResult::merge(vec![partial.clone()]).unwrap_err();
+        assert!(err.to_string().contains("shard 1/3 missing"), "{err}");
+        let done = CampaignResult::merge(vec![partial, b.clone()]).unwrap();
+        assert_eq!(
+            serde_json::to_string(&done).unwrap(),
+            serde_json::to_string(&whole).unwrap()
+        );
+        let again = CampaignResult::merge(vec![c, b, a]).unwrap();
+        assert_eq!(
+            serde_json::to_string(&again).unwrap(),
+            serde_json::to_string(&whole).unwrap()
+        );
+    }
+
+    #[test]
     fn batches_are_a_fixed_partition_of_the_indices() {
         for n in 0..40u64 {
             let indices: Vec<u64> = (0..n).map(|k| 3 * k + 1).collect();

@@ -92,10 +92,14 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
         merged["isolation_percent"].as_f64().unwrap().to_bits(),
         whole["isolation_percent"].as_f64().unwrap().to_bits()
     );
-    // A missing shard is an error.
+    // A missing shard is an error that names it.
     let o = ispkit(&["merge", a.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("a shard is missing"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("shard 1/2 missing: experiments 1, 3, 5"),
+        "{err}"
+    );
 }
 
 #[test]
