@@ -224,5 +224,17 @@ fn merge_campaign(files: &[PathBuf], unfinished: &[PathBuf], a: &MergeArgs) -> a
         Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
         None => crate::outln!("{text}")?,
     }
+    // As the single run: the merged summary is written, and diverged
+    // experiments are named with exit code 3.
+    let lines = crate::run::divergences(&merged);
+    if !lines.is_empty() {
+        let which = format!(
+            "{} of {} experiment(s) of scenario {}",
+            lines.len(),
+            merged.experiments.len(),
+            merged.scenario
+        );
+        return Err(crate::run::diverged_error(&which, &lines).into());
+    }
     Ok(())
 }
