@@ -5,7 +5,8 @@
 #   examples/slurm/submit-sweep.sh SCENARIO TASKS OUTDIR --key K --values V [SWEEP OPTIONS...]
 #
 # The merged sweep.csv, sweep.json and sweep.svg go to OUTDIR/merged.
-# Prints the two job ids.
+# ISPKIT_ARRAY_OPTIONS and SBATCH_* variables as for submit.sh. Prints the
+# two job ids.
 set -euo pipefail
 if [ $# -lt 5 ]; then
     echo "usage: submit-sweep.sh SCENARIO TASKS OUTDIR --key K --values V [SWEEP OPTIONS...]" >&2
@@ -14,7 +15,8 @@ fi
 here=$(cd "$(dirname "$0")" && pwd)
 scenario=$1 tasks=$2 outdir=$3
 shift 3
-array=$(sbatch --parsable --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
+# shellcheck disable=SC2086 # the options are words
+array=$(sbatch --parsable ${ISPKIT_ARRAY_OPTIONS:-} --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
     "$here/sweep.sbatch" "$scenario" "$outdir" "$@")
 array=${array%%;*}
 merge=$(sbatch --parsable --dependency="afterok:$array" --kill-on-invalid-dep=yes \

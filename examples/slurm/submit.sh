@@ -5,9 +5,10 @@
 #   examples/slurm/submit.sh SCENARIO EXPERIMENTS TASKS [OUTDIR]
 #
 # The merged summary is OUTDIR/summary.json (OUTDIR defaults to
-# campaign-<scenario name>). Extra sbatch options (partition, time,
-# cpus per task, memory) go in SBATCH_* variables, e.g.
-# SBATCH_PARTITION=batch SBATCH_TIMELIMIT=1:00:00. Prints the two job ids.
+# campaign-<scenario name>). Options of the array's tasks go in
+# ISPKIT_ARRAY_OPTIONS (e.g. "--cpus-per-task=4 --mem=2G"), options of both
+# jobs in sbatch's own variables (SBATCH_PARTITION=batch
+# SBATCH_TIMELIMIT=0:30:00). Prints the two job ids.
 set -euo pipefail
 if [ $# -lt 3 ]; then
     echo "usage: submit.sh SCENARIO EXPERIMENTS TASKS [OUTDIR]" >&2
@@ -16,7 +17,8 @@ fi
 here=$(cd "$(dirname "$0")" && pwd)
 scenario=$1 experiments=$2 tasks=$3
 outdir=${4:-campaign-$(basename "$scenario" .toml)}
-array=$(sbatch --parsable --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
+# shellcheck disable=SC2086 # the options are words
+array=$(sbatch --parsable ${ISPKIT_ARRAY_OPTIONS:-} --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
     "$here/campaign.sbatch" "$scenario" "$experiments" "$outdir")
 array=${array%%;*}
 merge=$(sbatch --parsable --dependency="afterok:$array" --kill-on-invalid-dep=yes \

@@ -3,8 +3,9 @@
 # machine (munged, slurmctld and slurmd started here, on their own ports and
 # configuration, stopped on exit), then
 #
-#   1. a campaign as a 4-task array and its dependent merge (submit.sh): the
-#      merged summary.json must equal that of one `ispkit run` byte for byte;
+#   1. a campaign as a 4-task array (each task on every CPU of the node, as
+#      many threads) and its dependent merge (submit.sh): the merged
+#      summary.json must equal that of one `ispkit run` byte for byte;
 #   2. the same with task 2 made to fail: the merge job must not run,
 #      `ispkit merge` must name shard 2/4, `--partial` must mark its summary
 #      partial, and task 2 rerun alone plus the merge job must give the
@@ -192,8 +193,8 @@ same_bytes() { cmp "$1" "$2" >/dev/null || fail "$1 differs from $2"; }
 
 cd "$work/jobs"
 
-say "1. a campaign of $experiments experiments as an array of 4 tasks and its merge"
-ids=$("$here/submit.sh" "$work/campaign.toml" $experiments 4 "$work/campaign")
+say "1. a campaign of $experiments experiments as an array of 4 tasks of $cpus CPUs and its merge"
+ids=$(ISPKIT_ARRAY_OPTIONS="--cpus-per-task=$cpus" "$here/submit.sh" "$work/campaign.toml" $experiments 4 "$work/campaign")
 read -r array merge <<<"$ids"
 say "2. a sweep as an array of 4 tasks and its merge"
 ids=$("$here/submit-sweep.sh" "$work/campaign.toml" 4 "$work/sweep" "${key[@]}")
