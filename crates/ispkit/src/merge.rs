@@ -224,17 +224,16 @@ fn merge_campaign(files: &[PathBuf], unfinished: &[PathBuf], a: &MergeArgs) -> a
         Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
         None => crate::outln!("{text}")?,
     }
-    // As the single run: the merged summary is written, and diverged
-    // experiments are named with exit code 3.
+    // The parts' runs exited 3 for these already; the merge reads them
+    // back (exit 0) and names them.
     let lines = crate::run::divergences(&merged);
     if !lines.is_empty() {
-        let which = format!(
-            "{} of {} experiment(s) of scenario {}",
+        crate::status!(
+            "{} of {} experiment(s) diverged:\n  {}",
             lines.len(),
             merged.experiments.len(),
-            merged.scenario
+            lines.join("\n  ")
         );
-        return Err(crate::run::diverged_error(&which, &lines).into());
     }
     Ok(())
 }

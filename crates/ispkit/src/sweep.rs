@@ -505,14 +505,15 @@ pub fn merge(
     };
     let is_partial = merged.partial.is_some();
     write_outputs(&merged, out, false, is_partial)?;
+    // As for a campaign: the parts' runs exited 3 for these; the merge
+    // names them.
     let diverged = merged.diverged();
     if !diverged.is_empty() {
-        let which = format!(
-            "{} experiment(s) of the sweep of scenario {}",
+        crate::status!(
+            "{} experiment(s) of the sweep diverged:\n  {}",
             diverged.len(),
-            merged.scenario
+            diverged.join("\n  ")
         );
-        return Err(crate::run::diverged_error(&which, &diverged).into());
     }
     Ok(())
 }
