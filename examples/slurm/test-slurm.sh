@@ -6,12 +6,12 @@
 #   1. a campaign as a 4-task array (each task on every CPU of the node, as
 #      many threads) and its dependent merge (submit.sh): the merged
 #      summary.json must equal that of one `ispkit run` byte for byte;
-#   2. the same with task 2 made to fail: the merge job must not run,
-#      `ispkit merge` must name shard 2/4, `--partial` must mark its summary
-#      partial, and task 2 rerun alone plus the merge job must give the
-#      single run's summary byte for byte;
-#   3. a sweep as a 4-task array and its merge (submit-sweep.sh): sweep.csv,
-#      sweep.json and sweep.svg must equal those of one `ispkit sweep`.
+#   2. a sweep as a 4-task array and its merge (submit-sweep.sh): sweep.csv,
+#      sweep.json and sweep.svg must equal those of one `ispkit sweep`;
+#   3. the campaign again with task 2 made to fail: the merge job must not
+#      run, `ispkit merge` must name shard 2/4, `--partial` must mark its
+#      summary partial, and task 2 rerun alone plus the merge job must give
+#      the single run's summary byte for byte.
 #
 # Usage: examples/slurm/test-slurm.sh (as root). ISPKIT names the binary
 # (default target/release/ispkit). Where Slurm cannot be started (not
