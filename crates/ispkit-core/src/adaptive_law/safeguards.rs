@@ -39,7 +39,7 @@ pub struct Safeguards {
     /// `lambda = 0.95` from `P(0) = 1000` it is about 2.6e36: the gain of the
     /// first excited step is then as large as it can be (covariance wind-up,
     /// bursting), and the paper's form of the `P` update loses every digit
-    /// (see [`RlsConfig::update`](super::RlsConfig::update)). Whenever `pure` is off the
+    /// (see `RlsConfig::update`). Whenever `pure` is off the
     /// cancellation-free `P / den` form is used; an infinite `p_max` means no
     /// bound on top of it.
     #[cfg_attr(
