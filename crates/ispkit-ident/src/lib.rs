@@ -5,6 +5,7 @@ pub mod error;
 pub mod filter;
 pub mod first_order;
 pub mod ident1;
+pub mod identify;
 pub mod least_squares;
 pub mod optimize;
 pub mod report;

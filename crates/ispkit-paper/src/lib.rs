@@ -33,6 +33,7 @@ pub mod plan;
 pub mod platform;
 pub mod progress;
 pub mod reproduction;
+pub mod rigid_body;
 pub mod sensor_study;
 pub mod tracking;
 pub mod velocity_loop;

@@ -11,9 +11,11 @@ pub mod experiment;
 pub mod faults;
 pub mod model;
 pub mod plant;
+pub mod replay;
 pub mod scenario;
 pub mod sensors;
 pub mod serde_nan;
+pub mod sweep;
 
 pub use error::SimError;
 pub use ispkit_data::table::{self, Table, TableError};

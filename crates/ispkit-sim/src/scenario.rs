@@ -354,59 +354,118 @@ impl Scenario {
     /// `timing.substeps`) takes `value` rounded, and rejects a fractional one.
     pub fn with_value(&self, key: &str, value: f64) -> Result<Scenario, SimError> {
         let mut root = toml::Value::try_from(self).map_err(|e| SimError::invalid(key, e))?;
-        let mut node = &mut root;
-        let mut path = String::new();
-        for part in key.split('.') {
-            let table = match node {
-                toml::Value::Table(t) => t,
-                _ => {
-                    return Err(SimError::invalid(
-                        key,
-                        format!("`{path}` is not a table of keys"),
-                    ));
-                }
-            };
-            let known: Vec<String> = table.keys().cloned().collect();
-            node = table.get_mut(part).ok_or_else(|| {
-                SimError::invalid(
-                    key,
-                    format!(
-                        "no key `{part}`{}; the keys there are: {}",
-                        if path.is_empty() {
-                            String::new()
-                        } else {
-                            format!(" in `{path}`")
-                        },
-                        known.join(", ")
-                    ),
-                )
-            })?;
-            if !path.is_empty() {
-                path.push('.');
-            }
-            path.push_str(part);
-        }
-        match node {
-            toml::Value::Float(f) => *f = value,
-            toml::Value::Integer(i) => {
-                if value.fract() != 0.0 || !value.is_finite() || value.abs() > 9.0e15 {
-                    return Err(SimError::invalid(
-                        key,
-                        format!("takes an integer, got {value}"),
-                    ));
-                }
-                *i = value as i64;
-            }
+        let node = entry_mut(&mut root, key)?;
+        set_number(node, key, value)?;
+        root.try_into()
+            .map_err(|e: toml::de::Error| SimError::invalid(key, e.message()))
+    }
+
+    /// The value of the key `key` (a dotted path, as in
+    /// [`with_value`](Scenario::with_value)): a number, a string, a boolean,
+    /// or a table or array of them.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::Invalid`] naming the first part of the path that is not
+    /// there, with the keys that are.
+    pub fn value(&self, key: &str) -> Result<toml::Value, SimError> {
+        let mut root = toml::Value::try_from(self).map_err(|e| SimError::invalid(key, e))?;
+        entry_mut(&mut root, key).map(|v| v.clone())
+    }
+
+    /// A copy with the key `key` set to `value`. A number is set as by
+    /// [`with_value`](Scenario::with_value); any other value replaces one of
+    /// its own kind (a string a string, a boolean a boolean, a table a
+    /// table), and the scenario is read back, so a string that names no
+    /// variant (`controller.mode = "fast"`) is refused with the parser's
+    /// message.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError::Invalid`] naming `key`: no such key, a value of another
+    /// kind, or one the scenario's types do not accept.
+    pub fn with_toml_value(&self, key: &str, value: toml::Value) -> Result<Scenario, SimError> {
+        let mut root = toml::Value::try_from(self).map_err(|e| SimError::invalid(key, e))?;
+        let node = entry_mut(&mut root, key)?;
+        match value {
+            toml::Value::Float(v) => set_number(node, key, v)?,
+            toml::Value::Integer(i) => match node {
+                toml::Value::Integer(old) => *old = i,
+                _ => set_number(node, key, i as f64)?,
+            },
+            other if other.same_type(node) => *node = other,
             other => {
                 return Err(SimError::invalid(
                     key,
-                    format!("is not a numeric key (it holds {})", other.type_str()),
+                    format!("holds {}, got {}", node.type_str(), other.type_str()),
                 ));
             }
         }
         root.try_into()
             .map_err(|e: toml::de::Error| SimError::invalid(key, e.message()))
     }
+}
+
+/// The value at the dotted path `key` inside `root`, or an error naming the
+/// first part that is not there and the keys that are.
+fn entry_mut<'a>(root: &'a mut toml::Value, key: &str) -> Result<&'a mut toml::Value, SimError> {
+    let mut node = root;
+    let mut path = String::new();
+    for part in key.split('.') {
+        let table = match node {
+            toml::Value::Table(t) => t,
+            _ => {
+                return Err(SimError::invalid(
+                    key,
+                    format!("`{path}` is not a table of keys"),
+                ));
+            }
+        };
+        let known: Vec<String> = table.keys().cloned().collect();
+        node = table.get_mut(part).ok_or_else(|| {
+            SimError::invalid(
+                key,
+                format!(
+                    "no key `{part}`{}; the keys there are: {}",
+                    if path.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" in `{path}`")
+                    },
+                    known.join(", ")
+                ),
+            )
+        })?;
+        if !path.is_empty() {
+            path.push('.');
+        }
+        path.push_str(part);
+    }
+    Ok(node)
+}
+
+/// Sets the numeric `node` (the key `key`) to `value`: an integer key takes
+/// it rounded, and refuses a fractional one.
+fn set_number(node: &mut toml::Value, key: &str, value: f64) -> Result<(), SimError> {
+    match node {
+        toml::Value::Float(f) => *f = value,
+        toml::Value::Integer(i) => {
+            if value.fract() != 0.0 || !value.is_finite() || value.abs() > 9.0e15 {
+                return Err(SimError::invalid(
+                    key,
+                    format!("takes an integer, got {value}"),
+                ));
+            }
+            *i = value as i64;
+        }
+        other => {
+            return Err(SimError::invalid(
+                key,
+                format!("is not a numeric key (it holds {})", other.type_str()),
+            ));
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

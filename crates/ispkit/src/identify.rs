@@ -5,10 +5,8 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use ispkit_ident::optimize::{Bounds, Budget, DifferentialEvolution, GeneticAlgorithm};
-use ispkit_ident::rigid_body::{
-    self, Friction, GlobalSearch, ModelForm, Objective, OutputKind, RigidBodyData,
-};
+use ispkit_ident::identify::{BoundsError, Optimizer};
+use ispkit_ident::rigid_body::{self, Friction, ModelForm, Objective, OutputKind, RigidBodyData};
 use ispkit_sim::Table;
 
 use crate::exit::BadInput;
@@ -170,7 +168,9 @@ pub enum OutputKindArg {
     Position,
 }
 
-fn parse_bounds(spec: &str, names: &[&str]) -> Result<Vec<(String, f64, f64)>, BadInput> {
+/// `name=LO:HI,...` as (name, lower, upper); the names are checked
+/// against the model by [`ispkit_ident::identify::rigid_body_bounds`].
+fn parse_bounds(spec: &str) -> Result<Vec<(String, f64, f64)>, BadInput> {
     let mut out = Vec::new();
     for part in spec.split(',').filter(|p| !p.trim().is_empty()) {
         let bad = || BadInput::new(format!("--bounds: {part:?} is not name=LO:HI"));
@@ -180,14 +180,7 @@ fn parse_bounds(spec: &str, names: &[&str]) -> Result<Vec<(String, f64, f64)>, B
             lo.trim().parse().map_err(|_| bad())?,
             hi.trim().parse().map_err(|_| bad())?,
         );
-        let name = name.trim();
-        if !names.contains(&name) {
-            return Err(BadInput::new(format!(
-                "--bounds: no parameter `{name}` in this model (it has: {})",
-                names.join(", ")
-            )));
-        }
-        out.push((name.to_owned(), lo, hi));
+        out.push((name.trim().to_owned(), lo, hi));
     }
     Ok(out)
 }
@@ -273,23 +266,17 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 (FrictionArg::Stribeck, true) => Friction::AsymmetricStribeck,
             };
             let form = ModelForm::new(friction);
-            let names = form.names();
-            let mut bounds = rigid_body::default_bounds(&data, form)?;
-            if let Some(spec) = &a.bounds {
-                let given = parse_bounds(spec, &names)?;
-                let spec: Vec<(String, f64, f64)> = names
-                    .iter()
-                    .enumerate()
-                    .map(|(i, n)| {
-                        given.iter().find(|g| g.0 == *n).cloned().unwrap_or((
-                            (*n).to_owned(),
-                            bounds.lower()[i],
-                            bounds.upper()[i],
-                        ))
-                    })
-                    .collect();
-                bounds = Bounds::new(&spec).map_err(BadInput::new)?;
-            }
+            let given = match &a.bounds {
+                Some(spec) => parse_bounds(spec)?,
+                None => Vec::new(),
+            };
+            let bounds = ispkit_ident::identify::rigid_body_bounds(&data, form, &given).map_err(
+                |e| match e {
+                    BoundsError::Defaults(e) => anyhow::Error::from(e),
+                    BoundsError::Unknown { .. } => BadInput::new(format!("--bounds: {e}")).into(),
+                    BoundsError::Invalid(e) => BadInput::new(e).into(),
+                },
+            )?;
             let objective = match a.objective {
                 ObjectiveArg::ClosedLoop => {
                     return Err(BadInput::new(
@@ -303,35 +290,17 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                     start_at_rest: true,
                 },
             };
-            let global = match a.optimizer {
-                OptimizerArg::Local => GlobalSearch::None,
-                OptimizerArg::De => {
-                    let solver = DifferentialEvolution {
-                        seed: a.seed,
-                        ..DifferentialEvolution::default()
-                    };
-                    GlobalSearch::DifferentialEvolution {
-                        solver,
-                        budget: Budget::evaluations(2000),
-                    }
-                }
-                OptimizerArg::Ga => {
-                    let solver = GeneticAlgorithm {
-                        seed: a.seed,
-                        ..GeneticAlgorithm::default()
-                    };
-                    GlobalSearch::Genetic {
-                        solver,
-                        budget: Budget::evaluations(2000),
-                    }
-                }
+            let optimizer = match a.optimizer {
+                OptimizerArg::Local => Optimizer::Local,
+                OptimizerArg::De => Optimizer::DifferentialEvolution,
+                OptimizerArg::Ga => Optimizer::Genetic,
             };
-            let settings = rigid_body::FitSettings {
+            let settings = ispkit_ident::identify::rigid_body_settings(
                 objective,
-                global,
-                confidence: a.intervals.into(),
-                ..rigid_body::FitSettings::default()
-            };
+                optimizer,
+                a.seed,
+                a.intervals.into(),
+            );
             let fit = rigid_body::fit(&data, form, &bounds, &settings)
                 .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
             let p = fit.params;
@@ -401,37 +370,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 }
                 .to_svg(900, 320)?,
             ));
-            // For a scenario's compensator: SI (the rate column is taken as deg/s).
-            let to_rad = 180.0 / std::f64::consts::PI;
-            let curve = |tc: f64, ts: f64, bv: f64| ispkit_core::friction::StribeckParams {
-                coulomb: tc,
-                static_friction: if matches!(
-                    friction,
-                    Friction::Coulomb | Friction::AsymmetricCoulomb
-                ) {
-                    tc
-                } else {
-                    ts
-                },
-                stribeck_velocity: p.stribeck_velocity / to_rad,
-                exponent: p.exponent,
-                viscous: bv * to_rad,
-            };
-            let pos = curve(p.coulomb_pos, p.static_pos, p.viscous_pos);
-            let neg = curve(p.coulomb_neg, p.static_neg, p.viscous_neg);
-            let model = ispkit_sim::model::ModelFile {
-                kind: ispkit_sim::model::ModelKind::RigidBody,
-                friction: ispkit_core::friction::ImprovedStribeckParams {
-                    pos_left: pos,
-                    pos_right: pos,
-                    neg_left: neg,
-                    neg_right: neg,
-                    bias_left: 0.0,
-                    bias_right: 0.0,
-                },
-                linear: None,
-                rmse: Some(fit.report.rmse),
-            };
+            let model = ispkit_paper::rigid_body::model_file(&p, friction, fit.report.rmse);
             (
                 serde_json::to_value(&fit.report)?,
                 Some(chart.to_svg(900, 420)?),

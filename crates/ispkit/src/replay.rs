@@ -130,8 +130,8 @@ pub fn run(cmd: ReplayCommand) -> anyhow::Result<()> {
 }
 
 fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
-    use ispkit_core::controller::{Measurements, Mode};
-    use ispkit_sim::scenario::{CompensatorParams, Scenario, validate_controller};
+    use ispkit_sim::replay::{ControllerError, is_run_log, replay};
+    use ispkit_sim::scenario::{CompensatorParams, Scenario};
     crate::verbose!("reading scenario {}", a.scenario.display());
     let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
     let base = a.scenario.parent().unwrap_or(Path::new("."));
@@ -144,82 +144,18 @@ fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
             CompensatorParams::File(f) => format!("file {}", base.join(f).display()),
         }
     );
-    let curve = match &scenario.compensator {
-        CompensatorParams::Curve(c) => *c,
-        CompensatorParams::File(f) => {
-            ispkit_sim::model::read_compensator(&base.join(f)).map_err(BadInput::new)?
-        }
-    };
-    let model = curve
-        .try_build()
-        .map_err(|e| BadInput::new(ispkit_sim::SimError::core("compensator.curve", e)))?;
-    validate_controller(&scenario.controller, ts).map_err(BadInput::new)?;
-    let mut c = scenario
-        .controller
-        .try_build(ts, model)
-        .map_err(|e| BadInput::new(format!("{}: {e}", a.scenario.display())))?;
+    let mut c = ispkit_sim::replay::controller(&scenario, base).map_err(|e| match e {
+        ControllerError::Scenario(e) => BadInput::new(e),
+        ControllerError::Build(e) => BadInput::new(format!("{}: {e}", a.scenario.display())),
+    })?;
     let log = read_log(&a.log)?;
-    let mrac = scenario.controller.mode == Mode::Mrac;
-    // The recorded signals of `ispkit run --out` replay as they are: what the
-    // controller measured (`w1_gyro`, `w2_hat`, `w2a_hat`) and the observer's
-    // output it used (`w_obs`), so the elevation angles are not needed.
-    let run_log = log.column("w1_gyro").is_ok() && log.column("w2_hat").is_ok();
-    let (w1, w2, theta2) = if run_log {
+    if is_run_log(&log) {
         crate::status!(
             "{}: a run's recorded signals: w1_gyro, w2_hat, w2a_hat and w_obs are the controller's inputs",
             a.log.display()
         );
-        (
-            log.column("w1_gyro")?,
-            log.column("w2_hat")?,
-            log.column("theta2")?,
-        )
-    } else {
-        (log.column("w1")?, log.column("w2")?, log.column("theta2")?)
-    };
-    let zeros = vec![0.0; log.rows()];
-    let geometry = match (mrac, run_log) {
-        (true, true) => Some((&zeros[..], &zeros[..], log.column("w2a_hat")?)),
-        (true, false) => Some((
-            log.column("theta_e")?,
-            log.column("theta_E")?,
-            log.column("w2A")?,
-        )),
-        (false, _) => None,
-    };
-    let w_obs = if run_log {
-        Some(log.column("w_obs")?)
-    } else {
-        log.column("w_obs").ok()
-    };
-    let mut out = Table::with_columns(&["k", "v", "u", "ff", "w_obs", "s0", "fallback", "status"]);
-    out.reserve(log.rows());
-    let at = |c: &[f64], k: usize| c.get(k).copied().unwrap_or(f64::NAN);
-    for k in 0..log.rows() {
-        let (te, tbe, w2a) = match geometry {
-            Some((a, b, c)) => (at(a, k), at(b, k), at(c, k)),
-            None => (0.0, 0.0, 0.0),
-        };
-        let m = Measurements {
-            w1: at(w1, k),
-            w2: at(w2, k),
-            theta2: at(theta2, k),
-            theta_e: te,
-            theta_big_e: tbe,
-            w2a,
-        };
-        let o = c.update(&m, w_obs.map(|w| at(w, k)));
-        out.push_row(&[
-            k as f64,
-            o.v,
-            o.u,
-            o.ff,
-            o.w_obs,
-            o.s0,
-            o.fallback,
-            f64::from(o.status.bits()),
-        ]);
     }
+    let out = replay(&mut c, scenario.controller.mode, &log)?;
     write_table(&out, a.out.as_deref())
 }
 

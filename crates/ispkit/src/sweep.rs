@@ -6,10 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use ispkit_sim::Table;
-use ispkit_sim::campaign::{Shard, run_campaign};
-use ispkit_sim::experiment::Experiment;
 use ispkit_sim::scenario::Scenario;
-use serde::Serialize;
+use ispkit_sim::sweep::{Point, SweepError, describe, sweep};
 
 use crate::exit::BadInput;
 use crate::plot::{Chart, Series};
@@ -84,19 +82,6 @@ pub fn parse_values(spec: &str) -> Result<Vec<f64>, BadInput> {
     }
 }
 
-/// One point of a sweep.
-#[derive(Debug, Clone, Serialize)]
-pub struct Point {
-    /// The keys' values.
-    pub values: Vec<f64>,
-    /// Mean isolation, %.
-    pub isolation_percent: f64,
-    /// Standard deviation over the experiments, percentage points.
-    pub isolation_std: f64,
-    /// Mean RMS ratio, %.
-    pub rms_percent: f64,
-}
-
 /// Runs `ispkit sweep`.
 pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
@@ -118,20 +103,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     crate::verbose!("reading scenario {}", a.scenario.display());
     let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
     let base = a.scenario.parent().unwrap_or(Path::new("."));
-    // The grid, first key slowest.
-    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
-    for axis in &axes {
-        grid = grid
-            .into_iter()
-            .flat_map(|p| {
-                axis.iter().map(move |v| {
-                    let mut q = p.clone();
-                    q.push(*v);
-                    q
-                })
-            })
-            .collect();
-    }
+    let points_count: usize = axes.iter().map(Vec::len).product();
     let n = a
         .experiments
         .unwrap_or(u64::from(scenario.experiments.count))
@@ -141,42 +113,41 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     }
     crate::verbose!(
         "{} point(s), {n} experiment(s) each, base seed {}",
-        grid.len(),
+        points_count,
         scenario.experiments.seed
     );
     let started = std::time::Instant::now();
-    let bar = crate::progress::bar(grid.len() as u64, "points", a.json);
-    let mut points = Vec::with_capacity(grid.len());
+    let bar = crate::progress::bar(points_count as u64, "points", a.json);
     // Each diverged experiment, at its point.
     let mut diverged = Vec::new();
-    for values in grid {
-        let point_started = std::time::Instant::now();
-        let mut s = scenario.clone();
-        for (key, v) in a.key.iter().zip(&values) {
-            s = s.with_value(key, *v).map_err(BadInput::new)?;
-        }
-        let e = Experiment::new(&s, base)
-            .map_err(|e| BadInput::new(format!("at {}: {e}", describe(&a.key, &values))))?;
-        let r = run_campaign(&e, n, Shard::WHOLE, a.threads, false, &|_| {})?;
-        for line in crate::run::divergences(&r) {
-            diverged.push(format!("at {}: {line}", describe(&a.key, &values)));
-        }
-        bar.suspend(|| {
-            crate::verbose!(
-                "{}: isolation {:.4} % ({:.3} s)",
-                describe(&a.key, &values),
-                r.isolation_percent,
-                point_started.elapsed().as_secs_f64()
-            );
-        });
-        points.push(Point {
-            values,
-            isolation_percent: r.isolation_percent,
-            isolation_std: r.isolation_std,
-            rms_percent: r.rms_percent,
-        });
-        bar.inc(1);
-    }
+    let mut point_started = std::time::Instant::now();
+    let points = sweep(
+        &scenario,
+        base,
+        &a.key,
+        &axes,
+        n,
+        a.threads,
+        &mut |point, r| {
+            for line in crate::run::divergences(r) {
+                diverged.push(format!("at {}: {line}", describe(&a.key, &point.values)));
+            }
+            bar.suspend(|| {
+                crate::verbose!(
+                    "{}: isolation {:.4} % ({:.3} s)",
+                    describe(&a.key, &point.values),
+                    r.isolation_percent,
+                    point_started.elapsed().as_secs_f64()
+                );
+            });
+            bar.inc(1);
+            point_started = std::time::Instant::now();
+        },
+    )
+    .map_err(|e| match e {
+        SweepError::Campaign(e) => anyhow::Error::from(e),
+        e => BadInput::new(e).into(),
+    })?;
     bar.finish_and_clear();
     crate::verbose!("swept in {:.3} s", started.elapsed().as_secs_f64());
     let mut names: Vec<&str> = a.key.iter().map(String::as_str).collect();
@@ -217,14 +188,6 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         return Err(crate::run::diverged_error(&which, &diverged).into());
     }
     Ok(())
-}
-
-fn describe(keys: &[String], values: &[f64]) -> String {
-    keys.iter()
-        .zip(values)
-        .map(|(k, v)| format!("{k} = {v}"))
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// Isolation against the first key; one line per value of the second key.
