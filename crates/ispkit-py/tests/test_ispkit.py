@@ -184,6 +184,39 @@ def test_a_sweep_is_the_command_lines(ispkit_cli):
         ispkit.sweep(s, {"carrier.yaw.frequency_hz": "fast"})
 
 
+def test_a_sweep_as_a_data_frame():
+    s = ispkit.Scenario.load(CB1)
+    keys = {"controller.mrac.b0": [0.5, 1.0]}
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError):
+            ispkit.sweep(s, keys, experiments=1, frame=True)
+        return
+    df = ispkit.sweep(s, keys, experiments=1, frame=True)
+    rows = ispkit.sweep(s, keys, experiments=1)
+    assert list(df.columns) == list(rows[0])
+    assert df["isolation_percent"].tolist() == [r["isolation_percent"] for r in rows]
+
+
+def test_a_result_reads_back_from_its_json(tmp_path, ispkit_cli):
+    s = ispkit.Scenario.load(CB1)
+    r = ispkit.run(s, experiments=2, shard=(1, 2))
+    again = ispkit.RunResult.from_json(r.to_json())
+    assert again.to_json() == r.to_json()
+    # A shard written by the command line merges with one run here.
+    out = tmp_path / "part0"
+    ispkit_cli.run("run", CB1, "--experiments", 2, "--shard", "0/2", "--out", out)
+    part0 = ispkit.RunResult.from_json((out / "summary.json").read_text())
+    assert ispkit.merge([part0, r]).to_json() == ispkit.run(s, experiments=2).to_json()
+    with pytest.raises(ispkit.DataError, match="not a campaign summary"):
+        ispkit.RunResult.from_json("{}")
+    c = s.copy()
+    c["controller.mrac.b0"] = 0.25
+    assert s["controller.mrac.b0"] != 0.25
+    assert ispkit.Scenario.default().name == ispkit.Scenario.from_toml("").name
+
+
 def test_a_campaign_releases_the_gil():
     s = ispkit.Scenario.load(CB1)
     inside = []
