@@ -159,3 +159,55 @@ pub fn rigid_body(
         fit,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_given_bound_replaces_the_default_and_the_others_stay() {
+        let data = crate::ident1::record().unwrap();
+        let form = crate::ident1::form();
+        let defaults = rigid_body::default_bounds(&data, form).unwrap();
+        let names = form.names();
+        let i = names.iter().position(|n| *n == "inertia").unwrap();
+        let b = rigid_body_bounds(&data, form, &[("inertia".to_owned(), 1.7e-4, 3.5e-3)]).unwrap();
+        assert_eq!((b.lower()[i], b.upper()[i]), (1.7e-4, 3.5e-3));
+        for j in (0..names.len()).filter(|j| *j != i) {
+            assert_eq!(
+                (b.lower()[j].to_bits(), b.upper()[j].to_bits()),
+                (defaults.lower()[j].to_bits(), defaults.upper()[j].to_bits())
+            );
+        }
+    }
+
+    #[test]
+    fn an_unknown_or_empty_bound_is_refused() {
+        let data = crate::ident1::record().unwrap();
+        let form = crate::ident1::form();
+        let e = rigid_body_bounds(&data, form, &[("inertai".to_owned(), 1.0, 2.0)]).unwrap_err();
+        assert!(matches!(&e, BoundsError::Unknown { name, .. } if name == "inertai"));
+        assert!(e.to_string().contains("(it has: "), "{e}");
+        let e = rigid_body_bounds(&data, form, &[("inertia".to_owned(), 2.0, 1.0)]).unwrap_err();
+        assert!(matches!(e, BoundsError::Invalid(_)));
+    }
+
+    #[test]
+    fn the_optimizer_is_seeded_with_its_budget() {
+        let s = rigid_body_settings(
+            Objective::OneStep,
+            Optimizer::Genetic,
+            9,
+            CiMethod::Jacobian,
+        );
+        match s.global {
+            GlobalSearch::Genetic { solver, budget } => {
+                assert_eq!(solver.seed, 9);
+                assert_eq!(budget, Budget::evaluations(GLOBAL_EVALUATIONS));
+            }
+            other => panic!("{other:?}"),
+        }
+        let s = rigid_body_settings(Objective::OneStep, Optimizer::Local, 9, CiMethod::Jacobian);
+        assert!(matches!(s.global, GlobalSearch::None));
+    }
+}

@@ -151,3 +151,46 @@ pub fn replay(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::Experiment;
+
+    fn cb1() -> Scenario {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cb1-pa.toml");
+        Scenario::read(&path).unwrap()
+    }
+
+    #[test]
+    fn a_runs_recorded_signals_replay_to_its_commands() {
+        // The controller on what it measured in a run gives the run's own
+        // commands, bit for bit: the replay is the simulation's controller.
+        let s = cb1();
+        let e = Experiment::new(&s, Path::new(".")).unwrap();
+        let r = e.run(0, true);
+        let log = r.signals.as_ref().unwrap().table();
+        assert!(is_run_log(log));
+        let mut c = controller(&s, Path::new(".")).unwrap();
+        let out = replay(&mut c, s.controller.mode, log).unwrap();
+        assert_eq!(out.names(), OUTPUT_COLUMNS);
+        assert_eq!(out.rows(), log.rows());
+        for name in ["v", "u", "ff", "s0", "fallback"] {
+            let (a, b) = (out.column(name).unwrap(), log.column(name).unwrap());
+            assert!(
+                a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_missing_column_is_named() {
+        let s = cb1();
+        let mut c = controller(&s, Path::new(".")).unwrap();
+        let mut log = Table::with_columns(&["w1", "theta2"]);
+        log.push_row(&[0.0, 0.0]);
+        let e = replay(&mut c, s.controller.mode, &log).unwrap_err();
+        assert!(e.to_string().contains("w2"), "{e}");
+    }
+}

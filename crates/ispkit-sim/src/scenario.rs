@@ -473,6 +473,41 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_key_path_reads_what_was_set() {
+        let s = Scenario::default()
+            .with_value("controller.mrac.b0", 0.25)
+            .unwrap();
+        assert_eq!(
+            s.value("controller.mrac.b0").unwrap(),
+            toml::Value::Float(0.25)
+        );
+        assert!(s.value("controller.mrac").unwrap().is_table());
+        let e = s.value("controller.mracc.b0").unwrap_err().to_string();
+        assert!(e.contains("no key `mracc` in `controller`"), "{e}");
+    }
+
+    #[test]
+    fn a_toml_value_replaces_one_of_its_kind() {
+        let s = Scenario::default();
+        let t = s
+            .with_toml_value("timing.substeps", toml::Value::Integer(3))
+            .unwrap();
+        assert_eq!(t.timing.substeps, 3);
+        let t = s
+            .with_toml_value("name", toml::Value::String("mine".into()))
+            .unwrap();
+        assert_eq!(t.name, "mine");
+        let e = s
+            .with_toml_value("timing.ts", toml::Value::String("fast".into()))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`timing.ts`: holds float, got string"), "{e}");
+        // A string that names no variant is refused by the types.
+        let e = s.with_toml_value("controller.mode", toml::Value::String("fast".into()));
+        assert!(e.is_err());
+    }
+
+    #[test]
     fn a_misspelled_key_is_reported_on_its_own_line() {
         // The parser points at the table; the message names the key's line,
         // in a plain table and in an inline table of a sub-table.
