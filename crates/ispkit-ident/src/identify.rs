@@ -1,8 +1,9 @@
 //! The settings of a rigid-body fit as a user states them (the friction
 //! law, the objective, which global search with which seed, how the
 //! intervals are computed, bounds for some parameters) turned into the
-//! [`rigid_body`] fit's own: what `ispkit identify --model rigid-body` and
-//! the Python package's `identify` both run.
+//! settings of the [rigid-body fit](mod@crate::rigid_body): what `ispkit
+//! identify --model rigid-body` and the Python package's `identify` both
+//! run.
 
 use crate::error::IdentError;
 use crate::optimize::{Bounds, Budget, DifferentialEvolution, GeneticAlgorithm};
