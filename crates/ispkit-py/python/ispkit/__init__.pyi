@@ -124,7 +124,10 @@ def run(
     threads: Optional[int] = None,
     shard: Optional[Tuple[int, int]] = None,
 ) -> RunResult:
-    """A seeded campaign (or its shard ``(i, n)``), as ``ispkit run``; releases the GIL."""
+    """A seeded campaign (or its shard ``(i, n)``), as ``ispkit run``; releases the GIL.
+
+    A diverged experiment does not raise: its ``diverged_at_s`` and ``diverged_state`` say
+    when and how (the command line exits with code 3 after printing the same summary)."""
 
 def merge(parts: Sequence[RunResult]) -> RunResult:
     """Joins the shards of one campaign, as ``ispkit merge``."""
