@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use clap::Args;
 use ispkit_sim::Table;
-use ispkit_sim::campaign::{Missing, Shard, run_campaign};
-use ispkit_sim::experiment::Experiment;
+use ispkit_sim::campaign::{Missing, Shard};
 use ispkit_sim::scenario::Scenario;
+use ispkit_sim::sweep::{Point, SweepError, SweepPlan, describe, grid, sweep_shard};
 use serde::{Deserialize, Serialize};
 
 use crate::exit::BadInput;
@@ -89,19 +89,6 @@ pub fn parse_values(spec: &str) -> Result<Vec<f64>, BadInput> {
     }
 }
 
-/// One point of a sweep.
-#[derive(Debug, Clone, Serialize)]
-pub struct Point {
-    /// The keys' values.
-    pub values: Vec<f64>,
-    /// Mean isolation, %.
-    pub isolation_percent: f64,
-    /// Standard deviation over the experiments, percentage points.
-    pub isolation_std: f64,
-    /// Mean RMS ratio, %.
-    pub rms_percent: f64,
-}
-
 /// A point of a [`SweepPart`]: its place in the grid and its results,
 /// non-finite values kept (a still carrier has no isolation).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -175,24 +162,6 @@ impl SweepPart {
     }
 }
 
-/// The grid of `axes`, first axis slowest.
-fn grid_of(axes: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
-    for axis in axes {
-        grid = grid
-            .into_iter()
-            .flat_map(|p| {
-                axis.iter().map(move |v| {
-                    let mut q = p.clone();
-                    q.push(*v);
-                    q
-                })
-            })
-            .collect();
-    }
-    grid
-}
-
 /// The same numbers, bit for bit.
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
@@ -223,14 +192,11 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         Some(s) => Shard::parse(s).map_err(BadInput::new)?,
         None => Shard::WHOLE,
     };
-    let grid = grid_of(&axes);
-    let total_points = grid.len() as u64;
-    let mine: Vec<(u64, Vec<f64>)> = grid
-        .into_iter()
-        .zip(0u64..)
-        .filter(|(_, g)| g % u64::from(shard.count) == u64::from(shard.index))
-        .map(|(v, g)| (g, v))
-        .collect();
+    let total_points = grid(&axes).len() as u64;
+    // The points of this shard: grid indices `g` with `g % count == index`.
+    let mine = (0..total_points)
+        .filter(|g| g % u64::from(shard.count) == u64::from(shard.index))
+        .count();
     let n = a
         .experiments
         .unwrap_or(u64::from(scenario.experiments.count))
@@ -240,44 +206,53 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     }
     crate::verbose!(
         "{} of {total_points} point(s), {n} experiment(s) each, base seed {}",
-        mine.len(),
+        mine,
         scenario.experiments.seed
     );
     let fingerprint = ispkit_sim::campaign::fingerprint(&scenario)?;
     let started = std::time::Instant::now();
-    let bar = crate::progress::bar(mine.len() as u64, "points", a.json);
-    let mut points = Vec::with_capacity(mine.len());
-    for (index, values) in mine {
-        let point_started = std::time::Instant::now();
-        let mut s = scenario.clone();
-        for (key, v) in a.key.iter().zip(&values) {
-            s = s.with_value(key, *v).map_err(BadInput::new)?;
-        }
-        let e = Experiment::new(&s, base)
-            .map_err(|e| BadInput::new(format!("at {}: {e}", describe(&a.key, &values))))?;
-        let r = run_campaign(&e, n, Shard::WHOLE, a.threads, false, &|_| {})?;
-        let diverged = crate::run::divergences(&r)
+    let bar = crate::progress::bar(mine as u64, "points", a.json);
+    let plan = SweepPlan {
+        keys: &a.key,
+        axes: &axes,
+        experiments: n,
+        shard,
+        threads: a.threads,
+    };
+    let mut point_started = std::time::Instant::now();
+    let mut diverged_at = std::collections::BTreeMap::<u64, Vec<String>>::new();
+    let swept = sweep_shard(&scenario, base, &plan, &mut |index, point, r| {
+        let at = describe(&a.key, &point.values);
+        let lines: Vec<String> = crate::run::divergences(r)
             .into_iter()
-            .map(|line| format!("at {}: {line}", describe(&a.key, &values)))
+            .map(|line| format!("at {at}: {line}"))
             .collect();
+        diverged_at.insert(index, lines);
         bar.suspend(|| {
             crate::verbose!(
-                "{}: isolation {:.4} % ({:.3} s)",
-                describe(&a.key, &values),
+                "{at}: isolation {:.4} % ({:.3} s)",
                 r.isolation_percent,
                 point_started.elapsed().as_secs_f64()
             );
         });
-        points.push(PartPoint {
-            index,
-            values,
-            isolation_percent: r.isolation_percent,
-            isolation_std: r.isolation_std,
-            rms_percent: r.rms_percent,
-            diverged,
-        });
         bar.inc(1);
-    }
+        point_started = std::time::Instant::now();
+    })
+    .map_err(|e| match e {
+        SweepError::Campaign(e) => anyhow::Error::from(e),
+        e => BadInput::new(e).into(),
+    })?;
+    let points: Vec<PartPoint> = swept
+        .into_iter()
+        .map(|(index, p)| PartPoint {
+            index,
+            values: p.values,
+            isolation_percent: p.isolation_percent,
+            isolation_std: p.isolation_std,
+            rms_percent: p.rms_percent,
+            diverged: diverged_at.remove(&index).unwrap_or_default(),
+        })
+        .collect();
     bar.finish_and_clear();
     crate::verbose!("swept in {:.3} s", started.elapsed().as_secs_f64());
     let part = SweepPart {
@@ -395,7 +370,7 @@ fn check_part(
             shard.index, shard.count
         )));
     }
-    let grid = grid_of(&part.axes);
+    let grid = grid(&part.axes);
     if grid.len() as u64 != part.total_points {
         return Err(bad(format!(
             "{} points, but its values make a grid of {}",
@@ -516,14 +491,6 @@ pub fn merge(
         );
     }
     Ok(())
-}
-
-fn describe(keys: &[String], values: &[f64]) -> String {
-    keys.iter()
-        .zip(values)
-        .map(|(k, v)| format!("{k} = {v}"))
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// Isolation against the first key; one line per value of the second key
