@@ -370,7 +370,7 @@ pub fn write_mat<W: Write>(table: &Table, mut out: W, compressed: bool) -> std::
             out.write_all(&el)?;
         }
     }
-    Ok(())
+    out.flush()
 }
 
 /// A tagged, padded element.

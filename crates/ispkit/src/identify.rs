@@ -304,7 +304,8 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             (serde_json::to_value(&fit.report)?, None, None)
         }
         ModelArg::RigidBody if a.method == MethodArg::IdimLs => {
-            (rigid_body_idim(a, ts, input, output)?, None, None)
+            let (report, model) = rigid_body_idim(a, ts, input, output)?;
+            (report, None, Some(model))
         }
         ModelArg::RigidBody => {
             let kind = match a.output_kind {
@@ -506,13 +507,15 @@ fn output_kind(a: &IdentifyArgs) -> OutputKind {
 }
 
 /// `--method idim-ls`: the report, with the standard errors, the relative
-/// torque error, the filter and decimation used, and the validation.
+/// torque error, the filter and decimation used, and the validation; and
+/// the compensator's model file of the fit, as a simulation-error fit
+/// writes it.
 fn rigid_body_idim(
     a: &IdentifyArgs,
     ts: f64,
     input: &[f64],
     output: &[f64],
-) -> anyhow::Result<serde_json::Value> {
+) -> anyhow::Result<(serde_json::Value, ispkit_sim::model::ModelFile)> {
     let form = ModelForm {
         friction: friction_of(a),
         offset: a.offset,
@@ -559,7 +562,8 @@ fn rigid_body_idim(
             obj.insert("validation".into(), v);
         }
     }
-    Ok(report)
+    let model = ispkit_paper::rigid_body::model_file(&fit.params, form.friction, fit.report.rmse);
+    Ok((report, model))
 }
 
 /// The record of `--validate`: torque (input x gain), output and sample

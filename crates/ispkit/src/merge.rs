@@ -4,7 +4,6 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use clap::Args;
 use ispkit_sim::campaign::{CampaignResult, Missing};
 
@@ -221,7 +220,7 @@ fn merge_campaign(files: &[PathBuf], unfinished: &[PathBuf], a: &MergeArgs) -> a
     )?;
     let text = serde_json::to_string_pretty(&merged)?;
     match &a.out {
-        Some(p) => std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?,
+        Some(p) => crate::out_path::write_whole(p, &text)?,
         None => crate::outln!("{text}")?,
     }
     // The parts' runs exited 3 for these already; the merge reads them

@@ -4,7 +4,21 @@
 
 use std::path::{Path, PathBuf};
 
+use anyhow::Context;
+
 use crate::exit::BadInput;
+
+/// Writes `contents` to `path` whole: to `path` with `.partial` appended
+/// first, then renamed into place, so that a reader (`merge`, a job that
+/// waits for the file) never finds a part of it under the final name.
+pub fn write_whole(path: &Path, contents: &str) -> anyhow::Result<()> {
+    let mut partial = path.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    std::fs::write(&partial, contents).with_context(|| format!("writing {}", partial.display()))?;
+    std::fs::rename(&partial, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
 
 /// Checks that `dir` can hold the output files: it is a folder, or it does
 /// not exist and the nearest existing folder above it is one (so that it can

@@ -169,10 +169,7 @@ fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
     // Written whole and renamed into place: a `summary.json` is there only
     // if its shard finished (`merge` names a folder without one).
     let path = dir.join("summary.json");
-    let partial = dir.join("summary.json.partial");
-    std::fs::write(&partial, serde_json::to_string_pretty(result)?)
-        .with_context(|| format!("writing {}", partial.display()))?;
-    std::fs::rename(&partial, &path).with_context(|| format!("writing {}", path.display()))?;
+    crate::out_path::write_whole(&path, &serde_json::to_string_pretty(result)?)?;
     crate::verbose!("wrote {}", path.display());
     Ok(())
 }

@@ -314,11 +314,7 @@ fn write_outputs(
             // Written last and renamed into place: a `sweep-part.json` is
             // there only if the part finished.
             let path = dir.join("sweep-part.json");
-            let partial = dir.join("sweep-part.json.partial");
-            std::fs::write(&partial, serde_json::to_string_pretty(part)?)
-                .with_context(|| format!("writing {}", partial.display()))?;
-            std::fs::rename(&partial, &path)
-                .with_context(|| format!("writing {}", path.display()))?;
+            crate::out_path::write_whole(&path, &serde_json::to_string_pretty(part)?)?;
         }
         crate::verbose!(
             "wrote sweep.csv, sweep.json and sweep.svg in {}",

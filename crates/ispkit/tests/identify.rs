@@ -376,8 +376,11 @@ fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_cs
     let val = dir.path().join("second.csv");
     demo_record(&est, 25_000, 1, true);
     demo_record(&val, 15_000, 2, false);
+    let out = dir.path().join("fit");
     let r = json_of(&ispkit(&[
         "identify",
+        "--out",
+        out.to_str().unwrap(),
         "--model",
         "rigid-body",
         "--friction",
@@ -422,6 +425,31 @@ fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_cs
     // Defaults: nd = ceil(fs / (2 fc)).
     let fc = r["cutoff_hz"].as_f64().unwrap();
     assert_eq!(r["decimate"].as_u64().unwrap(), (500.0 / fc).ceil() as u64);
+    // The compensator's model file: the fitted Coulomb level as it is (N m),
+    // the viscous coefficient from per deg/s to per rad/s, no offset.
+    let model = ispkit_sim::model::read_compensator(&out.join("model.toml")).unwrap();
+    let p = &r["parameters"];
+    let (tc, bv) = (
+        p["coulomb"].as_f64().unwrap(),
+        p["viscous"].as_f64().unwrap(),
+    );
+    for curve in [
+        model.pos_left,
+        model.pos_right,
+        model.neg_left,
+        model.neg_right,
+    ] {
+        assert_eq!(curve.coulomb.to_bits(), tc.to_bits());
+        assert_eq!(curve.static_friction.to_bits(), tc.to_bits());
+        let per_rad = bv * (180.0 / std::f64::consts::PI);
+        assert!(
+            (curve.viscous - per_rad).abs() <= 1e-12 * per_rad,
+            "{}",
+            curve.viscous
+        );
+    }
+    assert_eq!(model.bias_left.to_bits(), 0.0f64.to_bits());
+    assert!(out.join("report.json").is_file());
 }
 
 #[test]

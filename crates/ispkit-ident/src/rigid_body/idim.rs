@@ -210,7 +210,8 @@ impl Regression {
         }));
         // Periods near rest, widened by the derivative filter's reach
         // (`1/fc` either side), and the filter's edges are left out.
-        let reach = (1.0 / (cutoff * ts)).ceil() as usize;
+        // At most the record: a reach beyond it excludes nothing more.
+        let reach = ((1.0 / (cutoff * ts)).ceil() as usize).min(n);
         let mut excluded = vec![false; n - 1];
         for (k, w) in mid.iter().enumerate() {
             if w.abs() <= deadband {
@@ -467,6 +468,28 @@ mod tests {
                 form.names()[i]
             );
         }
+    }
+
+    #[test]
+    fn a_cutoff_far_below_the_record_leaves_no_rows_instead_of_overflowing() {
+        // 1/(fc ts) is far beyond usize: the filter's reach is capped at the
+        // record, every row is excluded, and the fit says so.
+        let p = axis();
+        let (u, q) = super::super::demo::pd_record(&p, 2_000, 0.0, 1);
+        let settings = IdimSettings {
+            cutoff_hz: Some(1e-300),
+            decimate: Some(1),
+            deadband: None,
+        };
+        let r = fit_idim(
+            &u,
+            &q,
+            OutputKind::Position,
+            1e-3,
+            coulomb_offset(),
+            &settings,
+        );
+        assert!(r.is_err(), "{:?}", r.map(|f| f.params));
     }
 
     #[test]
