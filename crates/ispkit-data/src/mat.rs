@@ -36,6 +36,21 @@ const MI_UINT64: u32 = 13;
 const MI_MATRIX: u32 = 14;
 const MI_COMPRESSED: u32 = 15;
 
+impl Table {
+    /// Reads a log by its extension: a MATLAB MAT-file (`.mat`, version
+    /// 5/7; see [`crate::mat`]) or CSV (anything else).
+    pub fn read_any(path: &Path) -> Result<Self, TableError> {
+        let is_mat = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mat"));
+        if is_mat {
+            read_mat(path)
+        } else {
+            Self::read_csv(path)
+        }
+    }
+}
+
 /// Array classes (the low byte of the array flags).
 fn class_name(class: u8) -> &'static str {
     match class {

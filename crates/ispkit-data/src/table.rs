@@ -153,19 +153,6 @@ impl Table {
         }
     }
 
-    /// Reads a log by its extension: a MATLAB MAT-file (`.mat`, version
-    /// 5/7; see [`crate::mat`]) or CSV (anything else).
-    pub fn read_any(path: &Path) -> Result<Self, TableError> {
-        let is_mat = path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("mat"));
-        if is_mat {
-            crate::mat::read_mat(path)
-        } else {
-            Self::read_csv(path)
-        }
-    }
-
     /// Reads a CSV file (header line, then rows of numbers).
     pub fn read_csv(path: &Path) -> Result<Self, TableError> {
         let file = std::fs::File::open(path).map_err(|source| TableError::Io {

@@ -11,6 +11,7 @@ mod exit;
 mod identify;
 mod merge;
 mod out_path;
+mod parts;
 mod plot;
 mod progress;
 mod replay;

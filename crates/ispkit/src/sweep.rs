@@ -443,7 +443,7 @@ pub fn merge(
         }
     }
     let Some((_, first)) = first else {
-        return Err(crate::merge::no_parts(unfinished, "sweep-part.json").into());
+        return Err(crate::parts::no_parts(unfinished, "sweep-part.json").into());
     };
     let counts: Vec<Option<u32>> = parts
         .iter()
@@ -459,7 +459,7 @@ pub fn merge(
         .filter(|c| counts.iter().all(|d| *d == Some(*c)));
     let present: Vec<u64> = owner.keys().copied().collect();
     let missing = Missing::find(first.total_points, shard_count, &present);
-    crate::merge::incomplete(
+    crate::parts::incomplete(
         &format!("the sweep of `{}`", first.scenario),
         missing.as_ref(),
         first.total_points,
