@@ -136,7 +136,8 @@
 // Caller-owned storage of a whole controller: no heap.
 //
 // A complete type of fixed size whose fields are private: declare it
-// `static` (or on the stack) and initialize it with its `_init` function.
+// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+// it with its `_init` function before any other call.
 // Zeroed or failed storage makes every call a no-op that reports
 // `ISPKIT_STATUS_NOT_RUN`.
 typedef struct ispkit_controller {
@@ -280,7 +281,7 @@ typedef struct ispkit_stribeck_params {
 // The compensator's friction model: the improved Stribeck model of Section
 // II.A, one curve per sub-movement (direction of motion x half-plane of the
 // gimbal angle) and a torque bias per half-plane, SI units. It has a fixed
-// size (26 numbers): any model a scenario can name fits.
+// size (22 numbers): any model a scenario can name fits.
 typedef struct ispkit_compensator_params {
   // Positive direction, left half-plane (`theta <= 0`).
   struct ispkit_stribeck_params pos_left;
@@ -381,7 +382,8 @@ typedef struct ispkit_isolation_params {
 // Caller-owned storage of an isolation meter.
 //
 // A complete type of fixed size whose fields are private: declare it
-// `static` (or on the stack) and initialize it with its `_init` function.
+// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+// it with its `_init` function before any other call.
 // Zeroed or failed storage makes every call a no-op that reports
 // `ISPKIT_STATUS_NOT_RUN`.
 typedef struct ispkit_isolation {
@@ -407,7 +409,8 @@ typedef struct ispkit_isolation_report {
 // Caller-owned storage of an MRAC with its adaptive law.
 //
 // A complete type of fixed size whose fields are private: declare it
-// `static` (or on the stack) and initialize it with its `_init` function.
+// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+// it with its `_init` function before any other call.
 // Zeroed or failed storage makes every call a no-op that reports
 // `ISPKIT_STATUS_NOT_RUN`.
 typedef struct ispkit_mrac {
@@ -417,7 +420,8 @@ typedef struct ispkit_mrac {
 // Caller-owned storage of an NFFCS with its friction model.
 //
 // A complete type of fixed size whose fields are private: declare it
-// `static` (or on the stack) and initialize it with its `_init` function.
+// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+// it with its `_init` function before any other call.
 // Zeroed or failed storage makes every call a no-op that reports
 // `ISPKIT_STATUS_NOT_RUN`.
 typedef struct ispkit_nffcs {
@@ -427,7 +431,8 @@ typedef struct ispkit_nffcs {
 // Caller-owned storage of a notch filter.
 //
 // A complete type of fixed size whose fields are private: declare it
-// `static` (or on the stack) and initialize it with its `_init` function.
+// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+// it with its `_init` function before any other call.
 // Zeroed or failed storage makes every call a no-op that reports
 // `ISPKIT_STATUS_NOT_RUN`.
 typedef struct ispkit_notch {
@@ -437,7 +442,8 @@ typedef struct ispkit_notch {
 // Caller-owned storage of a turbulence observer.
 //
 // A complete type of fixed size whose fields are private: declare it
-// `static` (or on the stack) and initialize it with its `_init` function.
+// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+// it with its `_init` function before any other call.
 // Zeroed or failed storage makes every call a no-op that reports
 // `ISPKIT_STATUS_NOT_RUN`.
 typedef struct ispkit_observer {
@@ -461,7 +467,8 @@ typedef struct ispkit_observer_input {
 // Caller-owned storage of a PI controller.
 //
 // A complete type of fixed size whose fields are private: declare it
-// `static` (or on the stack) and initialize it with its `_init` function.
+// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+// it with its `_init` function before any other call.
 // Zeroed or failed storage makes every call a no-op that reports
 // `ISPKIT_STATUS_NOT_RUN`.
 typedef struct ispkit_pi {

@@ -20,7 +20,8 @@ pub const ISPKIT_MRAC_WORDS: usize = 32;
 /// Caller-owned storage of an MRAC with its adaptive law.
 ///
 /// A complete type of fixed size whose fields are private: declare it
-/// `static` (or on the stack) and initialize it with its `_init` function.
+/// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+/// it with its `_init` function before any other call.
 /// Zeroed or failed storage makes every call a no-op that reports
 /// `ISPKIT_STATUS_NOT_RUN`.
 #[repr(C)]

@@ -106,7 +106,7 @@ pub struct ispkit_stribeck_params {
 /// The compensator's friction model: the improved Stribeck model of Section
 /// II.A, one curve per sub-movement (direction of motion x half-plane of the
 /// gimbal angle) and a torque bias per half-plane, SI units. It has a fixed
-/// size (26 numbers): any model a scenario can name fits.
+/// size (22 numbers): any model a scenario can name fits.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ispkit_compensator_params {

@@ -17,7 +17,8 @@ pub const ISPKIT_PI_WORDS: usize = 16;
 /// Caller-owned storage of a PI controller.
 ///
 /// A complete type of fixed size whose fields are private: declare it
-/// `static` (or on the stack) and initialize it with its `_init` function.
+/// `static` (or on the stack, zero-initialized with `= {0}`) and initialize
+/// it with its `_init` function before any other call.
 /// Zeroed or failed storage makes every call a no-op that reports
 /// `ISPKIT_STATUS_NOT_RUN`.
 #[repr(C)]

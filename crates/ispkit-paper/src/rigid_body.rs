@@ -12,7 +12,7 @@ use ispkit_sim::model::{ModelFile, ModelKind};
 /// converted from deg/s to rad/s); a Coulomb law's static level is its
 /// Coulomb level.
 pub fn model_file(p: &RigidBodyParams, friction: Friction, rmse: f64) -> ModelFile {
-    let to_rad = 180.0 / std::f64::consts::PI;
+    let deg_per_rad = 180.0 / std::f64::consts::PI;
     let curve = |tc: f64, ts: f64, bv: f64| StribeckParams {
         coulomb: tc,
         static_friction: if matches!(friction, Friction::Coulomb | Friction::AsymmetricCoulomb) {
@@ -20,9 +20,9 @@ pub fn model_file(p: &RigidBodyParams, friction: Friction, rmse: f64) -> ModelFi
         } else {
             ts
         },
-        stribeck_velocity: p.stribeck_velocity / to_rad,
+        stribeck_velocity: p.stribeck_velocity / deg_per_rad,
         exponent: p.exponent,
-        viscous: bv * to_rad,
+        viscous: bv * deg_per_rad,
     };
     let pos = curve(p.coulomb_pos, p.static_pos, p.viscous_pos);
     let neg = curve(p.coulomb_neg, p.static_neg, p.viscous_neg);

@@ -38,16 +38,25 @@ impl Shard {
     }
 
     /// The experiment indices of this shard among `0..experiments`.
+    /// A shard that is none has none.
     pub fn indices(&self, experiments: u64) -> Vec<u64> {
+        if self.count == 0 {
+            return Vec::new();
+        }
         (0..experiments)
             .filter(|k| k % u64::from(self.count) == u64::from(self.index))
             .collect()
     }
 
     /// The number of experiments of this shard in a campaign of `experiments`.
+    /// A shard that is none (`count == 0` or `index >= count`, which
+    /// [`Shard::parse`] refuses but a deserialized value may hold) has none.
     pub fn len(&self, experiments: u64) -> u64 {
         let n = u64::from(self.count);
         let i = u64::from(self.index);
+        if n == 0 || i >= n {
+            return 0;
+        }
         if experiments > i {
             (experiments - i).div_ceil(n)
         } else {
@@ -525,6 +534,25 @@ mod tests {
     use crate::plant::FrictionTruthParams;
     use crate::scenario::{CompensatorParams, Scenario};
     use std::path::Path;
+
+    #[test]
+    fn a_shard_that_is_none_holds_no_experiment_and_does_not_divide_by_zero() {
+        // A deserialized summary may hold what `Shard::parse` refuses.
+        for none in [Shard { index: 0, count: 0 }, Shard { index: 3, count: 2 }] {
+            assert_eq!(none.len(10), 0);
+            assert!(none.indices(10).is_empty());
+        }
+        // The length agrees with the indices, by hand: 10 experiments in 3.
+        for (index, expect) in [
+            (0, vec![0, 3, 6, 9]),
+            (1, vec![1, 4, 7]),
+            (2, vec![2, 5, 8]),
+        ] {
+            let s = Shard { index, count: 3 };
+            assert_eq!(s.indices(10), expect);
+            assert_eq!(s.len(10), expect.len() as u64);
+        }
+    }
 
     fn scenario(name: &str) -> Scenario {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
