@@ -44,7 +44,7 @@ pub unsafe extern "C" fn ispkit_controller_params_from_scenario(
 
 #[cfg(feature = "std")]
 fn read(path: &CStr) -> Result<ispkit_controller_params, Failure> {
-    use ispkit_sim::scenario::{CompensatorParams, Scenario};
+    use ispkit_sim::scenario::Scenario;
     use std::path::Path;
     #[cfg(unix)]
     let path = {
@@ -58,11 +58,8 @@ fn read(path: &CStr) -> Result<ispkit_controller_params, Failure> {
     );
     let scenario = Scenario::read(path).map_err(|e| Failure::Scenario(e.to_string()))?;
     let base = path.parent().unwrap_or(Path::new("."));
-    let curve = match &scenario.compensator {
-        CompensatorParams::Curve(c) => *c,
-        CompensatorParams::File(f) => ispkit_sim::model::read_compensator(&base.join(f))
-            .map_err(|e| Failure::Scenario(e.to_string()))?,
-    };
+    let curve = ispkit_sim::replay::compensator(&scenario, base)
+        .map_err(|e| Failure::Scenario(e.to_string()))?;
     Ok(ispkit_controller_params::new(
         &scenario.controller,
         &curve,

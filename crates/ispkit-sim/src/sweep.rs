@@ -64,6 +64,13 @@ pub fn grid(axes: &[Vec<f64>]) -> Vec<Vec<f64>> {
     grid
 }
 
+/// The number of points of the grid of `axes` (saturating: a grid too
+/// large to count is too large to run), without building it.
+pub fn point_count(axes: &[Vec<f64>]) -> u64 {
+    axes.iter()
+        .fold(1u64, |n, axis| n.saturating_mul(axis.len() as u64))
+}
+
 /// `key = value` pairs of a point, joined by commas.
 pub fn describe(keys: &[String], values: &[f64]) -> String {
     keys.iter()
@@ -180,6 +187,7 @@ mod tests {
         assert_eq!(g[2], [1.0, 30.0]);
         assert_eq!(g[3], [2.0, 10.0]);
         assert_eq!(grid(&[vec![0.5]]), vec![vec![0.5]]);
+        assert_eq!(point_count(&[vec![1.0, 2.0], vec![10.0, 20.0, 30.0]]), 6);
     }
 
     #[test]

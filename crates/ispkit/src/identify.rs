@@ -308,18 +308,10 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             (report, None, Some(model))
         }
         ModelArg::RigidBody => {
-            let kind = match a.output_kind {
-                OutputKindArg::Velocity => OutputKind::Velocity,
-                OutputKindArg::Position => OutputKind::Position,
-            };
+            let kind = output_kind(a);
             let data = RigidBodyData::from_columns(input, a.input_gain, output, kind, ts, 20.0)
                 .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
-            let friction = match (a.friction, a.asymmetric) {
-                (FrictionArg::Coulomb, false) => Friction::Coulomb,
-                (FrictionArg::Coulomb, true) => Friction::AsymmetricCoulomb,
-                (FrictionArg::Stribeck, false) => Friction::Stribeck,
-                (FrictionArg::Stribeck, true) => Friction::AsymmetricStribeck,
-            };
+            let friction = friction_of(a);
             let form = ModelForm {
                 friction,
                 offset: a.offset,

@@ -8,7 +8,7 @@ use clap::Args;
 use ispkit_sim::Table;
 use ispkit_sim::campaign::{Missing, Shard};
 use ispkit_sim::scenario::Scenario;
-use ispkit_sim::sweep::{Point, SweepError, SweepPlan, describe, grid, sweep_shard};
+use ispkit_sim::sweep::{Point, SweepError, SweepPlan, describe, grid, point_count, sweep_shard};
 use serde::{Deserialize, Serialize};
 
 use crate::exit::BadInput;
@@ -192,7 +192,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         Some(s) => Shard::parse(s).map_err(BadInput::new)?,
         None => Shard::WHOLE,
     };
-    let total_points = grid(&axes).len() as u64;
+    let total_points = point_count(&axes);
     // The points of this shard: grid indices `g` with `g % count == index`.
     let mine = (0..total_points)
         .filter(|g| g % u64::from(shard.count) == u64::from(shard.index))
