@@ -1,0 +1,173 @@
+//! IDIM-LS on the public EMPS benchmark (the electro-mechanical positioning
+//! system of Janot, Gautier and Brunot, "Data set and reference models of
+//! EMPS", Workshop on Nonlinear System Identification Benchmarks, 2019).
+//!
+//! The benchmark's record `DATA_EMPS.mat` (variables `t`, `qm` in m, `vir` in
+//! V; 1 kHz, closed loop) is not shipped: its licence is not stated with it.
+//! Point `ISPKIT_EMPS_RECORD` at a copy to run [`published_figures`]; without
+//! it that test says it is skipped and passes. The published reference model
+//! (`Simulation_EMPS.m` of the benchmark): drive gain `gtau` = 35.15 N/V,
+//! mass `M` = 95.1089 kg, viscous `Fv` = 203.5034 N s/m, Coulomb `Fc` =
+//! 20.3935 N, offset `OF` = -3.1648 N.
+//!
+//! [`the_same_command_recovers_a_simulated_emps`] runs the same command on a
+//! simulated record of that reference model in the benchmark's loop (position
+//! gain 160.18 1/s, velocity gain 243.45 V/(m/s), ±10 V drive), written as a
+//! MAT-file with the benchmark's variable names, so the command, the units
+//! and the variable names are checked on every run.
+
+#![allow(clippy::unwrap_used)] // test helpers: a failure is the test failing
+
+mod common;
+
+use std::path::Path;
+
+use common::ispkit;
+
+/// The published reference model: (name in the report, value).
+const PUBLISHED: [(&str, f64); 4] = [
+    ("inertia", 95.1089),
+    ("viscous", 203.5034),
+    ("coulomb", 20.3935),
+    ("offset", -3.1648),
+];
+/// The benchmark's drive gain, N/V.
+const GTAU: f64 = 35.15;
+
+/// `ispkit identify` with IDIM-LS, Coulomb + viscous + offset, on an EMPS
+/// record (`vir` times `gtau` is the force, `qm` the measured position).
+fn identify_emps(record: &Path) -> serde_json::Value {
+    let gain = GTAU.to_string();
+    let out = ispkit(&[
+        "identify",
+        "--model",
+        "rigid-body",
+        "--friction",
+        "coulomb",
+        "--offset",
+        "--method",
+        "idim-ls",
+        "--input",
+        "vir",
+        "--input-gain",
+        &gain,
+        "--output",
+        "qm",
+        "--output-kind",
+        "position",
+        "--json",
+        record.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn parameter(r: &serde_json::Value, name: &str) -> f64 {
+    r["parameters"][name].as_f64().unwrap()
+}
+
+/// The published figures from the benchmark's own record.
+///
+/// The reference model was identified by IDIM-LS on this record; our filter
+/// (zero-phase, cut-off from the record's bandwidth) and decimation differ
+/// from its authors', which moves each estimate by about its own standard
+/// error. The bounds are therefore a relative 2 % on `M`, `Fv` and `Fc`, and
+/// 0.2 N on the offset (6 % of it; the offset is the least excited term), and
+/// the relative torque error must stay below 10 % (the benchmark's model
+/// explains the drive force to a few per cent).
+#[test]
+fn published_figures() {
+    let Some(record) = std::env::var_os("ISPKIT_EMPS_RECORD") else {
+        eprintln!("skipped: set ISPKIT_EMPS_RECORD to the benchmark's DATA_EMPS.mat");
+        return;
+    };
+    let r = identify_emps(Path::new(&record));
+    for (name, published) in PUBLISHED {
+        let got = parameter(&r, name);
+        let ok = if name == "offset" {
+            (got - published).abs() <= 0.2
+        } else {
+            ((got - published) / published).abs() <= 0.02
+        };
+        assert!(ok, "{name}: {got} against the published {published}");
+    }
+    let e = r["relative_error_percent"].as_f64().unwrap();
+    assert!(e < 10.0, "relative torque error {e} %");
+}
+
+/// A simulated record of the published reference model in the benchmark's
+/// loop: `vir = kv (kp (qg - qm) - v)`, with `v` the backward difference of
+/// the measured position, clipped at ±10 V, held over the 1 ms period;
+/// `M q'' = gtau vir - Fv q' - Fc sgn(q') - OF` by RK4 with 10 substeps; the
+/// encoder's noise 2e-7 m (a stand-in figure, not the benchmark's).
+fn simulated_emps(n: usize, seed: u64) -> ispkit_data::Table {
+    use rand::RngExt as _;
+    let [m, fv, fc, of] = PUBLISHED.map(|(_, v)| v);
+    let (kp, kv, ts) = (160.18, 243.45, 1e-3);
+    let mut rng = ispkit_data::seed::rng(seed);
+    // Two tones faded in over the first second, within the benchmark's
+    // travel (about ±0.07 m here) and speeds (up to about 0.26 m/s).
+    let qg = |t: f64| {
+        let fade = (t.clamp(0.0, 1.0) * std::f64::consts::FRAC_PI_2)
+            .sin()
+            .powi(2);
+        fade * (0.05 * (std::f64::consts::TAU * 0.4 * t).sin()
+            + 0.02 * (std::f64::consts::TAU * 1.1 * t + 1.0).sin())
+    };
+    let sgn = |v: f64| if v == 0.0 { 0.0 } else { v.signum() };
+    let accel = |v: f64, u: f64| (GTAU * u - fv * v - fc * sgn(v) - of) / m;
+    let mut table = ispkit_data::Table::with_columns(&["t", "qm", "vir"]);
+    let (mut q, mut v, mut prev) = (0.0f64, 0.0f64, 0.0f64);
+    for k in 0..n {
+        let t = k as f64 * ts;
+        let qm = q + 2e-7 * rng.sample::<f64, _>(rand_distr::StandardNormal);
+        let speed = if k == 0 { 0.0 } else { (qm - prev) / ts };
+        prev = qm;
+        let vir = (kv * (kp * (qg(t) - qm) - speed)).clamp(-10.0, 10.0);
+        table.push_row(&[t, qm, vir]);
+        let h = ts / 10.0;
+        for _ in 0..10 {
+            let (k1q, k1v) = (v, accel(v, vir));
+            let (k2q, k2v) = (v + 0.5 * h * k1v, accel(v + 0.5 * h * k1v, vir));
+            let (k3q, k3v) = (v + 0.5 * h * k2v, accel(v + 0.5 * h * k2v, vir));
+            let (k4q, k4v) = (v + h * k3v, accel(v + h * k3v, vir));
+            q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+            v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+        }
+    }
+    table
+}
+
+#[test]
+fn the_same_command_recovers_a_simulated_emps() {
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("DATA_EMPS.mat");
+    let table = simulated_emps(24_841, 3);
+    let file = std::fs::File::create(&record).unwrap();
+    ispkit_data::mat::write_mat(&table, std::io::BufWriter::new(file), true).unwrap();
+    let r = identify_emps(&record);
+    // The command, the units and the variable names are right if the
+    // estimates land on the model that made the record. Not its intervals:
+    // the drive force is held over each period while the inverse model
+    // reads it at the sample, a half-period lag that biases IDIM-LS (here
+    // +0.04 % on M, -0.15 % on Fv, +0.28 % on Fc) by more than the intervals
+    // of so quiet an encoder are wide (their coverage is checked on noisier
+    // records in `identify.rs`). The bounds: 0.5 % relative, 0.05 N on the
+    // offset.
+    for (name, truth) in PUBLISHED {
+        let got = parameter(&r, name);
+        eprintln!("{name}: {got} ({truth}), 95 % {}", r["ci95"][name]);
+        let ok = if name == "offset" {
+            (got - truth).abs() <= 0.05
+        } else {
+            ((got - truth) / truth).abs() <= 0.005
+        };
+        assert!(ok, "{name}: {got} against the model's {truth}");
+    }
+    let e = r["relative_error_percent"].as_f64().unwrap();
+    assert!(e.is_finite() && e < 10.0, "relative torque error {e} %");
+}
