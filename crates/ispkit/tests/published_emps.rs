@@ -152,11 +152,12 @@ fn the_same_command_recovers_a_simulated_emps() {
     let r = identify_emps(&record);
     // The command, the units and the variable names are right if the
     // estimates land on the model that made the record. Not its intervals:
-    // the drive force is held over each period while the inverse model
-    // reads it at the sample, a half-period lag that biases IDIM-LS (here
-    // +0.04 % on M, -0.15 % on Fv, +0.28 % on Fc) by more than the intervals
-    // of so quiet an encoder are wide (their coverage is checked on noisier
-    // records in `identify.rs`). The bounds: 0.5 % relative, 0.05 N on the
+    // on this record IDIM-LS has a bias of its own (measured: +0.04 % on M,
+    // -0.15 % on Fv, +0.28 % on Fc), larger than the intervals of so quiet an
+    // encoder are wide (their coverage is checked on noisier records in
+    // `identify.rs`). The drive's hold over the period is not its cause:
+    // reading the force as the mean of successive drive samples moves the
+    // estimates the other way. The bounds: 0.5 % relative, 0.05 N on the
     // offset.
     for (name, truth) in PUBLISHED {
         let got = parameter(&r, name);
