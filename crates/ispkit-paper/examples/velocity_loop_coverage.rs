@@ -18,7 +18,7 @@
 use std::path::Path;
 
 use ispkit_ident::velocity_loop::{
-    KnownLoop, SimulationSettings, VelocityLoopData, closed_loop_response, fit_simulation,
+    SimulationSettings, VelocityLoopData, closed_loop_response, fit_simulation,
 };
 use rand::RngExt as _;
 
@@ -38,15 +38,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ke: s.plant.ke,
         ts,
     };
-    let known = KnownLoop {
-        pi: s.controller.pi.try_build(ts)?,
-        notch: match &s.controller.notch {
-            Some(n) => Some(n.try_build(ts)?),
-            None => None,
-        },
-        reference: table.column("reference")?.to_vec(),
-        theta0: data.theta.first().copied().unwrap_or(0.0),
-    };
+    let known = ispkit_paper::velocity_loop::known_loop(
+        &s.controller,
+        ts,
+        table.column("reference")?.to_vec(),
+        data.theta.first().copied().unwrap_or(0.0),
+    )?;
     // As `ispkit reproduce` fits it.
     let settings = SimulationSettings {
         max_delay: 2,

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use ispkit_core::controller::Mode;
+use ispkit_core::controller::{ControllerParams, Mode};
 use ispkit_core::friction::{ImprovedStribeckParams, VelocityLoopModel};
 use ispkit_core::math::RAD_PER_DEG;
 use ispkit_ident::velocity_loop::{
@@ -117,6 +117,34 @@ pub fn curve_error_percent(
     100.0 * (ss / n.max(1) as f64).sqrt() / level
 }
 
+/// The loop a velocity-loop record was taken in, for its closed-loop replay:
+/// the controller's PI and notch built at the period `ts`, with the record's
+/// velocity-loop reference (deg/s) and its first gimbal angle (deg).
+pub fn known_loop(
+    controller: &ControllerParams,
+    ts: f64,
+    reference: Vec<f64>,
+    theta0: f64,
+) -> Result<KnownLoop, PaperError> {
+    let pi = controller
+        .pi
+        .try_build(ts)
+        .map_err(|e| PaperError::core("controller.pi", e))?;
+    let notch = match &controller.notch {
+        Some(n) => Some(
+            n.try_build(ts)
+                .map_err(|e| PaperError::core("controller.notch", e))?,
+        ),
+        None => None,
+    };
+    Ok(KnownLoop {
+        pi,
+        notch,
+        reference,
+        theta0,
+    })
+}
+
 /// Step 1: the 24-parameter velocity-loop model from an identification run;
 /// returns the fit, its report and the identification run (signals
 /// recorded).
@@ -137,25 +165,12 @@ pub fn identify_velocity_loop(
         ke: platform.controller.nffcs.ke,
         ts: platform.timing.ts,
     };
-    let ts = platform.timing.ts;
-    let pi = platform
-        .controller
-        .pi
-        .try_build(ts)
-        .map_err(|e| PaperError::core("controller.pi", e))?;
-    let notch = match &platform.controller.notch {
-        Some(n) => Some(
-            n.try_build(ts)
-                .map_err(|e| PaperError::core("controller.notch", e))?,
-        ),
-        None => None,
-    };
-    let known = KnownLoop {
-        pi,
-        notch,
-        reference: sig.column("u")?.to_vec(),
-        theta0: data.theta.first().copied().unwrap_or(0.0),
-    };
+    let known = known_loop(
+        &platform.controller,
+        platform.timing.ts,
+        sig.column("u")?.to_vec(),
+        data.theta.first().copied().unwrap_or(0.0),
+    )?;
     let settings = SimulationSettings {
         max_delay: 2,
         evaluations: plan.fit_evaluations,
