@@ -35,12 +35,12 @@ impl Change {
     pub fn describe(&self, platform: &Scenario) -> String {
         match self {
             Change::IdealResolvers => {
-                "exact resolvers and relative rates on every gimbal (a what-if, not a prediction)"
+                "exact resolvers and relative rates on every gimbal: a what-if, not a prediction"
                     .into()
             }
             Change::SensorChain { name, .. } => format!("the sensor chain {name} on every row"),
             Change::MracDivider(n) => format!(
-                "the MRAC at {} ms instead of the velocity loop's {} ms (a sensitivity case)",
+                "the MRAC at {} ms instead of the velocity loop's {} ms: a sensitivity case",
                 f64::from(*n) * platform.timing.ts * 1e3,
                 platform.timing.ts * 1e3
             ),

@@ -69,7 +69,8 @@ pub enum ObjectiveArg {
 /// The global optimizer.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum OptimizerArg {
-    /// None: local search (Levenberg-Marquardt) from the equation-error start.
+    /// Local search only (Levenberg-Marquardt) from the equation-error
+    /// start, no global search.
     Local,
     /// Differential evolution, then the local search.
     De,
@@ -153,7 +154,8 @@ pub struct IdentifyArgs {
     /// law, the inverse model's relative torque error.
     #[arg(long)]
     validate: Option<PathBuf>,
-    /// Objective (rigid-body).
+    /// Objective of the fit: one-step or segmented (rigid-body),
+    /// closed-loop (velocity-loop, with --reference and --controller).
     #[arg(long, value_enum, default_value = "segmented")]
     objective: ObjectiveArg,
     /// Samples per segment of the segmented objective.
@@ -385,8 +387,8 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             });
             let chart = Chart {
                 title: "Identified friction curve with its 95 % band".into(),
-                x_label: format!("{} (column units)", a.output),
-                y_label: "friction (torque units)".into(),
+                x_label: format!("{} (deg/s)", a.output),
+                y_label: friction_label(a),
                 series: vec![
                     Series::line("fit", &ws, &tf),
                     Series::line("95 % low", &ws, &lo),
@@ -406,7 +408,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                         settings.objective.label()
                     ),
                     x_label: "t (s)".into(),
-                    y_label: format!("{} (column units)", a.output),
+                    y_label: format!("{} (deg/s)", a.output),
                     series: vec![
                         Series::line("measured", &t, &measured[..t.len().min(measured.len())]),
                         Series::line("model", &t, &model_rate),
@@ -419,7 +421,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 Chart {
                     title: "Residuals of the fit".into(),
                     x_label: "t (s)".into(),
-                    y_label: "model - measured".into(),
+                    y_label: "model - measured (deg/s)".into(),
                     series: vec![Series::line("residual", &t, &residual)],
                 }
                 .to_svg(900, 320)?,
@@ -459,6 +461,16 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         print_report(&report, &a.data)?;
     }
     Ok(())
+}
+
+/// The friction axis of a rigid-body fit: a torque in the units of the
+/// input column, times `--input-gain` when one is given.
+fn friction_label(a: &IdentifyArgs) -> String {
+    if a.input_gain == 1.0 {
+        format!("friction torque (units of {})", a.input)
+    } else {
+        format!("friction torque (units of {} x {})", a.input, a.input_gain)
+    }
 }
 
 /// The friction law of `--friction` and `--asymmetric`.
@@ -865,6 +877,7 @@ fn one_step_response(
 }
 
 fn print_report(r: &serde_json::Value, file: &Path) -> Result<(), crate::exit::OutputError> {
+    use crate::numbers::readable;
     crate::outln!(
         "{}: model {}",
         file.display(),
@@ -877,18 +890,18 @@ fn print_report(r: &serde_json::Value, file: &Path) -> Result<(), crate::exit::O
                 .and_then(|c| c.as_array())
                 .map(|c| {
                     let end = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-                    format!("[{:.6e}, {:.6e}]", end(&c[0]), end(&c[1]))
+                    format!("[{}, {}]", readable(end(&c[0])), readable(end(&c[1])))
                 })
                 .unwrap_or_default();
             crate::outln!(
-                "  {name:<20} {:>14.6e}  95 % {interval}",
-                v.as_f64().unwrap_or(f64::NAN)
+                "  {name:<20} {:>10}  95 % {interval}",
+                readable(v.as_f64().unwrap_or(f64::NAN))
             )?;
         }
     }
     crate::outln!(
-        "  RMSE {:.6}, {} evaluations, {:.2} s",
-        r["rmse"].as_f64().unwrap_or(f64::NAN),
+        "  RMSE {}, {} evaluations, {:.2} s",
+        readable(r["rmse"].as_f64().unwrap_or(f64::NAN)),
         r["evaluations"],
         r["seconds"].as_f64().unwrap_or(f64::NAN)
     )?;
@@ -899,7 +912,7 @@ fn print_report(r: &serde_json::Value, file: &Path) -> Result<(), crate::exit::O
     if let Some(f) = v["file"].as_str() {
         let mut line = format!("  validation on {f}:");
         if let Some(x) = v["rmse"].as_f64() {
-            line.push_str(&format!(" RMSE {x:.6}"));
+            line.push_str(&format!(" RMSE {}", readable(x)));
         }
         if let Some(x) = v["relative_error_percent"].as_f64() {
             line.push_str(&format!(" relative torque error {x:.3} %"));

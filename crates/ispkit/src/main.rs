@@ -10,6 +10,7 @@ mod calibrate;
 mod exit;
 mod identify;
 mod merge;
+mod numbers;
 mod out_path;
 mod parts;
 mod plot;
@@ -67,7 +68,7 @@ enum Command {
     /// Identify a model from a CSV or MATLAB .mat log: Eq. (19) (first-order-pm) or a
     /// rigid-body friction model, with 95 % intervals.
     ///
-    /// Example: ispkit identify --model rigid-body --friction stribeck --input v --input-gain 0.6 --output w --ts 0.001 --objective segmented --segment 50 ident1.csv --json
+    /// Example: ispkit identify --model rigid-body --friction stribeck --input v --input-gain 0.6 --output w --ts 0.001 --objective segmented --segment 50 crates/ispkit-ident/data/ident1.csv --json
     Identify(Box<identify::IdentifyArgs>),
     /// Run a scenario: one experiment or a seeded campaign, in parallel.
     ///
@@ -91,7 +92,8 @@ enum Command {
     ///
     /// Example: ispkit run scenarios/cb1-pa.toml --out out && ispkit report out
     Report(report::ReportArgs),
-    /// Print the default scenario or check a scenario file.
+    /// Scenario files: print the default scenario, check a file, print the
+    /// JSON Schema (schema) or every key with its range and unit (keys).
     #[command(subcommand)]
     Scenario(scenario_cmd::ScenarioCommand),
 }

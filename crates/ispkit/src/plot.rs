@@ -19,6 +19,9 @@ pub enum Style {
     Points,
     /// A dashed polyline (a second curve that may lie on the first).
     Dashed,
+    /// A filled band: the points are its outline, the lower edge left to
+    /// right and then the upper edge right to left ([`Series::band`]).
+    Band,
 }
 
 /// One series of a chart.
@@ -57,6 +60,17 @@ impl Series {
             ..Series::line(name, x, y)
         }
     }
+
+    /// The band between `lo` and `hi` over `x` (a 95 % band, say).
+    pub fn band(name: &str, x: &[f64], lo: &[f64], hi: &[f64]) -> Series {
+        let lower = x.iter().copied().zip(lo.iter().copied());
+        let upper = x.iter().copied().zip(hi.iter().copied()).rev();
+        Series {
+            name: name.to_owned(),
+            points: lower.chain(upper).collect(),
+            style: Style::Band,
+        }
+    }
 }
 
 /// A chart: title, axis labels, series.
@@ -70,6 +84,54 @@ pub struct Chart {
     pub y_label: String,
     /// The series, drawn in order.
     pub series: Vec<Series>,
+}
+
+/// One panel of a [`Figure`]: its own y axis, the figure's x axis.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Panel {
+    /// Label of the y axis, with its unit.
+    pub y_label: String,
+    /// The series, drawn in order.
+    pub series: Vec<Series>,
+}
+
+/// Panels stacked over one x axis (a small signal beside a large one, each
+/// on its own scale), with one legend beside them, outside the data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// Title above the panels.
+    pub title: String,
+    /// Label of the shared x axis, with its unit.
+    pub x_label: String,
+    /// The panels, top to bottom.
+    pub panels: Vec<Panel>,
+    /// Ticks at whole numbers only (experiment indices, counts).
+    pub integer_x: bool,
+}
+
+impl From<&Chart> for Figure {
+    fn from(c: &Chart) -> Figure {
+        Figure {
+            title: c.title.clone(),
+            x_label: c.x_label.clone(),
+            panels: vec![Panel {
+                y_label: c.y_label.clone(),
+                series: c.series.clone(),
+            }],
+            integer_x: false,
+        }
+    }
+}
+
+impl Chart {
+    /// The chart as a one-panel figure whose x axis is ticked at whole
+    /// numbers (an experiment axis: `0, 1, 2`, not `0.0, 0.5, 1.0`).
+    pub fn with_integer_x(&self) -> Figure {
+        Figure {
+            integer_x: true,
+            ..Figure::from(self)
+        }
+    }
 }
 
 /// Colours of successive series (colour-blind friendly, Okabe–Ito).
@@ -162,6 +224,188 @@ fn register_font() -> anyhow::Result<()> {
 impl Chart {
     /// Renders the chart as an SVG document of `width` × `height` pixels.
     pub fn to_svg(&self, width: u32, height: u32) -> anyhow::Result<String> {
+        Figure::from(self).to_svg(width, height)
+    }
+}
+
+/// Tick positions of an axis over `lo..=hi`: multiples of a step of 1, 2
+/// or 5 times a power of ten giving at most about `target` ticks (of a whole
+/// step of at least 1 with `integer`), with the step. Always at least one
+/// tick; the ends themselves when no step can be formed (a range too narrow
+/// for its magnitude).
+fn ticks(lo: f64, hi: f64, target: usize, integer: bool) -> (Vec<f64>, f64) {
+    let span = hi - lo;
+    let raw = span / target.max(1) as f64;
+    let step = if raw > 0.0 && raw.is_finite() {
+        let mag = 10f64.powf(raw.log10().floor());
+        let n = raw / mag;
+        // A hair of tolerance: 0.05 / 0.01 is 5.000000000000001.
+        let nice = if n <= 1.0 + 1e-9 {
+            1.0
+        } else if n <= 2.0 + 1e-9 {
+            2.0
+        } else if n <= 5.0 + 1e-9 {
+            5.0
+        } else {
+            10.0
+        };
+        let step = nice * mag;
+        if integer { step.max(1.0).round() } else { step }
+    } else {
+        0.0
+    };
+    let fallback = || {
+        let mut v = vec![lo];
+        if hi > lo {
+            v.push(hi);
+        }
+        (v, span.max(0.0))
+    };
+    if !(step > 0.0 && step.is_finite()) || (lo + step == lo) {
+        return fallback();
+    }
+    let first = (lo / step).ceil();
+    let mut out: Vec<f64> = Vec::new();
+    for i in 0..(4 * target + 8) {
+        let v = (first + i as f64) * step;
+        if v > hi + step * 1e-9 {
+            break;
+        }
+        if out.last() != Some(&v) {
+            out.push(v);
+        }
+    }
+    if out.is_empty() {
+        return fallback();
+    }
+    (out, step)
+}
+
+/// The label of a tick at `v` on an axis ticked every `step` with the
+/// largest magnitude `top`: as many decimals as the step needs (`0.5`,
+/// `1`, `2.5`, no trailing zeros), `0` for a zero of either sign, and a
+/// power of ten for magnitudes beyond `[1e-3, 1e6)`.
+fn tick_label(v: f64, step: f64, top: f64) -> String {
+    if v == 0.0 || (step > 0.0 && v.abs() < step * 1e-6) {
+        return "0".to_owned();
+    }
+    let trim = |s: String| -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_owned()
+        } else {
+            s
+        }
+    };
+    if (1e-3..1e6).contains(&top) {
+        let decimals = if step > 0.0 {
+            (-(step.log10() - 1e-9).floor()).clamp(0.0, 12.0) as usize
+        } else {
+            4
+        };
+        let s = trim(format!("{v:.decimals$}"));
+        return if s == "-0" { "0".to_owned() } else { s };
+    }
+    // Enough significant digits to tell neighbouring ticks apart.
+    let digits = if step > 0.0 && top > 0.0 {
+        ((top.log10().floor() - step.log10().floor()) as i64).clamp(0, 12) as usize
+    } else {
+        3
+    };
+    let s = format!("{v:.digits$e}");
+    match s.split_once('e') {
+        Some((m, e)) => format!("{}e{e}", trim(m.to_owned())),
+        None => s,
+    }
+}
+
+/// An axis: its range, bold ticks (labelled), light ticks (the grid) and
+/// the labels' step and magnitude.
+struct Axis {
+    lo: f64,
+    hi: f64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+    step: f64,
+    top: f64,
+}
+
+impl Axis {
+    fn new((lo, hi): (f64, f64), target: usize, integer: bool) -> Axis {
+        let (bold, step) = ticks(lo, hi, target, integer);
+        let light = if integer || bold.len() < 2 {
+            Vec::new()
+        } else {
+            let (all, _) = ticks(lo, hi, target * 5, false);
+            all
+        };
+        let top = lo.abs().max(hi.abs());
+        Axis {
+            lo,
+            hi,
+            bold,
+            light,
+            step,
+            top,
+        }
+    }
+
+    fn label(&self, v: f64) -> String {
+        tick_label(v, self.step, self.top)
+    }
+
+    fn coord(&self) -> Ticked {
+        Ticked {
+            inner: (self.lo..self.hi).into(),
+            bold: self.bold.clone(),
+            light: self.light.clone(),
+        }
+    }
+}
+
+/// A linear `f64` axis ticked where [`Axis`] says (its labels come from
+/// the mesh's formatter, [`Axis::label`]).
+struct Ticked {
+    inner: plotters::coord::types::RangedCoordf64,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl plotters::coord::ranged1d::Ranged for Ticked {
+    type FormatOption = plotters::coord::ranged1d::DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<H: plotters::coord::ranged1d::KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.bold.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+}
+
+/// Width of the legend column for these entries, in pixels (none without
+/// named series).
+fn legend_width(names: &[&str], width: u32) -> u32 {
+    let longest = names.iter().map(|n| n.chars().count()).max().unwrap_or(0);
+    if longest == 0 {
+        return 0;
+    }
+    // DejaVu Sans at 13 px: about 7.5 px a character, a 30 px key.
+    let w = (longest as f64 * 7.5) as u32 + 48;
+    w.clamp(80, width / 3)
+}
+
+impl Figure {
+    /// Renders the figure as an SVG document of `width` × `height` pixels.
+    pub fn to_svg(&self, width: u32, height: u32) -> anyhow::Result<String> {
         register_font()?;
         let mut svg = String::new();
         {
@@ -171,7 +415,7 @@ impl Chart {
         Ok(svg)
     }
 
-    /// Renders the chart as a PNG image of `width` × `height` pixels.
+    /// Renders the figure as a PNG image of `width` × `height` pixels.
     pub fn write_png(&self, path: &std::path::Path, width: u32, height: u32) -> anyhow::Result<()> {
         register_font()?;
         let root = BitMapBackend::new(path, (width, height)).into_drawing_area();
@@ -188,66 +432,149 @@ impl Chart {
     {
         let fail = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e}");
         root.fill(&WHITE).map_err(fail)?;
-        let all = || self.series.iter().flat_map(|s| s.points.iter());
-        let (x0, x1) = range(all().map(|p| p.0));
-        let (y0, y1) = range(all().map(|p| p.1));
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, ("sans-serif", 18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(64)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(fail)?;
-        chart
-            .configure_mesh()
-            .x_desc(&self.x_label)
-            .y_desc(&self.y_label)
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(fail)?;
-        for (i, s) in self.series.iter().enumerate() {
-            let color = PALETTE[i % PALETTE.len()];
-            let pts: Vec<(f64, f64)> = envelope(
-                s.points
+        let area = root.titled(&self.title, ("sans-serif", 18)).map_err(fail)?;
+        let all_series: Vec<&Series> = self.panels.iter().flat_map(|p| &p.series).collect();
+        let names: Vec<&str> = all_series.iter().map(|s| s.name.as_str()).collect();
+        let (w, _) = area.dim_in_pixel();
+        let lw = legend_width(&names, w);
+        let (plots, legend) = area.split_horizontally(w - lw);
+        let xs = || all_series.iter().flat_map(|s| s.points.iter().map(|p| p.0));
+        let x_range = if self.integer_x {
+            let (lo, hi) = range(xs());
+            // Whole numbers half a step inside each end.
+            let (a, b) = (lo.ceil(), hi.floor());
+            if a <= b { (a - 0.5, b + 0.5) } else { (lo, hi) }
+        } else {
+            range(xs())
+        };
+        let (_, ph) = plots.dim_in_pixel();
+        let n = self.panels.len().max(1);
+        let x_axis = Axis::new(x_range, 10, self.integer_x);
+        let cells = if n == 1 {
+            vec![plots.clone()]
+        } else {
+            plots.split_evenly((n, 1))
+        };
+        let mut colour = 0usize;
+        for (i, (panel, cell)) in self.panels.iter().zip(&cells).enumerate() {
+            let last = i + 1 == n;
+            let y_axis = Axis::new(
+                range(
+                    panel
+                        .series
+                        .iter()
+                        .flat_map(|s| s.points.iter().map(|p| p.1)),
+                ),
+                if ph / n as u32 > 220 { 8 } else { 5 },
+                false,
+            );
+            let mut chart = ChartBuilder::on(cell)
+                .margin(12)
+                .x_label_area_size(if last { 40 } else { 16 })
+                .y_label_area_size(64)
+                .build_cartesian_2d(x_axis.coord(), y_axis.coord())
+                .map_err(fail)?;
+            let x_label = |v: &f64| {
+                if last {
+                    x_axis.label(*v)
+                } else {
+                    String::new()
+                }
+            };
+            let y_label = |v: &f64| y_axis.label(*v);
+            let mut mesh = chart.configure_mesh();
+            mesh.y_desc(&panel.y_label)
+                .x_label_formatter(&x_label)
+                .y_label_formatter(&y_label)
+                .light_line_style(RGBColor(235, 235, 235));
+            if last {
+                mesh.x_desc(&self.x_label);
+            }
+            mesh.draw().map_err(fail)?;
+            for s in &panel.series {
+                let color = PALETTE[colour % PALETTE.len()];
+                colour += 1;
+                let finite = s
+                    .points
                     .iter()
                     .copied()
-                    .filter(|p| p.0.is_finite() && p.1.is_finite()),
-                MAX_POINTS,
-            );
-            let anno = match s.style {
-                Style::Line => chart
-                    .draw_series(LineSeries::new(pts, color.stroke_width(2)))
-                    .map_err(fail)?,
-                Style::Points => chart
-                    .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-                    .map_err(fail)?,
-                Style::Dashed => chart
-                    .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
-                    .map_err(fail)?,
-            };
-            let dashed = s.style == Style::Dashed;
-            anno.label(&s.name).legend(move |(x, y)| {
-                let end = if dashed { x + 7 } else { x + 18 };
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (end - x, 0)], color.stroke_width(2))
-                    + PathElement::new(
-                        if dashed {
-                            vec![(11, 0), (18, 0)]
-                        } else {
-                            vec![(0, 0), (0, 0)]
-                        },
-                        color.stroke_width(2),
-                    )
-            });
+                    .filter(|p| p.0.is_finite() && p.1.is_finite());
+                match s.style {
+                    Style::Line => {
+                        let pts = envelope(finite, MAX_POINTS);
+                        chart
+                            .draw_series(LineSeries::new(pts, color.stroke_width(2)))
+                            .map_err(fail)?;
+                    }
+                    Style::Points => {
+                        let pts = envelope(finite, MAX_POINTS);
+                        chart
+                            .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+                            .map_err(fail)?;
+                    }
+                    Style::Dashed => {
+                        let pts = envelope(finite, MAX_POINTS);
+                        chart
+                            .draw_series(DashedLineSeries::new(pts, 8, 5, color.stroke_width(2)))
+                            .map_err(fail)?;
+                    }
+                    Style::Band => {
+                        let pts: Vec<(f64, f64)> = finite.collect();
+                        chart
+                            .draw_series(std::iter::once(Polygon::new(
+                                pts,
+                                color.mix(0.2).filled(),
+                            )))
+                            .map_err(fail)?;
+                    }
+                }
+            }
         }
-        if self.series.len() > 1 || self.series.iter().any(|s| !s.name.is_empty()) {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(fail)?;
+        if lw > 0 {
+            let font = ("sans-serif", 13).into_font().color(&BLACK);
+            let mut y = 24;
+            for (i, s) in all_series.iter().enumerate() {
+                if s.name.is_empty() {
+                    continue;
+                }
+                let color = PALETTE[i % PALETTE.len()];
+                let (x0, x1) = (6, 30);
+                match s.style {
+                    Style::Line => legend
+                        .draw(&PathElement::new(
+                            vec![(x0, y), (x1, y)],
+                            color.stroke_width(2),
+                        ))
+                        .map_err(fail)?,
+                    Style::Dashed => {
+                        legend
+                            .draw(&PathElement::new(
+                                vec![(x0, y), (x0 + 9, y)],
+                                color.stroke_width(2),
+                            ))
+                            .map_err(fail)?;
+                        legend
+                            .draw(&PathElement::new(
+                                vec![(x1 - 9, y), (x1, y)],
+                                color.stroke_width(2),
+                            ))
+                            .map_err(fail)?;
+                    }
+                    Style::Points => legend
+                        .draw(&Circle::new(((x0 + x1) / 2, y), 4, color.filled()))
+                        .map_err(fail)?,
+                    Style::Band => legend
+                        .draw(&Rectangle::new(
+                            [(x0, y - 6), (x1, y + 6)],
+                            color.mix(0.2).filled(),
+                        ))
+                        .map_err(fail)?,
+                }
+                legend
+                    .draw(&Text::new(s.name.clone(), (x1 + 8, y - 7), font.clone()))
+                    .map_err(fail)?;
+                y += 20;
+            }
         }
         root.present().map_err(fail)?;
         Ok(())
@@ -262,9 +589,15 @@ pub struct PlotArgs {
     /// Column on the x axis.
     #[arg(long)]
     x: String,
-    /// Columns on the y axis, comma separated.
-    #[arg(long, value_delimiter = ',', required = true)]
+    /// Columns of one panel, comma separated; give --y again for a panel
+    /// below it, on its own scale (`--y w --y w1`: the turbulence above, the
+    /// much smaller residual rate below).
+    #[arg(long, required = true, action = clap::ArgAction::Append)]
     y: Vec<String>,
+    /// The unit of a column, COLUMN=UNIT (repeatable), for the axis labels;
+    /// the columns ispkit writes are known (docs/formats.md).
+    #[arg(long = "unit", value_name = "COLUMN=UNIT", value_parser = parse_unit)]
+    units: Vec<(String, String)>,
     /// Title (default: the file name).
     #[arg(long)]
     title: Option<String>,
@@ -274,6 +607,84 @@ pub struct PlotArgs {
     /// Size of the figure in pixels, WIDTHxHEIGHT.
     #[arg(long, default_value = "900x500", value_parser = parse_size)]
     size: (u32, u32),
+}
+
+/// The units of the columns ispkit writes: an experiment's signals
+/// (docs/formats.md, `experiment-NNNN.csv`) and the reproduce report's CSV
+/// files.
+const COLUMN_UNITS: &[(&str, &str)] = &[
+    ("t", "s"),
+    ("w", "deg/s"),
+    ("w1", "deg/s"),
+    ("w1_gyro", "deg/s"),
+    ("w2", "deg/s"),
+    ("w2_hat", "deg/s"),
+    ("w2a_hat", "deg/s"),
+    ("theta2", "deg"),
+    ("v", "V"),
+    ("u", "deg/s"),
+    ("ff", "V"),
+    ("w_obs", "deg/s"),
+    ("s0", "1"),
+    ("status", "bits"),
+    ("fallback", "1"),
+    ("gain", "(deg/s)^2 or (deg/s)^-2"),
+    ("reference", "deg/s"),
+    ("t_ms", "ms"),
+    ("error_pa", "deg/s"),
+    ("error_rls", "deg/s"),
+    ("w_deg_s", "deg/s"),
+    ("torque_left", "N m"),
+    ("torque_right", "N m"),
+    ("torque_left_lo", "N m"),
+    ("torque_left_hi", "N m"),
+    ("torque_right_lo", "N m"),
+    ("torque_right_hi", "N m"),
+    ("torque", "N m"),
+];
+
+fn parse_unit(s: &str) -> Result<(String, String), String> {
+    match s.split_once('=') {
+        Some((c, u)) if !c.trim().is_empty() && !u.trim().is_empty() => {
+            Ok((c.trim().to_owned(), u.trim().to_owned()))
+        }
+        _ => Err(format!("{s:?} is not COLUMN=UNIT (for example w=deg/s)")),
+    }
+}
+
+/// The unit of `column`: the user's `--unit`, else a known column's.
+fn unit_of<'a>(column: &str, given: &'a [(String, String)]) -> Option<&'a str> {
+    given
+        .iter()
+        .rev()
+        .find(|(c, _)| c == column)
+        .map(|(_, u)| u.as_str())
+        .or_else(|| {
+            COLUMN_UNITS
+                .iter()
+                .find(|(c, _)| *c == column)
+                .map(|(_, u)| *u)
+        })
+}
+
+/// An axis label of `columns`: `w, w1 (deg/s)` when they share a unit,
+/// `v (V), w (deg/s)` when not, a bare name where the unit is unknown.
+fn axis_label(columns: &[&str], given: &[(String, String)]) -> String {
+    let units: Vec<Option<&str>> = columns.iter().map(|c| unit_of(c, given)).collect();
+    match units.first() {
+        Some(Some(u)) if units.iter().all(|x| *x == Some(*u)) => {
+            format!("{} ({u})", columns.join(", "))
+        }
+        _ => columns
+            .iter()
+            .zip(&units)
+            .map(|(c, u)| match u {
+                Some(u) => format!("{c} ({u})"),
+                None => (*c).to_owned(),
+            })
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -326,19 +737,34 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
         table.names().join(",")
     );
     let x = table.column(&a.x)?;
-    let mut series = Vec::new();
-    for name in &a.y {
-        series.push(Series::line(name, x, table.column(name)?));
+    let mut panels = Vec::new();
+    for group in &a.y {
+        let columns: Vec<&str> = group
+            .split(',')
+            .map(str::trim)
+            .filter(|c| !c.is_empty())
+            .collect();
+        if columns.is_empty() {
+            return Err(BadInput::new(format!("--y {group:?}: no column named")).into());
+        }
+        let mut series = Vec::new();
+        for name in &columns {
+            series.push(Series::line(name, x, table.column(name)?));
+        }
+        panels.push(Panel {
+            y_label: axis_label(&columns, &a.units),
+            series,
+        });
     }
-    let chart = Chart {
+    let chart = Figure {
         title: a.title.clone().unwrap_or_else(|| {
             a.file
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
         }),
-        x_label: a.x.clone(),
-        y_label: a.y.join(", "),
-        series,
+        x_label: axis_label(&[a.x.as_str()], &a.units),
+        panels,
+        integer_x: false,
     };
     let (width, height) = a.size;
     if png {
@@ -348,10 +774,10 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", out.display()))?;
     }
     crate::verbose!(
-        "{} x {} px, {} series, in {:.3} s",
+        "{} x {} px, {} panel(s), in {:.3} s",
         width,
         height,
-        chart.series.len(),
+        chart.panels.len(),
         started.elapsed().as_secs_f64()
     );
     crate::status!("wrote {}", out.display());
@@ -431,5 +857,166 @@ mod tests {
             (lo + 1.1e306).abs() < 1e294 && (hi - 1.1e306).abs() < 1e294,
             "{lo}..{hi}"
         );
+    }
+
+    /// Tick labels have the decimals their step needs and no more: no
+    /// `-0.0`, no `1.0` (issue 19: the friction plot's `-0.0`).
+    #[test]
+    fn tick_labels_have_no_negative_zero_and_no_trailing_zeros() {
+        // A friction axis from -4.2 to 4.2 with about 8 ticks: 8.4 / 8 =
+        // 1.05, above 1, so a step of 2 and the ticks -4..4.
+        let (t, step) = ticks(-4.2, 4.2, 8, false);
+        assert_eq!(step, 2.0);
+        assert_eq!(t, vec![-4.0, -2.0, 0.0, 2.0, 4.0]);
+        let labels: Vec<String> = t.iter().map(|v| tick_label(*v, step, 4.2)).collect();
+        assert_eq!(labels, ["-4", "-2", "0", "2", "4"]);
+        // A step of 0.05 over [-0.1, 0.1]: two decimals, -0.0 as 0.
+        let (t, step) = ticks(-0.1, 0.1, 4, false);
+        assert!((step - 0.05).abs() < 1e-15, "{step}");
+        let labels: Vec<String> = t.iter().map(|v| tick_label(*v, step, 0.1)).collect();
+        assert_eq!(labels, ["-0.1", "-0.05", "0", "0.05", "0.1"]);
+        assert_eq!(tick_label(-0.0, 0.5, 3.0), "0");
+        assert_eq!(tick_label(-1e-17, 0.5, 3.0), "0");
+        assert_eq!(tick_label(2.5, 0.5, 3.0), "2.5");
+        // Beyond [1e-3, 1e6) a power of ten, with the digits that tell
+        // neighbouring ticks apart.
+        assert_eq!(tick_label(2e7, 5e6, 2e7), "2e7");
+        assert_eq!(tick_label(2.5e7, 5e6, 2.5e7), "2.5e7");
+        assert_eq!(tick_label(4e-5, 2e-5, 1e-4), "4e-5");
+        for l in ["2e7", "2.5e7", "4e-5"] {
+            assert!(l.parse::<f64>().is_ok());
+        }
+    }
+
+    /// An experiment axis is ticked at whole numbers: three experiments
+    /// 0, 1, 2 are ticked 0, 1, 2 (not 0.0, 0.5, ...).
+    #[test]
+    fn integer_axes_tick_whole_numbers() {
+        let (t, step) = ticks(-0.5, 2.5, 10, true);
+        assert_eq!(step, 1.0);
+        assert_eq!(t, vec![0.0, 1.0, 2.0]);
+        let (t, step) = ticks(-0.5, 99.5, 10, true);
+        assert_eq!(step, 10.0);
+        assert_eq!(t.first(), Some(&0.0));
+        assert_eq!(t.last(), Some(&90.0));
+        let chart = Chart {
+            title: "Isolation per experiment".into(),
+            x_label: "experiment".into(),
+            y_label: "isolation (%)".into(),
+            series: vec![Series::points(
+                "isolation",
+                &[0.0, 1.0, 2.0],
+                &[8.1, 8.4, 8.2],
+            )],
+        };
+        let svg = chart.with_integer_x().to_svg(800, 360).unwrap();
+        for tick in [">\n0\n</text>", ">\n1\n</text>", ">\n2\n</text>"] {
+            assert!(svg.contains(tick), "{tick}");
+        }
+        assert!(!svg.contains(">\n0.5\n</text>") && !svg.contains(">\n1.0\n</text>"));
+        // The legend's key of a dot plot is a dot: three data markers and one key.
+        assert_eq!(svg.matches("<circle").count(), 4);
+    }
+
+    /// The legend sits right of the data: every legend text starts right
+    /// of the plot's right edge (the x of the rightmost tick label area).
+    #[test]
+    fn the_legend_is_beside_the_data_and_bands_are_filled() {
+        let x: Vec<f64> = (0..50).map(f64::from).collect();
+        let lo: Vec<f64> = x.iter().map(|v| v - 1.0).collect();
+        let hi: Vec<f64> = x.iter().map(|v| v + 1.0).collect();
+        let chart = Chart {
+            title: "band".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            series: vec![
+                Series::band("95 % band", &x, &lo, &hi),
+                Series::line("fit", &x, &x),
+                Series::points("data", &x, &x),
+            ],
+        };
+        let svg = chart.to_svg(900, 400).unwrap();
+        assert!(svg.contains("<polygon"), "the band is a filled polygon");
+        // The legend column is legend_width wide at the right edge.
+        let lw = legend_width(&["95 % band", "fit", "data"], 900);
+        assert!(lw >= 80);
+        let text_x = |name: &str| -> f64 {
+            let at = svg.find(&format!(">\n{name}\n</text>")).unwrap();
+            let open = svg[..at].rfind("<text").unwrap();
+            let tag = &svg[open..at];
+            let x = tag.split("x=\"").nth(1).unwrap();
+            x[..x.find('"').unwrap()].parse().unwrap()
+        };
+        for name in ["95 % band", "fit", "data"] {
+            assert!(text_x(name) > f64::from(900 - lw), "{name}");
+        }
+        // Data markers lie left of the legend column.
+        for c in svg.match_indices("<circle").map(|(i, _)| &svg[i..]) {
+            let cx = c.split("cx=\"").nth(1).unwrap();
+            let cx: f64 = cx[..cx.find('"').unwrap()].parse().unwrap();
+            let key = cx > f64::from(900 - lw);
+            // The one marker in the legend is its key.
+            assert!(key || cx < f64::from(900 - lw - 10));
+        }
+    }
+
+    /// Stacked panels: each its own y axis, one x axis label at the bottom.
+    #[test]
+    fn panels_stack_with_their_own_scales() {
+        let t: Vec<f64> = (0..100).map(|i| f64::from(i) * 0.01).collect();
+        let w: Vec<f64> = t.iter().map(|v| 3.14 * (v * 6.0).sin()).collect();
+        let w1: Vec<f64> = t.iter().map(|v| 0.05 * (v * 6.0).cos()).collect();
+        let figure = Figure {
+            title: "two panels".into(),
+            x_label: "t (s)".into(),
+            panels: vec![
+                Panel {
+                    y_label: "w (deg/s)".into(),
+                    series: vec![Series::line("w", &t, &w)],
+                },
+                Panel {
+                    y_label: "w1 (deg/s)".into(),
+                    series: vec![Series::line("w1", &t, &w1)],
+                },
+            ],
+            integer_x: false,
+        };
+        let svg = figure.to_svg(900, 500).unwrap();
+        assert_eq!(svg.matches(">\nt (s)\n</text>").count(), 1);
+        assert!(svg.contains(">\nw (deg/s)\n</text>") && svg.contains(">\nw1 (deg/s)\n</text>"));
+        // The lower panel's own scale: ticks of w1 at 0.02 steps.
+        assert!(svg.contains(">\n0.04\n</text>"), "w1's own ticks");
+        assert!(svg.contains(">\n3\n</text>"), "w's ticks");
+    }
+
+    #[test]
+    fn axis_labels_take_the_columns_units() {
+        let none: Vec<(String, String)> = Vec::new();
+        assert_eq!(axis_label(&["t"], &none), "t (s)");
+        assert_eq!(axis_label(&["w", "w1"], &none), "w, w1 (deg/s)");
+        assert_eq!(axis_label(&["v", "w"], &none), "v (V), w (deg/s)");
+        assert_eq!(axis_label(&["torque"], &none), "torque");
+        let given = vec![("torque".to_owned(), "N m".to_owned())];
+        assert_eq!(axis_label(&["torque"], &given), "torque (N m)");
+        assert!(parse_unit("w").is_err() && parse_unit("=V").is_err());
+        assert_eq!(parse_unit("w=deg/s").unwrap(), ("w".into(), "deg/s".into()));
+    }
+
+    /// The known units are the units docs/formats.md gives the columns of
+    /// `experiment-NNNN.csv`.
+    #[test]
+    fn the_known_units_are_the_documented_ones() {
+        let doc = include_str!("../../../docs/formats.md");
+        let section = &doc[doc.find("### `experiment-NNNN.csv`").unwrap()..];
+        let section = &section[..section[4..].find("\n### ").unwrap()];
+        let mut seen = 0;
+        for line in section.lines().filter(|l| l.starts_with("| `")) {
+            let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+            let column = cells[1].trim_matches('`');
+            let unit = cells[2];
+            assert_eq!(unit_of(column, &[]), Some(unit), "{column}");
+            seen += 1;
+        }
+        assert!(seen >= 15, "{seen} columns");
     }
 }

@@ -40,6 +40,23 @@ impl Report {
         self
     }
 
+    /// The "what am I looking at" paragraph at the top of a page: what
+    /// the run was and which figure answers which question.
+    pub fn about(&mut self, text: &str) -> &mut Self {
+        let _ = writeln!(self.body, "<p class=\"about\">{}</p>", escape(text));
+        self
+    }
+
+    /// The last line of a page: which ispkit wrote it.
+    pub fn footer(&mut self) -> &mut Self {
+        let _ = writeln!(
+            self.body,
+            "<footer>Written by ispkit {}.</footer>",
+            env!("CARGO_PKG_VERSION")
+        );
+        self
+    }
+
     /// A paragraph of text.
     pub fn paragraph(&mut self, text: &str) -> &mut Self {
         let _ = writeln!(self.body, "<p>{}</p>", escape(text));
@@ -79,6 +96,18 @@ impl Report {
         self
     }
 
+    /// Preformatted text folded under a summary line (a long scenario at
+    /// the end of a page), open with a click.
+    pub fn folded_code(&mut self, summary: &str, text: &str) -> &mut Self {
+        let _ = writeln!(
+            self.body,
+            "<details>\n<summary>{}</summary>\n<pre>{}</pre>\n</details>",
+            escape(summary),
+            escape(text)
+        );
+        self
+    }
+
     /// Preformatted text (a scenario, a command line).
     pub fn code(&mut self, text: &str) -> &mut Self {
         let _ = writeln!(self.body, "<pre>{}</pre>", escape(text));
@@ -95,6 +124,8 @@ impl Report {
              th {{ background: #eee; }}\n\
              figure {{ margin: 1.5em 0; }} figcaption {{ color: #555; font-size: 0.9em; }}\n\
              pre {{ background: #f6f6f6; padding: 0.8em; overflow-x: auto; }}\n\
+             summary {{ cursor: pointer; margin: 1em 0; }} p.about {{ background: #f4f8fb; padding: 0.6em 0.8em; }}\n\
+             footer {{ color: #777; font-size: 0.85em; margin-top: 2em; }}\n\
              </style>\n</head>\n<body>\n<h1>{t}</h1>\n{b}</body>\n</html>\n",
             t = escape(&self.title),
             b = self.body
@@ -163,12 +194,9 @@ fn read_text(path: &std::path::Path) -> anyhow::Result<String> {
         .map_err(|e| crate::exit::BadInput::new(format!("{}: {e}", path.display())).into())
 }
 
-fn versions(r: &mut Report) {
-    r.paragraph(&format!("ispkit {}", env!("CARGO_PKG_VERSION")));
-}
-
 fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
-    use crate::plot::{Chart, Series};
+    use crate::numbers::readable;
+    use crate::plot::{Chart, Figure, Panel, Series};
     use ispkit_sim::campaign::CampaignResult;
 
     let summary = dir.join("summary.json");
@@ -180,6 +208,39 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         ))
     })?;
     let mut r = Report::new(&format!("ispkit run: {}", result.scenario));
+    // The first experiment whose signals were written.
+    let signals = result
+        .experiments
+        .iter()
+        .map(|e| (e, format!("experiment-{:04}.csv", e.index)))
+        .find(|(_, name)| dir.join(name).exists());
+    let table = match &signals {
+        Some((_, name)) => Some(ispkit_sim::Table::read_csv(&dir.join(name))?),
+        None => None,
+    };
+    // An MRAC run records its adaptive gain (0 without MRAC).
+    let mrac = table
+        .as_ref()
+        .and_then(|t| t.column("gain").ok())
+        .is_some_and(|g| g.iter().any(|v| *v != 0.0));
+    r.about(&format!(
+        "What this page shows: ispkit run of the scenario {:?}, {} experiment(s) of the closed loop (experiments numbered from 0, as the files experiment-NNNN.csv), each with its own seed and environment draw. \
+         The table and the first figure answer how well the platform isolates the payload from the carrier's turbulence (Eq. 1: 100 % x max|w1| / max|w| in the window; smaller is better) and how much that varies from experiment to experiment. {} \
+         The scenario that ran is folded at the end.",
+        result.scenario,
+        result.experiments.len(),
+        match &signals {
+            Some((e, _)) if mrac => format!(
+                "The figures of experiment {} show what the loop did: the rates (turbulence w and the much smaller residual w1, each on its own scale), the commands (the velocity-loop command u and the voltage v), and the MRAC's adaptive parameter s0 with the supervisor's fallback weight (0: the MRAC drives).",
+                e.index
+            ),
+            Some((e, _)) => format!(
+                "The figures of experiment {} show what the loop did: the rates (turbulence w and the much smaller residual w1, each on its own scale) and the commands (the velocity-loop command u and the voltage v).",
+                e.index
+            ),
+            None => "No experiment's signals are in this folder, so no signal figures.".to_owned(),
+        }
+    ));
     if let Some(missing) = &result.partial {
         r.paragraph(&format!(
             "A partial merge: {} of the campaign's {} experiments, the statistics over those alone. {}.",
@@ -199,20 +260,14 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         ));
     } else {
         r.paragraph(&format!(
-            "{} experiment(s), base seed {}: mean isolation (Eq. 1) {:.4} % (std {:.4}), mean RMS ratio {:.4} %.",
+            "{} experiment(s), base seed {}: mean isolation (Eq. 1) {} % (std {}), mean RMS ratio {} %.",
             result.experiments.len(),
             result.base_seed,
-            result.isolation_percent,
-            result.isolation_std,
-            result.rms_percent
+            readable(result.isolation_percent),
+            readable(result.isolation_std),
+            readable(result.rms_percent)
         ));
     }
-    let scenario_file = dir.join("scenario.toml");
-    if let Ok(text) = std::fs::read_to_string(&scenario_file) {
-        r.heading("Scenario");
-        r.code(&text);
-    }
-    versions(&mut r);
     r.heading("Isolation per experiment");
     let rows: Vec<Vec<String>> = result
         .experiments
@@ -253,35 +308,79 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     };
     if !still {
         r.figure(
-            &chart.to_svg(800, 360)?,
-            "Isolation (Eq. 1) of each experiment.",
+            &chart.with_integer_x().to_svg(800, 360)?,
+            "Isolation (Eq. 1) of each experiment, numbered from 0 as in the table and the file names.",
             None,
         );
     }
-    // The first experiment whose signals were written.
-    if let Some((e, name)) = result
-        .experiments
-        .iter()
-        .map(|e| (e, format!("experiment-{:04}.csv", e.index)))
-        .find(|(_, name)| dir.join(name).exists())
-    {
-        let table = ispkit_sim::Table::read_csv(&dir.join(&name))?;
+    if let (Some((e, name)), Some(table)) = (&signals, &table) {
+        r.heading(&format!("Signals of experiment {}", e.index));
         let t = table.column("t")?;
-        let chart = Chart {
-            title: format!("Experiment {}: turbulence and residual rate", e.index),
-            x_label: "t (s)".into(),
-            y_label: "rate (deg/s)".into(),
-            series: vec![
-                Series::line("w (carrier)", t, table.column("w")?),
-                Series::line("w1 (payload)", t, table.column("w1")?),
-            ],
+        let panel = |column: &str, legend: &str, unit: &str| -> anyhow::Result<Panel> {
+            Ok(Panel {
+                y_label: format!("{column} ({unit})"),
+                series: vec![Series::line(legend, t, table.column(column)?)],
+            })
         };
-        r.figure(
-            &chart.to_svg(900, 400)?,
-            &format!("Experiment {}.", e.index),
-            Some(&name),
-        );
+        let mut figures = vec![
+            (
+                Figure {
+                    title: format!("Experiment {}: turbulence and residual rate", e.index),
+                    x_label: "t (s)".into(),
+                    panels: vec![
+                        panel("w", "w (carrier)", "deg/s")?,
+                        panel("w1", "w1 (payload)", "deg/s")?,
+                    ],
+                    integer_x: false,
+                },
+                format!(
+                    "Rates of experiment {}: the carrier's turbulence w (top) and the payload's residual inertial rate w1 (bottom, on its own scale; Eq. 1 compares their maxima after t = {} s).",
+                    e.index, e.settle_s
+                ),
+            ),
+            (
+                Figure {
+                    title: format!("Experiment {}: commands", e.index),
+                    x_label: "t (s)".into(),
+                    panels: vec![
+                        panel("u", "u (velocity-loop command)", "deg/s")?,
+                        panel("v", "v (control voltage)", "V")?,
+                    ],
+                    integer_x: false,
+                },
+                format!(
+                    "Commands of experiment {}: the velocity-loop command u (the MRAC's output, or the reference without MRAC) and the control voltage v after the PI's bound.",
+                    e.index
+                ),
+            ),
+        ];
+        if mrac {
+            figures.push((
+                Figure {
+                    title: format!("Experiment {}: MRAC and supervisor", e.index),
+                    x_label: "t (s)".into(),
+                    panels: vec![
+                        panel("s0", "s0 (adaptive parameter)", "1")?,
+                        panel("fallback", "fallback weight", "1")?,
+                    ],
+                    integer_x: false,
+                },
+                format!(
+                    "The MRAC of experiment {}: its adaptive parameter s0(k) (top) and the supervisor's fallback weight (bottom: 0 while the MRAC drives, 1 on the fallback loop).",
+                    e.index
+                ),
+            ));
+        }
+        for (figure, caption) in figures {
+            r.figure(&figure.to_svg(900, 460)?, &caption, Some(name));
+        }
     }
+    let scenario_file = dir.join("scenario.toml");
+    if let Ok(text) = std::fs::read_to_string(&scenario_file) {
+        r.heading("Scenario");
+        r.folded_code("scenario.toml: every key as it ran (click to open)", &text);
+    }
+    r.footer();
     Ok(r)
 }
 
@@ -296,6 +395,13 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         .filter(|c| !results.contains(c))
         .collect();
     let mut r = Report::new(&format!("ispkit sweep: {}", keys.join(" x ")));
+    r.about(&format!(
+        "What this page shows: ispkit sweep, a campaign of the same scenario at each point of a grid of {}. \
+         The figure answers how the isolation (Eq. 1: 100 % x max|w1| / max|w|, the mean over each point's experiments; smaller is better) changes with {}; \
+         the table below it lists every point with full precision, as sweep.csv has it.",
+        keys.join(" x "),
+        keys.first().copied().unwrap_or("the swept key")
+    ));
     if let Some(part) = std::fs::read_to_string(dir.join("sweep-part.json"))
         .ok()
         .and_then(|t| serde_json::from_str::<crate::sweep::SweepPart>(&t).ok())
@@ -313,7 +419,6 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         table.rows(),
         keys.join(", ")
     ));
-    versions(&mut r);
     let svg = dir.join("sweep.svg");
     if svg.exists() {
         r.figure(
@@ -332,34 +437,40 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         .map(|i| columns.iter().map(|c| format!("{}", c[i])).collect())
         .collect();
     r.table(&header, &rows);
+    r.footer();
     Ok(r)
 }
 
 /// The folder of `ispkit identify --out`: parameters with their intervals,
 /// the friction curve and the model file.
 fn identify_report(dir: &std::path::Path) -> anyhow::Result<Report> {
+    use crate::numbers::readable;
     let path = dir.join("report.json");
     let v: serde_json::Value = serde_json::from_str(&read_text(&path)?).map_err(|e| {
         crate::exit::BadInput::new(format!("{}: not a fit report: {e}", path.display()))
     })?;
     let model = v["model"].as_str().unwrap_or("?");
     let mut r = Report::new(&format!("ispkit identify: {model}"));
+    r.about(&format!(
+        "What this page shows: ispkit identify, a fit of the {model} model to a logged record. \
+         The table gives each parameter with its 95 % interval (in the units of the record's columns); \
+         the friction figure answers what friction law the record implies, and how well it is placed (the band); \
+         the fit and residual figures answer whether the model reproduces the measurement, and where it does not. \
+         The model file at the end is what a scenario's compensator reads."
+    ));
+    let num = |x: &serde_json::Value| x.as_f64().map_or_else(|| x.to_string(), readable);
     r.paragraph(&format!(
         "RMSE {}, {} samples, {} evaluations.",
-        v["rmse"], v["samples"], v["evaluations"]
+        num(&v["rmse"]),
+        v["samples"],
+        v["evaluations"]
     ));
-    versions(&mut r);
     r.heading("Parameters");
     let mut rows = Vec::new();
     if let Some(p) = v["parameters"].as_object() {
         for (name, value) in p {
             let ci = &v["ci95"][name.as_str()];
-            rows.push(vec![
-                name.clone(),
-                format!("{:.6e}", value.as_f64().unwrap_or(f64::NAN)),
-                format!("{}", ci[0]),
-                format!("{}", ci[1]),
-            ]);
+            rows.push(vec![name.clone(), num(value), num(&ci[0]), num(&ci[1])]);
         }
     }
     r.table(&["parameter", "value", "95 % low", "95 % high"], &rows);
@@ -381,5 +492,6 @@ fn identify_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         r.heading("Model file");
         r.code(&read_text(&model_file)?);
     }
+    r.footer();
     Ok(r)
 }

@@ -11,6 +11,7 @@ use ispkit_paper::{Plan, Progress, Reproduction, paper};
 use ispkit_sim::scenario::Scenario;
 
 use crate::exit::BadInput;
+use crate::numbers::readable;
 
 /// Arguments of `ispkit reproduce`.
 #[derive(Debug, Args)]
@@ -105,9 +106,10 @@ pub(crate) fn procedure_error(e: ispkit_paper::PaperError) -> anyhow::Error {
 }
 
 fn ci(f: &Table1Fit, key: &str) -> String {
-    f.ci95
-        .get(key)
-        .map_or_else(|| "-".into(), |c| format!("[{:.4e}, {:.4e}]", c[0], c[1]))
+    f.ci95.get(key).map_or_else(
+        || "-".into(),
+        |c| format!("[{}, {}]", readable(c[0]), readable(c[1])),
+    )
 }
 
 fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
@@ -120,12 +122,12 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
     crate::outln!("\nSection II.A  velocity-loop model (24 parameters)   paper      ispkit")?;
     crate::outln!(
         "  RMSE, deg/s                                 {:>10} {:>10.4}",
-        paper::VELOCITY_LOOP_RMSE,
+        paper::printed::VELOCITY_LOOP_RMSE,
         vl.rmse_deg_s
     )?;
     crate::outln!(
         "  RMSE, % of input amplitude                  {:>10} {:>10.2}",
-        paper::VELOCITY_LOOP_RMSE_PERCENT,
+        paper::printed::VELOCITY_LOOP_RMSE_PERCENT,
         vl.rmse_percent_of_input
     )?;
     let v: Vec<String> = vl
@@ -181,13 +183,13 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
     )?;
     let (g, o) = (&t.simulation_ga, &t.one_step);
     let rows = [
-        ("a+", "a_pos", paper::TABLE1[0], g.a_pos, o.a_pos),
-        ("b+", "b_pos", paper::TABLE1[1], g.b_pos, o.b_pos),
-        ("a-", "a_neg", paper::TABLE1[2], g.a_neg, o.a_neg),
-        ("b-", "b_neg", paper::TABLE1[3], g.b_neg, o.b_neg),
-        ("RMSE deg/s", "", paper::TABLE1[4], g.rmse, o.rmse),
-        ("b0", "b0", paper::TABLE1[5], g.b0, o.b0),
-        ("s0(0)", "s0", paper::TABLE1[6], g.s0, o.s0),
+        ("a+", "a_pos", paper::printed::TABLE1[0], g.a_pos, o.a_pos),
+        ("b+", "b_pos", paper::printed::TABLE1[1], g.b_pos, o.b_pos),
+        ("a-", "a_neg", paper::printed::TABLE1[2], g.a_neg, o.a_neg),
+        ("b-", "b_neg", paper::printed::TABLE1[3], g.b_neg, o.b_neg),
+        ("RMSE deg/s", "", paper::printed::TABLE1[4], g.rmse, o.rmse),
+        ("b0", "b0", paper::printed::TABLE1[5], g.b0, o.b0),
+        ("s0(0)", "s0", paper::printed::TABLE1[6], g.s0, o.s0),
     ];
     for (n, key, p, a, b) in rows {
         let mark = if g.at_bounds.iter().any(|x| x == key) {
@@ -196,12 +198,14 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
             ""
         };
         crate::outln!(
-            "  {n:<12} {p:>12} {a:>14.4e} {:>30} {b:>14.4e}{mark}",
+            "  {n:<12} {p:>12} {:>14} {:>30} {:>14}{mark}",
+            readable(a),
             if key.is_empty() {
                 "-".into()
             } else {
                 ci(g, key)
-            }
+            },
+            readable(b)
         )?;
     }
     crate::outln!("  {}", g.s0_rule)?;
@@ -214,10 +218,10 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
     crate::outln!("  the MRAC rows with each fit's b0 and s0(0):")?;
     for m in &r.mrac_by_fit {
         crate::outln!(
-            "    {:<11} b0 {:.4e} s0(0) {:.4e}: PA {:.2} %, RLS {:.2} %, start-up peak |w1| {:.3} deg/s",
+            "    {:<11} b0 {} s0(0) {}: PA {:.2} %, RLS {:.2} %, start-up peak |w1| {:.3} deg/s",
             m.fit,
-            m.b0,
-            m.s0,
+            readable(m.b0),
+            readable(m.s0),
             m.pa_percent,
             m.rls_percent,
             m.startup_peak_deg_s
@@ -228,19 +232,21 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
         "\nSection III.D  tracking simulation, compensation halved, MRAC at {} ms   paper   ispkit   diff",
         tr.mrac_period_ms
     )?;
-    for (name, p, o) in [
+    for (name, p, printed, o) in [
         (
             "PA-MRAC isolation %",
             paper::TRACKING[0],
+            paper::printed::TRACKING[0],
             tr.pa_isolation_percent,
         ),
         (
             "RLS-MRAC isolation %",
             paper::TRACKING[1],
+            paper::printed::TRACKING[1],
             tr.rls_isolation_percent,
         ),
     ] {
-        crate::outln!("  {name:<24} {p:>36} {o:>8.2} {:>+6.2}", o - p)?;
+        crate::outln!("  {name:<24} {printed:>36} {o:>8.2} {:>+6.2}", o - p)?;
     }
     crate::outln!(
         "  (the identified model as the plant, as the paper; on the simulated platform: PA {:.2} %, RLS {:.2} %)",
@@ -271,7 +277,7 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
     ] {
         crate::outln!(
             "  {name:<10} {:>36} {:>8.2} {:>+8.2} {:>10.3}",
-            row.paper_percent,
+            paper::printed_percent(row.paper_percent),
             row.isolation_percent,
             row.isolation_percent - row.paper_percent,
             row.startup_peak_deg_s
@@ -285,19 +291,19 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
     }
     crate::outln!(
         "  improvement of PI+NFFCS over PI: paper {} %, ispkit {:.2} %",
-        paper::NFFCS_IMPROVEMENT,
+        paper::printed::NFFCS_IMPROVEMENT,
         r.nffcs_improvement_percent
     )?;
     crate::outln!(
         "  improvement over PI+NFFCS: PA paper {} %, ispkit {:.2} %; RLS paper {} %, ispkit {:.2} %",
-        paper::MRAC_IMPROVEMENT[0],
+        paper::printed::MRAC_IMPROVEMENT[0],
         r.improvement_over_nffcs_percent[0],
-        paper::MRAC_IMPROVEMENT[1],
+        paper::printed::MRAC_IMPROVEMENT[1],
         r.improvement_over_nffcs_percent[1]
     )?;
     let w = r.s0_statistics.window_s;
     crate::outln!(
-        "\nSection IV.F  s0 statistics over t in [{}, {}] s   max        min      range   norm. std",
+        "\nSection IV.F  s0 statistics over t in [{}, {}] s   max        min      range   std, normalized to mean 1",
         w[0],
         w[1]
     )?;
@@ -307,13 +313,13 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
             v[0], v[1], v[2], v[3]
         )
     };
-    let p = |v: [f64; 4]| format!("{:>12} {:>10} {:>10} {:>11}", v[0], v[1], v[2], v[3]);
+    let p = |v: [&str; 4]| format!("{:>12} {:>10} {:>10} {:>11}", v[0], v[1], v[2], v[3]);
     let ours = |s: Option<ispkit_sim::experiment::S0Statistics>| {
         s.map_or([f64::NAN; 4], |s| [s.max, s.min, s.range, s.normalized_std])
     };
-    crate::outln!("  {:<12} {}", "PA paper", p(paper::S0_PA))?;
+    crate::outln!("  {:<12} {}", "PA paper", p(paper::printed::S0_PA))?;
     crate::outln!("  {:<12} {}", "PA ispkit", fmt(ours(r.s0_statistics.pa)))?;
-    crate::outln!("  {:<12} {}", "RLS paper", p(paper::S0_RLS))?;
+    crate::outln!("  {:<12} {}", "RLS paper", p(paper::printed::S0_RLS))?;
     crate::outln!("  {:<12} {}", "RLS ispkit", fmt(ours(r.s0_statistics.rls)))?;
     if !r.what_if.is_empty() {
         crate::outln!(
@@ -339,7 +345,7 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
             )?;
         }
     }
-    crate::outln!("\n{:.1} s", r.seconds)?;
+    crate::outln!("\nreproduced in {:.1} s", r.seconds)?;
     Ok(())
 }
 

@@ -34,12 +34,10 @@ fn csv(dir: &Path, name: &str, columns: &[(&str, &[f64])]) -> anyhow::Result<Str
     Ok(file)
 }
 
+/// A number as the report prints it: four significant digits
+/// ([`crate::numbers::readable`]); every digit stays in the CSV and JSON.
 fn f(v: f64) -> String {
-    if v.abs() < 1e-3 && v != 0.0 {
-        format!("{v:.4e}")
-    } else {
-        format!("{v:.4}")
-    }
+    crate::numbers::readable(v)
 }
 
 /// A figure as the table shows it: a number to four significant places
@@ -95,9 +93,125 @@ fn sensor_chain(rep: &mut Report, chain: &[SensorEntry]) {
     );
 }
 
+/// Width of the bins of the record's friction, deg/s.
+const BIN_DEG_S: f64 = 0.2;
+/// Fewest samples of a bin that is drawn.
+const MIN_BIN: usize = 5;
+
+/// One bin of the record's friction.
+#[derive(Debug, Clone, PartialEq)]
+struct FrictionBin {
+    /// The right half-plane (theta2 > 0).
+    right: bool,
+    /// Centre of the bin, deg/s.
+    w_deg_s: f64,
+    /// Mean friction torque in the bin, N m.
+    torque: f64,
+    /// Samples in the bin.
+    samples: usize,
+}
+
+/// The friction the velocity-loop model implies at each step of a record,
+/// from `w(k) = a w(k-1) + b [v(k-1-d) - Tf(w(k-1), theta(k-1)) / Ke]`:
+/// `Tf = Ke (v(k-1-d) - (w(k) - a w(k-1)) / b)`, averaged per half-plane
+/// in bins of [`BIN_DEG_S`] of `w(k-1)` (deg/s) within ±4 deg/s; bins of
+/// fewer than [`MIN_BIN`] samples, and non-finite samples, are left out.
+fn measured_friction(
+    n: usize,
+    w: &[f64],
+    v: &[f64],
+    theta: &[f64],
+    lin: &ispkit_sim::model::LinearPart,
+    delay: usize,
+) -> Vec<FrictionBin> {
+    use std::collections::BTreeMap;
+    let n = n.min(w.len()).min(v.len()).min(theta.len());
+    if lin.b == 0.0 || !lin.b.is_finite() {
+        return Vec::new();
+    }
+    let mut bins: BTreeMap<(bool, i64), (f64, usize)> = BTreeMap::new();
+    for k in (delay + 1)..n {
+        let w0 = w[k - 1];
+        let tf = lin.ke * (v[k - 1 - delay] - (w[k] - lin.a * w0) / lin.b);
+        if !tf.is_finite() || !w0.is_finite() || w0.abs() > 4.0 {
+            continue;
+        }
+        let bin = (w0 / BIN_DEG_S).floor() as i64;
+        let e = bins.entry((theta[k - 1] > 0.0, bin)).or_insert((0.0, 0));
+        e.0 += tf;
+        e.1 += 1;
+    }
+    bins.into_iter()
+        .filter(|(_, (_, count))| *count >= MIN_BIN)
+        .map(|((right, bin), (sum, count))| FrictionBin {
+            right,
+            w_deg_s: (bin as f64 + 0.5) * BIN_DEG_S,
+            torque: sum / count as f64,
+            samples: count,
+        })
+        .collect()
+}
+
+/// The envelope of the friction curves over `ws` (deg/s) at angle `theta`
+/// (rad) whose 24 parameters are the fit's with one moved to an end of its
+/// 95 % interval, one at a time, around `mid` (a parameter set that does
+/// not build a model is skipped).
+fn friction_band(
+    mid: &[f64],
+    ws: &[f64],
+    parameters: &[(String, f64, [f64; 2])],
+    ke: f64,
+    theta: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    use ispkit_core::friction::VelocityLoopModel;
+    let (mut lo, mut hi) = (mid.to_vec(), mid.to_vec());
+    let Ok(x): Result<[f64; 24], _> = parameters
+        .iter()
+        .map(|p| p.1)
+        .collect::<Vec<f64>>()
+        .try_into()
+    else {
+        return (lo, hi);
+    };
+    // The parameters must be the curve's (in the model's order): else no band.
+    let same = VelocityLoopModel::from_array(&x, ke).is_ok_and(|m| {
+        ws.iter().zip(mid).all(|(w, y)| {
+            (m.friction().torque(w.to_radians(), theta) - y).abs() <= 1e-9 * (1.0 + y.abs())
+        })
+    });
+    if !same {
+        return (lo, hi);
+    }
+    for (i, (_, _, ci)) in parameters.iter().enumerate() {
+        for end in ci {
+            let mut q = x;
+            q[i] = *end;
+            let Ok(m) = VelocityLoopModel::from_array(&q, ke) else {
+                continue;
+            };
+            for (k, w) in ws.iter().enumerate() {
+                let y = m.friction().torque(w.to_radians(), theta);
+                if y.is_finite() {
+                    lo[k] = lo[k].min(y);
+                    hi[k] = hi[k].max(y);
+                }
+            }
+        }
+    }
+    (lo, hi)
+}
+
 /// Writes `dir/index.html` and the CSV files.
 pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     let mut rep = Report::new("ispkit reproduce: discrete-time direct MRAC in an ISP");
+    rep.about(
+        "What this page shows: the paper's whole procedure, run on a simulated platform, each result beside the paper's own figure (the \"paper\" columns print the paper's values with its digits). \
+         In order: the velocity-loop model identified from an Eq. (20) record (Section II.A; the identification record and the friction fit against the record's binned data answer \"is the model right?\"); \
+         Table I, the general controlled process the MRAC is built on; the tracking simulation (Fig. 4: how fast PA and RLS converge); \
+         the four controllers over ten experiments each (Tables II and III; the per-experiment figure answers \"how much do experiments vary?\", experiments numbered from 0 as `ispkit run` numbers them); \
+         and the best PA and RLS experiments' residual rate w1 and adaptive parameter s0 (Figs. 9, 10; Section IV.F's statistics of s0). \
+         Isolation is Eq. (1), 100 % x max|w1| / max|w| in the window: smaller is better.",
+    );
     rep.paragraph(&format!(
         "The paper's procedure on the default platform (scenarios/paper-platform.toml), {:.1} s. \
          The platform is calibrated on the PI and PI+NFFCS rows only; every other figure is a prediction of the model. \
@@ -113,12 +227,12 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         &[
             vec![
                 "RMSE, deg/s".into(),
-                f(paper::VELOCITY_LOOP_RMSE),
+                paper::printed::VELOCITY_LOOP_RMSE.into(),
                 f(vl.rmse_deg_s),
             ],
             vec![
                 "RMSE, % of input".into(),
-                f(paper::VELOCITY_LOOP_RMSE_PERCENT),
+                paper::printed::VELOCITY_LOOP_RMSE_PERCENT.into(),
                 f(vl.rmse_percent_of_input),
             ],
         ],
@@ -217,41 +331,91 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         "The identification record.",
         Some(&file),
     );
-    // The identified friction curves.
+    // The identified friction curves, with their 95 % bands and the
+    // record's friction they were fitted to.
     let model_path = dir.join("identified-model.toml");
     if let Ok(m) = ispkit_sim::model::ModelFile::read(&model_path)
         && let Ok(curve) = m.friction.try_build()
     {
         let ws: Vec<f64> = (-200..=200).map(|i| f64::from(i) * 0.02).collect();
-        let left: Vec<f64> = ws
+        // A half-plane is the side of the gimbal angle theta2: left for
+        // theta2 <= 0, right for theta2 > 0 (only its sign matters).
+        let sides = [("left", -0.01), ("right", 0.01)];
+        let curves: Vec<Vec<f64>> = sides
             .iter()
-            .map(|w| curve.torque(w.to_radians(), -0.01))
+            .map(|(_, theta)| {
+                ws.iter()
+                    .map(|w| curve.torque(w.to_radians(), *theta))
+                    .collect()
+            })
             .collect();
-        let right: Vec<f64> = ws
-            .iter()
-            .map(|w| curve.torque(w.to_radians(), 0.01))
-            .collect();
+        let bands: Vec<(Vec<f64>, Vec<f64>)> = match &m.linear {
+            Some(lin) => sides
+                .iter()
+                .zip(&curves)
+                .map(|((_, theta), mid)| friction_band(mid, &ws, &vl.parameters, lin.ke, *theta))
+                .collect(),
+            None => curves.iter().map(|c| (c.clone(), c.clone())).collect(),
+        };
+        let measured = match &m.linear {
+            Some(lin) => measured_friction(t.len(), w, v, theta2, lin, vl.delay),
+            None => Vec::new(),
+        };
         let file = csv(
             dir,
             "friction-fit",
             &[
                 ("w_deg_s", &ws),
-                ("torque_left", &left),
-                ("torque_right", &right),
+                ("torque_left", &curves[0]),
+                ("torque_right", &curves[1]),
+                ("torque_left_lo", &bands[0].0),
+                ("torque_left_hi", &bands[0].1),
+                ("torque_right_lo", &bands[1].0),
+                ("torque_right_hi", &bands[1].1),
             ],
         )?;
+        let (mut bin_side, mut bin_w, mut bin_t, mut bin_n) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for b in &measured {
+            bin_side.push(if b.right { 1.0 } else { -1.0 });
+            bin_w.push(b.w_deg_s);
+            bin_t.push(b.torque);
+            bin_n.push(b.samples as f64);
+        }
+        let data_file = csv(
+            dir,
+            "friction-data",
+            &[
+                ("half_plane", &bin_side),
+                ("w_deg_s", &bin_w),
+                ("torque", &bin_t),
+                ("samples", &bin_n),
+            ],
+        )?;
+        let mut series = Vec::new();
+        for (i, (side, _)) in sides.iter().enumerate() {
+            let (lo, hi) = &bands[i];
+            series.push(Series::band(&format!("{side}: 95 % band"), &ws, lo, hi));
+            series.push(Series::line(&format!("{side}: fit"), &ws, &curves[i]));
+            let (bw, bt): (Vec<f64>, Vec<f64>) = measured
+                .iter()
+                .filter(|b| b.right == (i == 1))
+                .map(|b| (b.w_deg_s, b.torque))
+                .unzip();
+            series.push(Series::points(&format!("{side}: record, binned"), &bw, &bt));
+        }
         let chart = Chart {
-            title: "Identified improved Stribeck friction (the compensator's model)".into(),
+            title: "Identified improved Stribeck friction against the record".into(),
             x_label: "w2 (deg/s)".into(),
             y_label: "friction torque (N m)".into(),
-            series: vec![
-                Series::line("left half-plane", &ws, &left),
-                Series::line("right half-plane", &ws, &right),
-            ],
+            series,
         };
         rep.figure(
-            &chart.to_svg(900, 380)?,
-            "The friction fit, per half-plane.",
+            &chart.to_svg(900, 420)?,
+            &format!(
+                "The friction fit, per half-plane of the gimbal angle (left: theta2 <= 0, right: theta2 > 0; the cable restraint and imbalance make the two differ by a bias): the fitted curve, its 95 % band (each of the 24 parameters at an end of its interval, one at a time) and the record's friction it was fitted to, Ke (v(k-1-d) - (w(k) - a w(k-1)) / b) from the identification record, averaged in bins of {BIN_DEG_S} deg/s (bins of at least {MIN_BIN} samples; {} bins, data: {data_file}).",
+                measured.len()
+            ),
             Some(&file),
         );
     }
@@ -285,7 +449,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     .map(|(n, k, i, a, b)| {
         vec![
             (*n).into(),
-            format!("{}", paper::TABLE1[*i]),
+            paper::printed::TABLE1[*i].to_owned(),
             format!("{}{}", f(*a), mark(k)),
             ci(g, k),
             f(*b),
@@ -351,12 +515,12 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         &[
             vec![
                 "PA-MRAC isolation %".into(),
-                f(paper::TRACKING[0]),
+                paper::printed::TRACKING[0].into(),
                 f(tr.pa_isolation_percent),
             ],
             vec![
                 "RLS-MRAC isolation %".into(),
-                f(paper::TRACKING[1]),
+                paper::printed::TRACKING[1].into(),
                 f(tr.rls_isolation_percent),
             ],
             vec![
@@ -426,7 +590,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     let row = |name: &str, row: &ispkit_paper::reproduction::Row| {
         vec![
             name.to_owned(),
-            f(row.paper_percent),
+            paper::printed_percent(row.paper_percent),
             f(row.isolation_percent),
             format!("{:+.2}", row.isolation_percent - row.paper_percent),
             f(row.startup_peak_deg_s),
@@ -454,8 +618,13 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         ],
     );
     rep.paragraph(&format!(
-        "Improvement of PI+NFFCS over PI: paper 41.76 %, ispkit {:.2} %. Over PI+NFFCS: PA paper 32.01 %, ispkit {:.2} %; RLS paper 27.76 %, ispkit {:.2} %.",
-        r.nffcs_improvement_percent, r.improvement_over_nffcs_percent[0], r.improvement_over_nffcs_percent[1]
+        "Improvement of PI+NFFCS over PI: paper {} %, ispkit {:.2} %. Over PI+NFFCS: PA paper {} %, ispkit {:.2} %; RLS paper {} %, ispkit {:.2} %.",
+        paper::printed::NFFCS_IMPROVEMENT,
+        r.nffcs_improvement_percent,
+        paper::printed::MRAC_IMPROVEMENT[0],
+        r.improvement_over_nffcs_percent[0],
+        paper::printed::MRAC_IMPROVEMENT[1],
+        r.improvement_over_nffcs_percent[1]
     ));
     if !r.what_if.is_empty() {
         let mut rows = vec![vec![
@@ -484,12 +653,13 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         .iter()
         .zip(&runs.campaigns)
     {
-        let k: Vec<f64> = c.experiments.iter().map(|e| e.index as f64 + 1.0).collect();
+        let k: Vec<f64> = c.experiments.iter().map(|e| e.index as f64).collect();
         let phi: Vec<f64> = c.experiments.iter().map(|e| e.isolation_percent).collect();
         series.push(Series::points(name, &k, &phi));
         table_cols.push(phi);
     }
-    let k: Vec<f64> = (1..=table_cols[0].len()).map(|i| i as f64).collect();
+    // Numbered from 0, as `ispkit run` and its experiment-NNNN.csv files.
+    let k: Vec<f64> = (0..table_cols[0].len()).map(|i| i as f64).collect();
     let file = csv(
         dir,
         "isolation-per-experiment",
@@ -508,8 +678,8 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         series,
     };
     rep.figure(
-        &chart.to_svg(900, 400)?,
-        "Each experiment has its own seed and environment draw.",
+        &chart.with_integer_x().to_svg(900, 400)?,
+        "Isolation (Eq. 1) of each experiment, numbered from 0 as ispkit run numbers them; each experiment has its own seed and environment draw, the same for every controller.",
         Some(&file),
     );
     // Figs. 9-10.
@@ -528,7 +698,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
             title: format!(
                 "{} analog: {name}, experiment {} (isolation {:.2} %)",
                 if fig == "fig9" { "Fig. 9" } else { "Fig. 10" },
-                run.index + 1,
+                run.index,
                 run.isolation_percent
             ),
             x_label: "t (s)".into(),
@@ -583,14 +753,14 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         "Over t in [{}, {}] s, the isolation window of Eq. (1), of the best experiment of each law.",
         r.s0_statistics.window_s[0], r.s0_statistics.window_s[1]
     ));
-    let s0row = |name: &str, s: Option<ispkit_sim::experiment::S0Statistics>, p: [f64; 4]| {
+    let s0row = |name: &str, s: Option<ispkit_sim::experiment::S0Statistics>, p: [&str; 4]| {
         let o = s.map_or([f64::NAN; 4], |s| [s.max, s.min, s.range, s.normalized_std]);
         vec![
             name.to_owned(),
-            format!("{} / {}", f(p[0]), f(o[0])),
-            format!("{} / {}", f(p[1]), f(o[1])),
-            format!("{} / {}", f(p[2]), f(o[2])),
-            format!("{} / {}", f(p[3]), f(o[3])),
+            format!("{} / {}", p[0], f(o[0])),
+            format!("{} / {}", p[1], f(o[1])),
+            format!("{} / {}", p[2], f(o[2])),
+            format!("{} / {}", p[3], f(o[3])),
         ]
     };
     rep.table(
@@ -599,11 +769,11 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
             "max",
             "min",
             "range",
-            "std (mean 1)",
+            "std, normalized to mean 1",
         ],
         &[
-            s0row("PA", r.s0_statistics.pa, paper::S0_PA),
-            s0row("RLS", r.s0_statistics.rls, paper::S0_RLS),
+            s0row("PA", r.s0_statistics.pa, paper::printed::S0_PA),
+            s0row("RLS", r.s0_statistics.rls, paper::printed::S0_RLS),
         ],
     );
     std::fs::write(dir.join("index.html"), rep.to_html())
@@ -650,5 +820,40 @@ mod tests {
             "{html}"
         );
         assert!(html.contains(&crate::report::escape(chain[0].part_class.as_str())));
+    }
+
+    /// A record made by the model itself with a known friction per
+    /// half-plane gives that friction back in every bin: 0.3 N m on the
+    /// left, 0.5 N m on the right, whatever the rate.
+    #[test]
+    fn the_records_friction_is_the_models_inverse() {
+        let lin = ispkit_sim::model::LinearPart {
+            a: 0.98,
+            b: 0.012,
+            ke: 0.6,
+        };
+        let delay = 2;
+        let n = 20_000;
+        let mut w = vec![0.0; n];
+        let v: Vec<f64> = (0..n).map(|k| 2.0 * (k as f64 * 0.002).sin()).collect();
+        let theta: Vec<f64> = (0..n)
+            .map(|k| if (k / 3000) % 2 == 0 { -1.0 } else { 1.0 })
+            .collect();
+        for k in 1..n {
+            let tf = if theta[k - 1] > 0.0 { 0.5 } else { 0.3 };
+            let drive = if k > delay { v[k - 1 - delay] } else { 0.0 };
+            w[k] = lin.a * w[k - 1] + lin.b * (drive - tf / lin.ke);
+        }
+        let bins = measured_friction(n, &w, &v, &theta, &lin, delay);
+        assert!(bins.len() > 10, "{} bins", bins.len());
+        for b in &bins {
+            let truth = if b.right { 0.5 } else { 0.3 };
+            assert!((b.torque - truth).abs() < 1e-9, "{b:?}");
+            assert!(b.samples >= MIN_BIN && b.w_deg_s.abs() <= 4.0 + BIN_DEG_S);
+        }
+        assert!(bins.iter().any(|b| b.right) && bins.iter().any(|b| !b.right));
+        // No gain, no inverse.
+        let flat = ispkit_sim::model::LinearPart { b: 0.0, ..lin };
+        assert!(measured_friction(n, &w, &v, &theta, &flat, delay).is_empty());
     }
 }

@@ -129,8 +129,11 @@ fn table(s: &SensorStudy, as_given: bool) -> String {
         let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
         let _ = writeln!(
             t,
-            "| paper | | {:.2} | {:.2} | {:.2} | {:.2} | | |",
-            s.paper.pi, s.paper.pi_nffcs, s.paper.pa_mrac, s.paper.rls_mrac
+            "| paper | | {} | {} | {} | {} | | |",
+            paper::printed_percent(s.paper.pi),
+            paper::printed_percent(s.paper.pi_nffcs),
+            paper::printed_percent(s.paper.pa_mrac),
+            paper::printed_percent(s.paper.rls_mrac)
         );
     } else {
         let _ = writeln!(
@@ -140,8 +143,11 @@ fn table(s: &SensorStudy, as_given: bool) -> String {
         let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|");
         let _ = writeln!(
             t,
-            "| paper | | | | | | {:.2} | {:.2} | {:.2} | {:.2} | | |",
-            s.paper.pi, s.paper.pi_nffcs, s.paper.pa_mrac, s.paper.rls_mrac
+            "| paper | | | | | | {} | {} | {} | {} | | |",
+            paper::printed_percent(s.paper.pi),
+            paper::printed_percent(s.paper.pi_nffcs),
+            paper::printed_percent(s.paper.pa_mrac),
+            paper::printed_percent(s.paper.rls_mrac)
         );
     }
     for c in &s.chains {
@@ -244,7 +250,7 @@ fn markdown(s: &SensorStudy, files: &[String], a: &SensorStudyArgs) -> String {
         "Regenerate with `cargo run --release -p ispkit -- sensor-study --out {}` (ispkit {}; {} experiments per row, {:.0} s on two cores). \
 Each chain ({}) is put on every gimbal of the paper platform (the gyro is the platform's), \
 the platform's two calibrated values (kp with ki = 40 kp, and the friction level) are \
-re-derived on the PI ({:.2} %) and PI + NFFCS ({:.2} %) rows with that chain (`ispkit calibrate`, \
+re-derived on the PI ({} %) and PI + NFFCS ({} %) rows with that chain (`ispkit calibrate`, \
 tolerance {} points), the NFFCS is the calibration's own velocity-loop fit, and then, for each \
 MRAC period, Table I is re-identified at that period and the four rows are run on the same \
 sensors, filters and environment draws. Nothing is tuned on an MRAC row: they are predictions \
@@ -258,8 +264,8 @@ of the model, beside the paper's.\n",
             .map(|f| format!("`{f}`"))
             .collect::<Vec<_>>()
             .join(", "),
-        paper::PI,
-        paper::PI_NFFCS,
+        paper::printed::PI,
+        paper::printed::PI_NFFCS,
         a.tolerance
     );
     m.push_str(&answer(s));

@@ -86,6 +86,122 @@ impl Page {
     fn figures(&self) -> &[Value] {
         self.probe["figures"].as_array().unwrap()
     }
+
+    /// The body's children in order: `h2:TEXT`, `p.about`, `figure`, ...
+    fn outline(&self) -> Vec<String> {
+        self.probe["outline"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap().to_owned())
+            .collect()
+    }
+
+    /// The section headings, in order.
+    fn headings(&self) -> Vec<String> {
+        self.outline()
+            .into_iter()
+            .filter_map(|o| o.strip_prefix("h2:").map(str::to_owned))
+            .collect()
+    }
+}
+
+/// A figure's texts with their boxes on the page (left, top, width, height).
+fn text_boxes(f: &Value) -> Vec<(String, [f64; 4])> {
+    let texts = f["texts"].as_array().unwrap();
+    let boxes = f["textBoxes"].as_array().unwrap();
+    texts
+        .iter()
+        .zip(boxes)
+        .map(|(t, b)| {
+            let b: Vec<f64> = b
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect();
+            (t.as_str().unwrap().to_owned(), [b[0], b[1], b[2], b[3]])
+        })
+        .filter(|(t, b)| !t.is_empty() && b[2] > 0.0)
+        .collect()
+}
+
+/// The tick labels of a figure's (lowest) x axis: the numbers in the
+/// bottom row of numeric texts.
+fn x_ticks(f: &Value) -> Vec<String> {
+    let numeric: Vec<(String, [f64; 4])> = text_boxes(f)
+        .into_iter()
+        .filter(|(t, _)| t.parse::<f64>().is_ok())
+        .collect();
+    let bottom = numeric.iter().map(|(_, b)| b[1]).fold(f64::MIN, f64::max);
+    numeric
+        .into_iter()
+        .filter(|(_, b)| (b[1] - bottom).abs() < 3.0)
+        .map(|(t, _)| t)
+        .collect()
+}
+
+/// No tick label reads `-0` or `-0.0`, none has a trailing zero after
+/// its point (`1.0`, `0.50`): a number has the digits its step needs.
+fn assert_tick_formats(page: &Page, what: &str) {
+    for (i, f) in page.figures().iter().enumerate() {
+        for (t, _) in text_boxes(f) {
+            let Ok(v) = t.parse::<f64>() else {
+                continue;
+            };
+            if v == 0.0 {
+                assert_eq!(t, "0", "{what}, figure {i}: a zero tick");
+            }
+            let mantissa = t.split('e').next().unwrap();
+            assert!(
+                !(mantissa.contains('.') && mantissa.ends_with('0')),
+                "{what}, figure {i}: tick {t:?} has a trailing zero"
+            );
+        }
+    }
+}
+
+/// The legend entries lie right of the data (right of every x tick
+/// label) and cover no marker.
+fn assert_legend_outside(f: &Value, legend: &[&str], what: &str) {
+    let boxes = text_boxes(f);
+    let right_of_ticks = boxes
+        .iter()
+        .filter(|(t, _)| x_ticks(f).contains(t))
+        .map(|(_, b)| b[0] + b[2])
+        .fold(f64::MIN, f64::max);
+    let circles: Vec<Vec<f64>> = f["circleBoxes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| {
+            b.as_array()
+                .unwrap()
+                .iter()
+                .map(|v| v.as_f64().unwrap())
+                .collect()
+        })
+        .collect();
+    for name in legend {
+        let (_, b) = boxes
+            .iter()
+            .find(|(t, _)| t == name)
+            .unwrap_or_else(|| panic!("{what}: no legend entry {name:?}"));
+        assert!(
+            b[0] > right_of_ticks,
+            "{what}: legend entry {name:?} at {b:?} is not right of the data (ticks end at {right_of_ticks})"
+        );
+        for c in &circles {
+            let apart = c[0] + c[2] <= b[0]
+                || b[0] + b[2] <= c[0]
+                || c[1] + c[3] <= b[1]
+                || b[1] + b[3] <= c[1];
+            assert!(
+                apart,
+                "{what}: the marker {c:?} lies under the legend entry {name:?} {b:?}"
+            );
+        }
+    }
 }
 
 /// Loads a copy of `html` (with the policy and the probe) in headless Chromium.
@@ -188,6 +304,8 @@ struct Expect<'a> {
     polylines: u64,
     /// Point markers.
     circles: u64,
+    /// Legend entries, each of which must lie outside the data.
+    legend: &'a [&'a str],
 }
 
 /// One figure per `<svg>` of the source, each drawn, with axes, tick labels
@@ -230,7 +348,9 @@ fn assert_figures(page: &Page, html: &Path, expect: &[Expect<'_>]) {
             f["circles"].as_u64().unwrap() >= e.circles,
             "figure {i}: {f}"
         );
+        assert_legend_outside(f, e.legend, &format!("{html:?}, figure {i}"));
     }
+    assert_tick_formats(page, &format!("{html:?}"));
 }
 
 /// A 3 s CB-1 PA-MRAC scenario (the shipped one runs 12 s).
@@ -299,21 +419,74 @@ fn run_reports_render_in_a_browser() {
             Expect {
                 texts: &["Isolation per experiment", "experiment", "isolation (%)"],
                 polylines: 0,
-                circles: 3,
+                // Three experiments and the legend's key: a dot, as drawn.
+                circles: 4,
+                legend: &["isolation"],
             },
             Expect {
                 texts: &[
                     "Experiment 0: turbulence and residual rate",
                     "t (s)",
-                    "rate (deg/s)",
+                    "w (deg/s)",
+                    "w1 (deg/s)",
                     "w (carrier)",
                     "w1 (payload)",
                 ],
                 polylines: 2,
                 circles: 0,
+                legend: &["w (carrier)", "w1 (payload)"],
+            },
+            Expect {
+                texts: &[
+                    "Experiment 0: commands",
+                    "u (deg/s)",
+                    "v (V)",
+                    "u (velocity-loop command)",
+                    "v (control voltage)",
+                ],
+                polylines: 2,
+                circles: 0,
+                legend: &["u (velocity-loop command)", "v (control voltage)"],
+            },
+            Expect {
+                texts: &[
+                    "Experiment 0: MRAC and supervisor",
+                    "s0 (1)",
+                    "fallback (1)",
+                ],
+                polylines: 2,
+                circles: 0,
+                legend: &["s0 (adaptive parameter)", "fallback weight"],
             },
         ],
     );
+    // The experiment axis is ticked at whole numbers: the three experiments.
+    assert_eq!(x_ticks(&page.figures()[0]), ["0", "1", "2"]);
+    // Results first: what the page shows, the isolation, the signals; the
+    // scenario folded at the end, the version in the footer.
+    let outline = page.outline();
+    assert_eq!(
+        outline.get(1).map(String::as_str),
+        Some("p.about"),
+        "{outline:?}"
+    );
+    assert_eq!(
+        page.headings(),
+        [
+            "Isolation per experiment",
+            "Signals of experiment 0",
+            "Scenario"
+        ]
+    );
+    assert_eq!(
+        &outline[outline.len() - 2..],
+        ["details", "footer"],
+        "{outline:?}"
+    );
+    let source = std::fs::read_to_string(&html).unwrap();
+    assert!(!source.contains("<p>ispkit "), "a stray version line");
+    assert!(source.contains("<footer>Written by ispkit "));
+    assert!(source.contains("<details>\n<summary>scenario.toml"));
 }
 
 #[test]
@@ -340,6 +513,8 @@ fn sweep_reports_render_in_a_browser() {
     let html = out.join("index.html");
     let page = load(&browser, &html);
     assert_clean(&page, "sweep report");
+    assert_eq!(page.outline().get(1).map(String::as_str), Some("p.about"));
+    assert_eq!(page.outline().last().map(String::as_str), Some("footer"));
     let expect = [Expect {
         texts: &[
             "Isolation (Eq. 1) against carrier.yaw.frequency_hz",
@@ -351,6 +526,7 @@ fn sweep_reports_render_in_a_browser() {
         // Two curves and their two legend keys.
         polylines: 4,
         circles: 0,
+        legend: &["carrier.yaw.amplitude = 1", "carrier.yaw.amplitude = 3"],
     }];
     assert_figures(&page, &html, &expect);
     // The sweep's own SVG, opened on its own.
@@ -403,9 +579,12 @@ fn identify_reports_render_in_a_browser() {
                     "Identified friction curve with its 95 % band",
                     "fit",
                     "95 % low",
+                    "w (deg/s)",
+                    "friction torque (units of v x 0.6)",
                 ],
                 polylines: 4,
                 circles: 0,
+                legend: &["fit", "95 % low", "95 % high"],
             },
             Expect {
                 texts: &[
@@ -415,11 +594,17 @@ fn identify_reports_render_in_a_browser() {
                 ],
                 polylines: 3,
                 circles: 0,
+                legend: &["measured", "model"],
             },
             Expect {
-                texts: &["Residuals of the fit", "residual"],
+                texts: &[
+                    "Residuals of the fit",
+                    "residual",
+                    "model - measured (deg/s)",
+                ],
                 polylines: 2,
                 circles: 0,
+                legend: &["residual"],
             },
         ],
     );
@@ -427,6 +612,11 @@ fn identify_reports_render_in_a_browser() {
     assert!(
         source.contains("<td>coulomb</td>") && source.contains("kind = &quot;rigid-body&quot;")
     );
+    assert_eq!(page.outline().get(1).map(String::as_str), Some("p.about"));
+    // One readable format: four significant digits, no 16-digit RMSE.
+    let rmse = &source[source.find("<p>RMSE ").unwrap()..];
+    let rmse = &rmse[..rmse.find(',').unwrap()];
+    assert!(rmse.len() <= "<p>RMSE 0.01234".len(), "{rmse}");
 }
 
 #[test]
@@ -456,6 +646,74 @@ fn the_reproduce_report_renders_in_a_browser() {
         texts: &[],
         polylines: 0,
         circles: 0,
+        legend: &[],
     };
     assert_figures(&page, &html, &vec![any; n]);
+    let figures = page.figures();
+    let titled = |title: &str| {
+        figures
+            .iter()
+            .find(|f| f["texts"].as_array().unwrap().iter().any(|t| t == title))
+            .unwrap_or_else(|| panic!("no figure {title:?}"))
+    };
+    // Isolation per experiment: whole-number ticks from 0 (--quick: three
+    // experiments), dots in the legend, the legend beside the data.
+    let per = titled("Isolation (Eq. 1) per experiment and controller");
+    assert_eq!(x_ticks(per), ["0", "1", "2"]);
+    assert!(per["circles"].as_u64().unwrap() >= 4 * 3 + 4, "{per}");
+    assert_legend_outside(
+        per,
+        &["PI", "PI+NFFCS", "PA-MRAC", "RLS-MRAC"],
+        "isolation per experiment",
+    );
+    // The friction fit with the record it was fitted to, and its bands.
+    let friction = titled("Identified improved Stribeck friction against the record");
+    assert!(friction["circles"].as_u64().unwrap() > 10, "{friction}");
+    assert_legend_outside(
+        friction,
+        &[
+            "left: 95 % band",
+            "left: fit",
+            "left: record, binned",
+            "right: record, binned",
+        ],
+        "friction fit",
+    );
+    // The caption says what a half-plane is.
+    assert!(
+        source
+            .contains("half-plane of the gimbal angle (left: theta2 &lt;= 0, right: theta2 &gt; 0")
+    );
+    // The page: what it shows first, then the sections in the paper's order.
+    assert_eq!(page.outline().get(1).map(String::as_str), Some("p.about"));
+    let headings = page.headings();
+    let order = [
+        "The sensor chain (the same for every row)",
+        "Section II.A: the velocity-loop model",
+        "Table I: the general controlled process, Eq. (19)",
+        "Section III.D: the tracking simulation (Fig. 4)",
+        "Sections II.B and IV: ten experiments per controller (Tables II, III)",
+        "Section IV.F: statistics of s0",
+    ];
+    assert_eq!(headings, order);
+    // Paper values with the paper's digits.
+    for cell in [
+        "<td>23.01</td>",
+        "<td>13.40</td>",
+        "<td>9.11</td>",
+        "<td>9.68</td>",
+        "<td>1.36</td>",
+        "<td>1.53</td>",
+        "<td>0.134</td>",
+        "<td>3.8</td>",
+    ] {
+        assert!(source.contains(cell), "{cell}");
+    }
+    for bad in ["23.0100", "13.4000", "9.1100", "9.6800"] {
+        assert!(!source.contains(bad), "{bad}");
+    }
+    assert!(
+        source.contains("0.0030 / "),
+        "s0 max of RLS as the paper prints it"
+    );
 }

@@ -32,11 +32,18 @@
       return b.width > 0 || b.height > 0;
     }).length;
   };
+  // A box on the page: [left, top, width, height] in CSS pixels.
+  var box = function (el) {
+    var r = el.getBoundingClientRect();
+    return [r.left, r.top, r.width, r.height];
+  };
   window.addEventListener("load", function () {
     var figures = Array.prototype.map.call(document.querySelectorAll("svg"), function (svg) {
       var b = svg.getBBox();
       var r = svg.getBoundingClientRect();
       return {
+        textBoxes: Array.prototype.map.call(svg.querySelectorAll("text"), box),
+        circleBoxes: Array.prototype.map.call(svg.querySelectorAll("circle"), box),
         bbox: [b.x, b.y, b.width, b.height],
         rect: [r.width, r.height],
         polylines: drawn(svg, "polyline"),
@@ -50,10 +57,18 @@
     var resources = performance.getEntriesByType("resource").map(function (e) {
       return e.name;
     });
+    // The page's outline: each child of the body, as tag.class or h2:text.
+    var outline = Array.prototype.map.call(document.body.children, function (el) {
+      var tag = el.tagName.toLowerCase();
+      if (tag === "h2") {
+        return "h2:" + el.textContent.trim();
+      }
+      return el.className ? tag + "." + el.className : tag;
+    });
     setTimeout(function () {
       var out = document.createElement("pre");
       out.id = "ispkit-probe";
-      out.textContent = JSON.stringify({ log: log, resources: resources, figures: figures });
+      out.textContent = JSON.stringify({ log: log, resources: resources, figures: figures, outline: outline });
       document.body.appendChild(out);
     }, 0);
   });
