@@ -33,15 +33,27 @@ pub struct Series {
     pub points: Vec<(f64, f64)>,
     /// Line or markers.
     pub style: Style,
+    /// Index into the palette (default: the series' place in its figure),
+    /// so that related series (a curve, its band, its data) share a colour.
+    pub colour: Option<usize>,
 }
 
 impl Series {
+    /// The same series in palette colour `i`.
+    pub fn coloured(self, i: usize) -> Series {
+        Series {
+            colour: Some(i),
+            ..self
+        }
+    }
+
     /// A line series from two columns.
     pub fn line(name: &str, x: &[f64], y: &[f64]) -> Series {
         Series {
             name: name.to_owned(),
             points: x.iter().copied().zip(y.iter().copied()).collect(),
             style: Style::Line,
+            colour: None,
         }
     }
 
@@ -69,6 +81,7 @@ impl Series {
             name: name.to_owned(),
             points: lower.chain(upper).collect(),
             style: Style::Band,
+            colour: None,
         }
     }
 }
@@ -455,7 +468,7 @@ impl Figure {
         } else {
             plots.split_evenly((n, 1))
         };
-        let mut colour = 0usize;
+        let mut place = 0usize;
         for (i, (panel, cell)) in self.panels.iter().zip(&cells).enumerate() {
             let last = i + 1 == n;
             let y_axis = Axis::new(
@@ -492,8 +505,8 @@ impl Figure {
             }
             mesh.draw().map_err(fail)?;
             for s in &panel.series {
-                let color = PALETTE[colour % PALETTE.len()];
-                colour += 1;
+                let color = PALETTE[s.colour.unwrap_or(place) % PALETTE.len()];
+                place += 1;
                 let finite = s
                     .points
                     .iter()
@@ -537,7 +550,7 @@ impl Figure {
                 if s.name.is_empty() {
                     continue;
                 }
-                let color = PALETTE[i % PALETTE.len()];
+                let color = PALETTE[s.colour.unwrap_or(i) % PALETTE.len()];
                 let (x0, x1) = (6, 30);
                 match s.style {
                     Style::Line => legend
@@ -995,9 +1008,12 @@ mod tests {
         assert_eq!(axis_label(&["t"], &none), "t (s)");
         assert_eq!(axis_label(&["w", "w1"], &none), "w, w1 (deg/s)");
         assert_eq!(axis_label(&["v", "w"], &none), "v (V), w (deg/s)");
-        assert_eq!(axis_label(&["torque"], &none), "torque");
-        let given = vec![("torque".to_owned(), "N m".to_owned())];
-        assert_eq!(axis_label(&["torque"], &given), "torque (N m)");
+        assert_eq!(axis_label(&["load"], &none), "load");
+        let given = vec![("load".to_owned(), "N m".to_owned())];
+        assert_eq!(axis_label(&["load"], &given), "load (N m)");
+        // The user's unit wins over a known one.
+        let given = vec![("t".to_owned(), "ms".to_owned())];
+        assert_eq!(axis_label(&["t"], &given), "t (ms)");
         assert!(parse_unit("w").is_err() && parse_unit("=V").is_err());
         assert_eq!(parse_unit("w=deg/s").unwrap(), ("w".into(), "deg/s".into()));
     }

@@ -335,9 +335,17 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
             base.rls_mrac.isolation_percent
         )?;
         for w in &r.what_if {
+            // A description longer than its column gets a line of its own,
+            // the numbers below it in their columns.
+            let label = if w.change.chars().count() > 44 {
+                crate::outln!("  {}", w.change)?;
+                ""
+            } else {
+                w.change.as_str()
+            };
             crate::outln!(
                 "  {:<44} {:>6.2} {:>10.2} {:>9.2} {:>10.2}",
-                w.change,
+                label,
                 w.rows.pi,
                 w.rows.pi_nffcs,
                 w.rows.pa_mrac,

@@ -208,7 +208,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         "What this page shows: the paper's whole procedure, run on a simulated platform, each result beside the paper's own figure (the \"paper\" columns print the paper's values with its digits). \
          In order: the velocity-loop model identified from an Eq. (20) record (Section II.A; the identification record and the friction fit against the record's binned data answer \"is the model right?\"); \
          Table I, the general controlled process the MRAC is built on; the tracking simulation (Fig. 4: how fast PA and RLS converge); \
-         the four controllers over ten experiments each (Tables II and III; the per-experiment figure answers \"how much do experiments vary?\", experiments numbered from 0 as `ispkit run` numbers them); \
+         the four controllers over ten experiments each (Tables II and III; the per-experiment figure answers \"how much do experiments vary?\", experiments numbered from 0 as ispkit run numbers them); \
          and the best PA and RLS experiments' residual rate w1 and adaptive parameter s0 (Figs. 9, 10; Section IV.F's statistics of s0). \
          Isolation is Eq. (1), 100 % x max|w1| / max|w| in the window: smaller is better.",
     );
@@ -395,14 +395,14 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         let mut series = Vec::new();
         for (i, (side, _)) in sides.iter().enumerate() {
             let (lo, hi) = &bands[i];
-            series.push(Series::band(&format!("{side}: 95 % band"), &ws, lo, hi));
-            series.push(Series::line(&format!("{side}: fit"), &ws, &curves[i]));
+            series.push(Series::band(&format!("{side}: 95 % band"), &ws, lo, hi).coloured(i));
+            series.push(Series::line(&format!("{side}: fit"), &ws, &curves[i]).coloured(i));
             let (bw, bt): (Vec<f64>, Vec<f64>) = measured
                 .iter()
                 .filter(|b| b.right == (i == 1))
                 .map(|b| (b.w_deg_s, b.torque))
                 .unzip();
-            series.push(Series::points(&format!("{side}: record, binned"), &bw, &bt));
+            series.push(Series::points(&format!("{side}: record, binned"), &bw, &bt).coloured(i));
         }
         let chart = Chart {
             title: "Identified improved Stribeck friction against the record".into(),

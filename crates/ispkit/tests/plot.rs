@@ -92,7 +92,9 @@ fn svg_is_the_default_and_other_extensions_are_bad_input() {
     let o = ispkit(&["plot", csv.to_str().unwrap(), "--x", "t", "--y", "w"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(dir.path().join("log.svg")).unwrap();
-    assert!(svg.starts_with("<svg") && svg.contains("<polyline") && svg.contains(">\nt\n</text>"));
+    assert!(
+        svg.starts_with("<svg") && svg.contains("<polyline") && svg.contains(">\nt (s)\n</text>")
+    );
     let bad = dir.path().join("w.jpg");
     let o = ispkit(&[
         "plot",
@@ -168,4 +170,67 @@ fn columns_spanning_nearly_the_whole_f64_range_plot() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(sweep.join("sweep.svg")).unwrap();
     assert!(svg.starts_with("<svg"));
+}
+
+/// `--y w --y w1`: two panels, each on its own scale, the columns' units on
+/// the axes (issue 19: w1, about 1/60 of w, was a flat line beside it).
+#[test]
+fn each_y_is_a_panel_with_its_units() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = log(dir.path());
+    let two = dir.path().join("two.svg");
+    let o = ispkit(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--x",
+        "t",
+        "--y",
+        "w",
+        "--y",
+        "w1",
+        "--out",
+        two.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&two).unwrap();
+    for label in [">\nw (deg/s)\n</text>", ">\nw1 (deg/s)\n</text>"] {
+        assert_eq!(svg.matches(label).count(), 1, "{label}");
+    }
+    // One shared x axis, labelled once.
+    assert_eq!(svg.matches(">\nt (s)\n</text>").count(), 1);
+    // w1 = t - 1 over [0, 2) has its own ticks: -1 to 1 by 0.5 (w, a sine
+    // of amplitude 1, too); both panels' ticks read without trailing zeros.
+    assert!(svg.contains(">\n0.5\n</text>") && !svg.contains(">\n0.50\n</text>"));
+    assert!(!svg.contains(">\n-0\n</text>") && !svg.contains(">\n-0.0\n</text>"));
+    // One comma list is one panel, with the unit the columns share.
+    let one = dir.path().join("one.svg");
+    let o = ispkit(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--x",
+        "t",
+        "--y",
+        "w,w1",
+        "--unit",
+        "t=ms",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let svg = std::fs::read_to_string(&one).unwrap();
+    assert!(svg.contains(">\nw, w1 (deg/s)\n</text>"));
+    assert!(svg.contains(">\nt (ms)\n</text>"), "--unit names the unit");
+    // A bad --unit is bad input.
+    let o = ispkit(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--x",
+        "t",
+        "--y",
+        "w",
+        "--unit",
+        "t",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("COLUMN=UNIT"));
 }
