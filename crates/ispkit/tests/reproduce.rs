@@ -402,3 +402,83 @@ fn sensor_study_refuses_a_bad_chain_file_with_exit_code_2() {
     assert!(e.contains("bad.toml") && e.contains("bandwidth"), "{e}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// The terminal tables as a reader sees them (issue 19): the paper's
+/// figures with the paper's digits, one name for the s0 column, a last
+/// line that says what its number is, experiments numbered from 0 in the
+/// report's CSV as on the terminal.
+#[test]
+fn reproduce_quick_prints_the_papers_figures_as_the_paper_gives_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
+        .current_dir(root())
+        .args(["reproduce", "--quick", "--out"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).unwrap();
+    let line = |start: &str| -> Vec<String> {
+        text.lines()
+            .find(|l| l.trim_start().starts_with(start))
+            .unwrap_or_else(|| panic!("no line {start:?} in\n{text}"))
+            .split_whitespace()
+            .map(str::to_owned)
+            .collect()
+    };
+    // A table row: its first word, then a number.
+    let row = |name: &str| -> Vec<String> {
+        text.lines()
+            .map(|l| l.split_whitespace().map(str::to_owned).collect::<Vec<_>>())
+            .find(|w| w.len() > 1 && w[0] == name && w[1].parse::<f64>().is_ok())
+            .unwrap_or_else(|| panic!("no row {name:?} in\n{text}"))
+    };
+    // Tables II-III: the paper's averages (Section II.B, Tables II, III).
+    assert_eq!(row("PI")[1], "23.01");
+    assert_eq!(row("PI+NFFCS")[1], "13.40");
+    assert_eq!(row("PA-MRAC")[1], "9.11");
+    assert_eq!(row("RLS-MRAC")[1], "9.68");
+    // Table I as the paper prints it (1.3672 x 10^-6 is 1.3672e-6).
+    assert_eq!(line("a+ ")[1], "1.3672e-6");
+    assert_eq!(line("s0(0) ")[1], "7.07e-7");
+    assert_eq!(line("b0 ")[1], "0.9827");
+    // Section III.D, IV.F.
+    assert_eq!(line("PA-MRAC isolation %")[3], "1.36");
+    assert_eq!(
+        line("RLS paper")[2..],
+        ["0.0030", "-0.0061", "0.0091", "0.92"]
+    );
+    assert!(text.contains("std, normalized to mean 1"), "{text}");
+    assert!(!text.contains("norm. std"));
+    // The last number says what it is.
+    let last = text
+        .lines()
+        .rev()
+        .find(|l| !l.starts_with("report:"))
+        .unwrap();
+    assert!(
+        last.starts_with("reproduced in ") && last.ends_with(" s"),
+        "{last}"
+    );
+    // No nested parentheses in a what-if's description.
+    for l in text.lines() {
+        let mut depth = 0i32;
+        for c in l.chars() {
+            match c {
+                '(' => depth += 1,
+                ')' => depth -= 1,
+                _ => {}
+            }
+            assert!(depth <= 1, "nested parentheses: {l}");
+        }
+    }
+    // Experiments from 0, as `ispkit run` numbers them.
+    assert!(text.contains("experiments 0-2: "), "{text}");
+    let csv = std::fs::read_to_string(dir.path().join("isolation-per-experiment.csv")).unwrap();
+    let first: Vec<&str> = csv.lines().map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(first, ["experiment", "0", "1", "2"]);
+}
