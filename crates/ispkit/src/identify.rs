@@ -466,7 +466,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
 /// The friction axis of a rigid-body fit: a torque in the units of the
 /// input column, times `--input-gain` when one is given.
 fn friction_label(a: &IdentifyArgs) -> String {
-    if a.input_gain == 1.0 {
+    if a.input_gain.to_bits() == 1f64.to_bits() {
         format!("friction torque (units of {})", a.input)
     } else {
         format!("friction torque (units of {} x {})", a.input, a.input_gain)

@@ -274,7 +274,7 @@ fn ticks(lo: f64, hi: f64, target: usize, integer: bool) -> (Vec<f64>, f64) {
         }
         (v, span.max(0.0))
     };
-    if !(step > 0.0 && step.is_finite()) || (lo + step == lo) {
+    if !(step > 0.0 && step.is_finite()) || (lo + step).to_bits() == lo.to_bits() {
         return fallback();
     }
     let first = (lo / step).ceil();
@@ -875,6 +875,7 @@ mod tests {
     /// Tick labels have the decimals their step needs and no more: no
     /// `-0.0`, no `1.0` (issue 19: the friction plot's `-0.0`).
     #[test]
+    #[allow(clippy::float_cmp)] // steps of 1, 2 and 5 times a power of ten are exact
     fn tick_labels_have_no_negative_zero_and_no_trailing_zeros() {
         // A friction axis from -4.2 to 4.2 with about 8 ticks: 8.4 / 8 =
         // 1.05, above 1, so a step of 2 and the ticks -4..4.
@@ -904,6 +905,7 @@ mod tests {
     /// An experiment axis is ticked at whole numbers: three experiments
     /// 0, 1, 2 are ticked 0, 1, 2 (not 0.0, 0.5, ...).
     #[test]
+    #[allow(clippy::float_cmp)] // whole-number steps are exact
     fn integer_axes_tick_whole_numbers() {
         let (t, step) = ticks(-0.5, 2.5, 10, true);
         assert_eq!(step, 1.0);
@@ -977,7 +979,7 @@ mod tests {
     #[test]
     fn panels_stack_with_their_own_scales() {
         let t: Vec<f64> = (0..100).map(|i| f64::from(i) * 0.01).collect();
-        let w: Vec<f64> = t.iter().map(|v| 3.14 * (v * 6.0).sin()).collect();
+        let w: Vec<f64> = t.iter().map(|v| 3.0 * (v * 6.0).sin()).collect();
         let w1: Vec<f64> = t.iter().map(|v| 0.05 * (v * 6.0).cos()).collect();
         let figure = Figure {
             title: "two panels".into(),
