@@ -398,7 +398,7 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     r.about(&format!(
         "What this page shows: ispkit sweep, a campaign of the same scenario at each point of a grid of {}. \
          The figure answers how the isolation (Eq. 1: 100 % x max|w1| / max|w|, the mean over each point's experiments; smaller is better) changes with {}; \
-         the table below it lists every point with full precision, as sweep.csv has it.",
+         the table below it lists every point to four significant digits (sweep.csv has every digit).",
         keys.join(" x "),
         keys.first().copied().unwrap_or("the swept key")
     ));
@@ -434,7 +434,12 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         .map(|c| table.column(c))
         .collect::<Result<_, _>>()?;
     let rows: Vec<Vec<String>> = (0..table.rows())
-        .map(|i| columns.iter().map(|c| format!("{}", c[i])).collect())
+        .map(|i| {
+            columns
+                .iter()
+                .map(|c| crate::numbers::readable(c[i]))
+                .collect()
+        })
         .collect();
     r.table(&header, &rows);
     r.footer();

@@ -649,11 +649,20 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     }
     let mut series = Vec::new();
     let mut table_cols: Vec<Vec<f64>> = Vec::new();
-    for (name, c) in ["PI", "PI+NFFCS", "PA-MRAC", "RLS-MRAC"]
+    for (j, (name, c)) in ["PI", "PI+NFFCS", "PA-MRAC", "RLS-MRAC"]
         .iter()
         .zip(&runs.campaigns)
+        .enumerate()
     {
-        let k: Vec<f64> = c.experiments.iter().map(|e| e.index as f64).collect();
+        // Each controller's dots a little apart around the experiment's
+        // number (-0.15, -0.05, 0.05, 0.15), so that equal values do not hide
+        // one another; the CSV has the numbers themselves.
+        let dodge = (j as f64 - 1.5) * 0.1;
+        let k: Vec<f64> = c
+            .experiments
+            .iter()
+            .map(|e| e.index as f64 + dodge)
+            .collect();
         let phi: Vec<f64> = c.experiments.iter().map(|e| e.isolation_percent).collect();
         series.push(Series::points(name, &k, &phi));
         table_cols.push(phi);
@@ -679,7 +688,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     };
     rep.figure(
         &chart.with_integer_x().to_svg(900, 400)?,
-        "Isolation (Eq. 1) of each experiment, numbered from 0 as ispkit run numbers them; each experiment has its own seed and environment draw, the same for every controller.",
+        "Isolation (Eq. 1) of each experiment, numbered from 0 as ispkit run numbers them (the four controllers' dots set a little apart around each number); each experiment has its own seed and environment draw, the same for every controller.",
         Some(&file),
     );
     // Figs. 9-10.

@@ -515,6 +515,12 @@ fn sweep_reports_render_in_a_browser() {
     assert_clean(&page, "sweep report");
     assert_eq!(page.outline().get(1).map(String::as_str), Some("p.about"));
     assert_eq!(page.outline().last().map(String::as_str), Some("footer"));
+    // The table reads to four significant digits; sweep.csv keeps them all.
+    let source = std::fs::read_to_string(&html).unwrap();
+    assert!(source.contains("<td>0.4472</td>"), "{source}");
+    assert!(!source.contains("0.44721359"));
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert!(csv.contains("0.44721359"), "{csv}");
     let expect = [Expect {
         texts: &[
             "Isolation (Eq. 1) against carrier.yaw.frequency_hz",
