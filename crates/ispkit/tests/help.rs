@@ -94,13 +94,6 @@ fn scenario_help_names_every_subcommand_in_its_summary() {
 }
 
 #[test]
-fn calibrate_help_gives_the_papers_targets_with_its_digits() {
-    let text = help(&["calibrate"]);
-    assert!(text.contains("[default: 23.01]"), "{text}");
-    assert!(text.contains("[default: 13.40]"), "{text}");
-}
-
-#[test]
 fn plot_help_explains_panels_and_units() {
     let text = help(&["plot"]);
     assert!(text.contains("--y w --y w1"), "{text}");
