@@ -787,9 +787,10 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
             .with_context(|| format!("writing {}", out.display()))?;
     }
     crate::verbose!(
-        "{} x {} px, {} panel(s), in {:.3} s",
+        "{} x {} px, {} series in {} panel(s), in {:.3} s",
         width,
         height,
+        chart.panels.iter().map(|p| p.series.len()).sum::<usize>(),
         chart.panels.len(),
         started.elapsed().as_secs_f64()
     );
