@@ -154,6 +154,32 @@ mod tests {
         assert!(html.contains("href=\"fig9.csv\""));
         assert!(!html.contains("http"), "self-contained");
     }
+
+    /// What a page shows comes first, a long text folds, the version closes.
+    #[test]
+    fn pages_open_with_what_they_show_and_end_with_the_version() {
+        let mut r = Report::new("t");
+        r.about("What this page shows: a <run>.")
+            .heading("Results")
+            .folded_code("scenario.toml", "[a]\nb = \"<c>\"")
+            .footer();
+        let html = r.to_html();
+        let about = html.find("<p class=\"about\">What this page shows: a &lt;run&gt;.</p>");
+        let results = html.find("<h2>Results</h2>");
+        assert!(about.is_some() && about < results, "{html}");
+        assert!(html.contains(
+            "<details>\n<summary>scenario.toml</summary>\n<pre>[a]\nb = &quot;&lt;c&gt;&quot;</pre>\n</details>"
+        ));
+        let footer = format!(
+            "<footer>Written by ispkit {}.</footer>",
+            env!("CARGO_PKG_VERSION")
+        );
+        assert!(
+            html.trim_end()
+                .ends_with(&format!("{footer}\n</body>\n</html>")),
+            "{html}"
+        );
+    }
 }
 
 /// Arguments of `ispkit report`.
