@@ -47,9 +47,23 @@ pub enum IdentError {
         /// The value found.
         value: f64,
     },
+    /// A sample is so large that the fit's sums of squares overflow.
+    #[error(
+        "`{signal}`, sample {index} (row {row} of a CSV with a header): {} is too large for the fit (its square overflows); rescale the column", Num(*.value)
+    )]
+    TooLarge {
+        /// The signal.
+        signal: String,
+        /// 0-based sample index.
+        index: usize,
+        /// `index + 2`, the line in a CSV file with one header line.
+        row: usize,
+        /// The value found.
+        value: f64,
+    },
     /// The time column does not increase.
     #[error(
-        "`{signal}`, sample {index}: time {value} does not increase past the previous {previous}"
+        "`{signal}`, sample {index}: time {} does not increase past the previous {}", Num(*.value), Num(*.previous)
     )]
     NonMonotonicTime {
         /// The time signal.
@@ -63,7 +77,7 @@ pub enum IdentError {
     },
     /// The time column is not sampled at a constant period.
     #[error(
-        "`{signal}`, sample {index}: step {step} s differs from the period {ts} s by more than 1 %"
+        "`{signal}`, sample {index}: step {} s differs from the period {} s by more than 1 %", Num(*.step), Num(*.ts)
     )]
     IrregularSampling {
         /// The time signal.
@@ -93,7 +107,11 @@ pub enum IdentError {
         rule: String,
     },
     /// A parameter's bounds are not a finite interval with `lower < upper`.
-    #[error("bounds of `{name}`: [{lower}, {upper}] is not a finite interval with lower < upper")]
+    #[error(
+        "bounds of `{name}`: [{}, {}] is not a finite interval with lower < upper",
+        Num(*.lower),
+        Num(*.upper)
+    )]
     InvalidBounds {
         /// The parameter.
         name: String,
@@ -103,7 +121,12 @@ pub enum IdentError {
         upper: f64,
     },
     /// A start point is outside its bounds.
-    #[error("start value of `{name}` = {value} is outside its bounds [{lower}, {upper}]")]
+    #[error(
+        "start value of `{name}` = {} is outside its bounds [{}, {}]",
+        Num(*.value),
+        Num(*.lower),
+        Num(*.upper)
+    )]
     OutOfBounds {
         /// The parameter.
         name: String,
@@ -152,6 +175,23 @@ impl IdentError {
     pub fn unidentifiable(reason: impl Into<String>) -> Self {
         IdentError::Unidentifiable {
             reason: reason.into(),
+        }
+    }
+}
+
+/// A number as a message shows it: as Rust prints it between 1e-4 and
+/// 1e15 in magnitude (and 0), in the shortest exponent form (`1e-300`,
+/// `2.5e20`) outside, never with hundreds of digits.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
+
+impl fmt::Display for Num {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let a = self.0.abs();
+        if a == 0.0 || !a.is_finite() || (1e-4..1e15).contains(&a) {
+            write!(f, "{}", self.0)
+        } else {
+            write!(f, "{:e}", self.0)
         }
     }
 }
@@ -219,16 +259,73 @@ pub fn sample_time_of(signal: &str, t: &[f64]) -> Result<f64, IdentError> {
     }
     let n = t.len();
     let ts = (t[n - 1] - t[0]) / (n - 1) as f64;
-    for (i, w) in t.windows(2).enumerate() {
-        let step = w[1] - w[0];
-        if (step - ts).abs() > 0.01 * ts {
-            return Err(IdentError::IrregularSampling {
-                signal: signal.to_owned(),
-                index: i + 1,
-                step,
-                ts,
-            });
+    let off = |ts: f64| {
+        t.windows(2)
+            .map(|w| w[1] - w[0])
+            .enumerate()
+            .find(|(_, step)| (step - ts).abs() > 0.01 * ts)
+    };
+    let Some(first) = off(ts) else {
+        return Ok(ts);
+    };
+    // One gap moves the mean step off every regular one: the step that is
+    // wrong is the one that differs from the typical (median) step.
+    let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    steps.sort_by(f64::total_cmp);
+    let median = steps[steps.len() / 2];
+    let ((i, step), ts) = match off(median) {
+        Some(culprit) => (culprit, median),
+        None => (first, ts),
+    };
+    Err(IdentError::IrregularSampling {
+        signal: signal.to_owned(),
+        index: i + 1,
+        step,
+        ts,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gap_in_the_time_column_is_reported_where_it_is() {
+        // 1 ms steps, with one 5 ms step from sample 2999 to 3000.
+        let t: Vec<f64> = (0..6000)
+            .map(|k| k as f64 * 1e-3 + if k >= 3000 { 4e-3 } else { 0.0 })
+            .collect();
+        let e = sample_time_of("t", &t).unwrap_err();
+        match &e {
+            IdentError::IrregularSampling {
+                index, step, ts, ..
+            } => {
+                assert_eq!(*index, 3000, "{e}");
+                assert!((step - 5e-3).abs() < 1e-12, "{e}");
+                assert!((ts - 1e-3).abs() < 1e-12, "{e}");
+            }
+            other => panic!("{other}"),
         }
+        // A regular column gives its mean step, as before.
+        let t: Vec<f64> = (0..100).map(|k| k as f64 * 0.5).collect();
+        assert_eq!(sample_time_of("t", &t).unwrap(), 0.5);
     }
-    Ok(ts)
+
+    #[test]
+    fn numbers_in_messages_are_short() {
+        assert_eq!(Num(0.001).to_string(), "0.001");
+        assert_eq!(Num(0.0).to_string(), "0");
+        assert_eq!(Num(-2.5).to_string(), "-2.5");
+        assert_eq!(Num(1e-300).to_string(), "1e-300");
+        assert_eq!(Num(f64::MAX).to_string(), "1.7976931348623157e308");
+        let e = IdentError::InvalidBounds {
+            name: "inertia".into(),
+            lower: 4.5e-304,
+            upper: f64::INFINITY,
+        };
+        assert_eq!(
+            e.to_string(),
+            "bounds of `inertia`: [4.5e-304, inf] is not a finite interval with lower < upper"
+        );
+    }
 }

@@ -154,13 +154,7 @@ pub fn simulate(plant_si: &[f64; 6], noise_std: f64, noise_seed: u64) -> (Vec<f6
     use rand::RngExt as _;
     let [j, tc, tsf, ws, delta, bv] = *plant_si;
     let tf = |w: f64| {
-        let s = if w > 0.0 {
-            1.0
-        } else if w < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let s = ispkit_core::math::signum0(w);
         (tc + (tsf - tc) * (-(w.abs() / ws).powf(delta)).exp()) * s + bv * w
     };
     let h = TS / SUBSTEPS as f64;

@@ -3,7 +3,13 @@
 //! intervals are computed, bounds for some parameters) turned into the
 //! settings of the [rigid-body fit](mod@crate::rigid_body): what `ispkit
 //! identify --model rigid-body` and the Python package's `identify` both
-//! run.
+//! run; and the typed report of every model's fit ([`IdentifyReport`]).
+
+mod report;
+
+pub use report::{
+    FitOutcome, IdentifyReport, IdimReport, IdimValidation, Validation, VelocityLoopReport,
+};
 
 use crate::error::IdentError;
 use crate::optimize::{Bounds, Budget, DifferentialEvolution, GeneticAlgorithm};

@@ -2,6 +2,7 @@
 #![forbid(unsafe_code)]
 
 pub mod error;
+pub mod excitation;
 pub mod filter;
 pub mod first_order;
 pub mod ident1;

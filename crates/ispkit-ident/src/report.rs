@@ -90,7 +90,7 @@ impl FitReport {
 }
 
 /// Serializes an ordered `Vec<(String, T)>` as a JSON object.
-mod named {
+pub(crate) mod named {
     use serde::de::{MapAccess, Visitor};
     use serde::ser::SerializeMap;
     use serde::{Deserialize, Deserializer, Serialize, Serializer};

@@ -174,7 +174,12 @@ pub struct RigidBodyFit {
 /// Default bounds of a form for a record: inertia, levels and viscous from
 /// the scale of the data (wide), `ws` over `[1e-3, 1] × max|w|`, `δ` in
 /// `[0.5, 3]`.
+///
+/// # Errors
+///
+/// A record that cannot identify the body ([`RigidBodyData::check_excitation`]).
 pub fn default_bounds(data: &RigidBodyData, form: ModelForm) -> Result<Bounds, IdentError> {
+    data.check_excitation()?;
     let umax = data
         .torque
         .iter()
@@ -290,6 +295,7 @@ pub fn fit(
 ) -> Result<RigidBodyFit, IdentError> {
     let t0 = Instant::now();
     form.check_identifiable()?;
+    data.check_excitation()?;
     let base = RigidBodyParams::default();
     let problem = SimulationError::new(
         data,
@@ -302,6 +308,15 @@ pub fn fit(
     if form.is_asymmetric() {
         data.check_directions(0.0, 10)?;
     }
+    // Two scored samples per parameter at least, whatever the segments.
+    crate::excitation::check_length(
+        &format!(
+            "scored samples of the {} objective",
+            settings.objective.label()
+        ),
+        problem.scored(),
+        2 * form.names().len(),
+    )?;
     let mut stages: Vec<Stage> = Vec::new();
     let mut evaluations = 0u64;
     // 1. The start (equation error, or IDIM-LS), clamped into the bounds.

@@ -260,6 +260,13 @@ pub fn fit_idim(
 ) -> Result<IdimFit, IdentError> {
     let t0 = Instant::now();
     let cols = columns_of(form)?;
+    {
+        use crate::excitation::{Role, check_varies};
+        check_finite("torque", torque)?;
+        check_finite("output", output)?;
+        check_varies("torque", Role::Input, torque)?;
+        check_varies("output", Role::Output, output)?;
+    }
     if form.is_asymmetric() {
         let w = zero_phase_lowpass(output, 0.1 / ts, ts)?;
         let w = match kind {

@@ -445,13 +445,7 @@ fn accel<const STRIBECK: bool, const ASYM: bool>(
             let p = fast_exp(e);
             g += drop * fast_exp(-p);
         }
-        let s = if pos {
-            1.0
-        } else if wl < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let s = ispkit_core::math::signum0(wl);
         out[l] = base[l] - (s * g + bv * wl) * c.inv_j[l];
     }
 }
@@ -475,13 +469,7 @@ pub(crate) fn reference_residuals(
         } else {
             (c.tc_neg, c.drop_neg, c.bv_neg)
         };
-        let s = if w > 0.0 {
-            1.0
-        } else if w < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let s = ispkit_core::math::signum0(w);
         (tc + drop * (-(w.abs() * c.inv_ws).powf(c.exponent)).exp()) * s + bv * w
     };
     let h = ts / substeps as f64;

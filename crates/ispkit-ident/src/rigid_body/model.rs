@@ -417,6 +417,19 @@ impl RigidBodyData {
         self.torque.is_empty()
     }
 
+    /// Checks that the record can identify a rigid body: the torque and
+    /// the rate vary (see [`crate::excitation`]), naming what is missing.
+    ///
+    /// # Errors
+    ///
+    /// [`IdentError::Unidentifiable`] for a constant (or all-zero) torque
+    /// or rate, [`IdentError::TooLarge`] for overflowing values.
+    pub fn check_excitation(&self) -> Result<(), IdentError> {
+        use crate::excitation::{Role, check_varies};
+        check_varies("torque", Role::Input, &self.torque)?;
+        check_varies("velocity", Role::Output, &self.velocity)
+    }
+
     /// Checks that the rate moves in both directions (for asymmetric
     /// models), naming the direction that is missing.
     pub(crate) fn check_directions(&self, deadband: f64, needed: usize) -> Result<(), IdentError> {

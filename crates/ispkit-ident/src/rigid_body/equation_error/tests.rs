@@ -1,0 +1,147 @@
+use super::*;
+use crate::rigid_body::testing::{synthetic, truth};
+
+#[test]
+fn coulomb_viscous_is_recovered_by_least_squares_from_noise_free_data() {
+    let p = truth();
+    let data = synthetic(&p, 4000, 1e-3);
+    let r = fit_linear(
+        &data,
+        ModelForm::new(Friction::Coulomb),
+        &LinearSettings::default(),
+        None,
+    )
+    .unwrap();
+    let est = r.params;
+    assert!((est.inertia / p.inertia - 1.0).abs() < 0.01, "{est:?}");
+    assert!(
+        (est.coulomb_pos / p.coulomb_pos - 1.0).abs() < 0.01,
+        "{est:?}"
+    );
+    assert!(
+        (est.viscous_pos / p.viscous_pos - 1.0).abs() < 0.05,
+        "{est:?}"
+    );
+    assert_eq!(r.report.termination, Termination::ClosedForm);
+    assert_eq!(r.report.parameters.len(), 3);
+}
+
+#[test]
+fn asymmetric_coulomb_and_symmetric_offset_are_recovered() {
+    let p = RigidBodyParams {
+        coulomb_pos: 0.05,
+        static_pos: 0.05,
+        coulomb_neg: 0.03,
+        static_neg: 0.03,
+        viscous_neg: 0.03,
+        ..truth()
+    };
+    let data = synthetic(&p, 6000, 1e-3);
+    let r = fit_linear(
+        &data,
+        ModelForm::new(Friction::AsymmetricCoulomb),
+        &LinearSettings::default(),
+        None,
+    )
+    .unwrap();
+    let e = r.params;
+    assert!((e.coulomb_pos - 0.05).abs() < 1e-3, "{e:?}");
+    assert!((e.coulomb_neg - 0.03).abs() < 1e-3, "{e:?}");
+    assert!((e.viscous_neg - 0.03).abs() < 3e-3, "{e:?}");
+    assert!((e.inertia / 0.05 - 1.0).abs() < 0.02, "{e:?}");
+    // Offset with asymmetric levels: refused, with the reason.
+    let both = ModelForm {
+        friction: Friction::AsymmetricCoulomb,
+        offset: true,
+    };
+    let err = fit_linear(&data, both, &LinearSettings::default(), None).unwrap_err();
+    assert!(matches!(err, IdentError::Unidentifiable { .. }), "{err}");
+    // Symmetric levels plus an offset: identifiable.
+    let q = RigidBodyParams {
+        offset: 0.004,
+        ..truth()
+    };
+    let data = synthetic(&q, 6000, 1e-3);
+    let form = ModelForm {
+        friction: Friction::Coulomb,
+        offset: true,
+    };
+    let r = fit_linear(&data, form, &LinearSettings::default(), None).unwrap();
+    assert!((r.params.offset - 0.004).abs() < 3e-4, "{:?}", r.params);
+    assert!((r.params.coulomb_pos - 0.04).abs() < 1e-3, "{:?}", r.params);
+    assert_eq!(
+        r.report.parameters.last().map(|p| p.0.as_str()),
+        Some("offset")
+    );
+}
+
+#[test]
+fn fit_linear_refuses_one_direction_and_standing_still() {
+    // One direction only: an asymmetric model is unidentifiable.
+    let data = RigidBodyData::new(
+        (0..200).map(|k| 0.1 + 1e-3 * k as f64).collect(),
+        (0..200).map(|k| 0.5 + 1e-2 * k as f64).collect(),
+        1e-3,
+    )
+    .unwrap();
+    let e = fit_linear(
+        &data,
+        ModelForm::new(Friction::AsymmetricCoulomb),
+        &LinearSettings::default(),
+        None,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("negative direction"), "{e}");
+    // Standing still: nothing to fit.
+    let data = RigidBodyData::new(vec![0.01; 100], vec![0.0; 100], 1e-3).unwrap();
+    let e = fit_linear(
+        &data,
+        ModelForm::new(Friction::Coulomb),
+        &LinearSettings::default(),
+        None,
+    )
+    .unwrap_err();
+    assert!(matches!(e, IdentError::TooFewSamples { .. }), "{e}");
+}
+
+#[test]
+fn a_stribeck_body_with_an_offset_is_recovered() {
+    let p = RigidBodyParams {
+        static_pos: 0.06,
+        static_neg: 0.06,
+        stribeck_velocity: 0.01,
+        offset: 0.004,
+        ..truth()
+    };
+    let data = synthetic(&p, 6000, 1e-3);
+    let form = ModelForm {
+        friction: Friction::Stribeck,
+        offset: true,
+    };
+    let r = fit_linear(&data, form, &LinearSettings::default(), None).unwrap();
+    assert_eq!(r.report.parameters.len(), 7);
+    assert!((r.params.offset - 0.004).abs() < 3e-4, "{:?}", r.params);
+    assert!(
+        (r.params.coulomb_pos / 0.04 - 1.0).abs() < 0.02,
+        "{:?}",
+        r.params
+    );
+    assert!(
+        (r.params.viscous_pos / 0.02 - 1.0).abs() < 0.02,
+        "{:?}",
+        r.params
+    );
+    // The static level trades off against ws and δ, which come from the
+    // grid (here δ on its bound 3): 6.6 % low, as the start of a
+    // simulation-error fit.
+    assert!(
+        (r.params.static_pos / 0.06 - 1.0).abs() < 0.1,
+        "{:?}",
+        r.params
+    );
+    assert!(
+        (r.params.inertia / 0.05 - 1.0).abs() < 0.02,
+        "{:?}",
+        r.params
+    );
+}
