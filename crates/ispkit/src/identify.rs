@@ -5,12 +5,16 @@ use std::time::Instant;
 
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use ispkit_ident::identify::{BoundsError, Optimizer};
+use ispkit_ident::identify::{
+    BoundsError, FitOutcome, IdentifyReport, IdimReport, IdimValidation, Optimizer, Validation,
+};
 use ispkit_ident::rigid_body::{self, Friction, ModelForm, Objective, OutputKind, RigidBodyData};
 use ispkit_sim::Table;
 
 use crate::exit::BadInput;
 use crate::plot::{Chart, Series};
+
+mod velocity_loop;
 
 /// Which model to fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -284,7 +288,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
     let mut extra_svgs: Vec<(&'static str, String)> = Vec::new();
     let (report, svg, model_toml) = match a.model {
         ModelArg::VelocityLoop => {
-            let (report, model, svgs) = velocity_loop(a, ts, &table, input, output)?;
+            let (report, model, svgs) = velocity_loop::velocity_loop(a, ts, &table, input, output)?;
             if let Some(dir) = &a.out {
                 std::fs::create_dir_all(dir)
                     .with_context(|| format!("creating {}", dir.display()))?;
@@ -301,7 +305,14 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
             let fit = fit_least_squares(&data, Split::Direction)
                 .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
-            (serde_json::to_value(&fit.report)?, None, None)
+            (
+                IdentifyReport::Fit(FitOutcome {
+                    report: fit.report,
+                    validation: None,
+                }),
+                None,
+                None,
+            )
         }
         ModelArg::RigidBody if a.method == MethodArg::IdimLs => {
             let (report, model) = rigid_body_idim(a, ts, input, output)?;
@@ -322,7 +333,9 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             };
             let bounds = ispkit_ident::identify::rigid_body_bounds(&data, form, &given).map_err(
                 |e| match e {
-                    BoundsError::Defaults(e) => anyhow::Error::from(e),
+                    BoundsError::Defaults(e) => {
+                        anyhow::Error::from(BadInput::new(format!("{}: {e}", a.data.display())))
+                    }
                     BoundsError::Unknown { .. } => BadInput::new(format!("--bounds: {e}")).into(),
                     BoundsError::Invalid(e) => BadInput::new(e).into(),
                 },
@@ -425,18 +438,16 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 .to_svg(900, 320)?,
             ));
             let model = ispkit_paper::rigid_body::model_file(&p, friction, fit.report.rmse);
-            let report = serde_json::to_value(&fit.report)?;
-            let report = with_validation(a, report, &p, form, objective, settings.substeps, ts)?;
+            let report = IdentifyReport::Fit(FitOutcome {
+                validation: validation(a, &p, form, objective, settings.substeps, ts)?,
+                report: fit.report,
+            });
             (report, Some(chart.to_svg(900, 420)?), Some(model))
         }
     };
-    let mut report = report;
-    if let Some(obj) = report.as_object_mut() {
-        obj.insert(
-            "seconds".into(),
-            serde_json::json!(started.elapsed().as_secs_f64()),
-        );
-    }
+    let mut typed = report;
+    typed.set_seconds(started.elapsed().as_secs_f64());
+    let report = typed.to_value()?;
     if let Some(dir) = &a.out {
         std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
         std::fs::write(
@@ -507,7 +518,7 @@ fn rigid_body_idim(
     ts: f64,
     input: &[f64],
     output: &[f64],
-) -> anyhow::Result<(serde_json::Value, ispkit_sim::model::ModelFile)> {
+) -> anyhow::Result<(IdentifyReport, ispkit_sim::model::ModelFile)> {
     let form = ModelForm {
         friction: friction_of(a),
         offset: a.offset,
@@ -516,7 +527,6 @@ fn rigid_body_idim(
     let torque: Vec<f64> = input.iter().map(|v| v * a.input_gain).collect();
     let fit = rigid_body::fit_idim(&torque, output, kind, ts, form, &idim_settings(a))
         .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
-    let mut report = serde_json::to_value(&fit.report)?;
     let validation = match &a.validate {
         Some(path) => {
             let (vu, vy, vts) = validation_record(a, path, ts)?;
@@ -530,31 +540,31 @@ fn rigid_body_idim(
                 vts,
             )
             .map_err(|e| BadInput::new(format!("{}: {e}", path.display())))?;
-            Some(serde_json::json!({
-                "file": path.display().to_string(),
-                "relative_error_percent": e,
-            }))
+            Some(IdimValidation {
+                file: path.display().to_string(),
+                relative_error_percent: e,
+            })
         }
         None => None,
     };
-    if let Some(obj) = report.as_object_mut() {
-        obj.insert("method".into(), "idim-ls".into());
-        obj.insert(
-            "standard_errors".into(),
-            serde_json::json!(fit.standard_errors),
-        );
-        obj.insert(
-            "relative_error_percent".into(),
-            serde_json::json!(fit.relative_error),
-        );
-        obj.insert("bandwidth_hz".into(), serde_json::json!(fit.bandwidth_hz));
-        obj.insert("cutoff_hz".into(), serde_json::json!(fit.cutoff_hz));
-        obj.insert("decimate".into(), serde_json::json!(fit.decimate));
-        if let Some(v) = validation {
-            obj.insert("validation".into(), v);
-        }
-    }
     let model = ispkit_paper::rigid_body::model_file(&fit.params, form.friction, fit.report.rmse);
+    let standard_errors = fit
+        .report
+        .parameters
+        .iter()
+        .map(|(n, _)| n.clone())
+        .zip(fit.standard_errors.iter().copied())
+        .collect();
+    let report = IdentifyReport::Idim(IdimReport {
+        report: fit.report,
+        method: "idim-ls".to_owned(),
+        standard_errors,
+        relative_error_percent: fit.relative_error,
+        bandwidth_hz: fit.bandwidth_hz,
+        cutoff_hz: fit.cutoff_hz,
+        decimate: fit.decimate,
+        validation,
+    });
     Ok((report, model))
 }
 
@@ -585,20 +595,19 @@ fn validation_record(
     Ok((u, table.column(&a.output)?.to_vec(), vts))
 }
 
-/// Adds `--validate`'s figures to a simulation-error report: the objective's
-/// RMSE on the second record and, for a Coulomb law, the inverse model's
+/// `--validate`'s figures of a simulation-error fit: the objective's RMSE
+/// on the second record and, for a Coulomb law, the inverse model's
 /// relative torque error.
-fn with_validation(
+fn validation(
     a: &IdentifyArgs,
-    mut report: serde_json::Value,
     p: &rigid_body::RigidBodyParams,
     form: ModelForm,
     objective: Objective,
     substeps: usize,
     ts: f64,
-) -> anyhow::Result<serde_json::Value> {
+) -> anyhow::Result<Option<Validation>> {
     let Some(path) = &a.validate else {
-        return Ok(report);
+        return Ok(None);
     };
     let (u, y, vts) = validation_record(a, path, ts)?;
     let kind = output_kind(a);
@@ -615,209 +624,11 @@ fn with_validation(
         let s = idim_settings(a);
         Some(rigid_body::idim_relative_error(p, form, &s, &u, &y, kind, vts).map_err(bad)?)
     };
-    if let Some(obj) = report.as_object_mut() {
-        obj.insert(
-            "validation".into(),
-            serde_json::json!({
-                "file": path.display().to_string(),
-                "rmse": rmse,
-                "relative_error_percent": relative,
-            }),
-        );
-    }
-    Ok(report)
-}
-
-/// The JSON report, the model file and the SVG plots (file name, SVG).
-type VelocityLoopOutput = (
-    serde_json::Value,
-    ispkit_sim::model::ModelFile,
-    Vec<(&'static str, String)>,
-);
-
-/// The velocity-loop fit: its JSON report, the model file and the SVG plots.
-fn velocity_loop(
-    a: &IdentifyArgs,
-    ts: f64,
-    table: &Table,
-    input: &[f64],
-    output: &[f64],
-) -> anyhow::Result<VelocityLoopOutput> {
-    use ispkit_core::friction::VelocityLoopModel;
-    use ispkit_ident::velocity_loop::{
-        self as vl, KnownLoop, SimulationObjective, SimulationSettings, VelocityLoopData,
-        VelocityLoopSettings,
-    };
-    let started = Instant::now();
-    let bad = |m: String| BadInput::new(format!("{}: {m}", a.data.display()));
-    let theta_col = a.theta.as_deref().ok_or_else(|| {
-        BadInput::new("--model velocity-loop needs --theta COL (the gimbal angle, deg)")
-    })?;
-    let ke =
-        a.ke.ok_or_else(|| BadInput::new("--model velocity-loop needs --ke (the known N m/V)"))?;
-    let data = VelocityLoopData {
-        v: input.iter().map(|v| v * a.input_gain).collect(),
-        w: output.to_vec(),
-        theta: table.column(theta_col)?.to_vec(),
-        ke,
-        ts,
-    };
-    let known = match a.objective {
-        ObjectiveArg::ClosedLoop => {
-            let r = a.reference.as_deref().ok_or_else(|| {
-                BadInput::new("--objective closed-loop needs --reference COL (the velocity loop's reference, deg/s)")
-            })?;
-            let path = a.controller.as_deref().ok_or_else(|| {
-                BadInput::new("--objective closed-loop needs --controller SCENARIO.toml (the PI and notch the record was taken with)")
-            })?;
-            let s = ispkit_sim::scenario::Scenario::read(path).map_err(BadInput::new)?;
-            let pi =
-                s.controller.pi.try_build(ts).map_err(|e| {
-                    BadInput::new(format!("{}: controller.pi: {e}", path.display()))
-                })?;
-            let notch = match &s.controller.notch {
-                Some(n) => Some(n.try_build(ts).map_err(|e| {
-                    BadInput::new(format!("{}: controller.notch: {e}", path.display()))
-                })?),
-                None => None,
-            };
-            Some(KnownLoop {
-                pi,
-                notch,
-                reference: table.column(r)?.to_vec(),
-                theta0: data.theta.first().copied().unwrap_or(0.0),
-            })
-        }
-        _ => None,
-    };
-    let (fit, rmse, delay, objective, method, warnings) = match a.objective {
-        ObjectiveArg::OneStep => {
-            let f =
-                vl::fit(&data, &VelocityLoopSettings::default()).map_err(|e| bad(e.to_string()))?;
-            let rmse = f.one_step_rmse;
-            (
-                f,
-                rmse,
-                0,
-                "one-step".to_owned(),
-                "linear coefficients from the least-squares covariance, Stribeck shapes from the Jacobian".to_owned(),
-                Vec::new(),
-            )
-        }
-        ObjectiveArg::Segmented | ObjectiveArg::ClosedLoop => {
-            let objective = if known.is_some() {
-                SimulationObjective::ClosedLoop
-            } else {
-                SimulationObjective::Segmented { length: a.segment }
-            };
-            let settings = SimulationSettings {
-                objective,
-                delay: a.delay,
-                seed: a.seed,
-                evaluations: a.evaluations,
-                ..SimulationSettings::default()
-            };
-            let bar = crate::progress::bar(1000, "fit", a.json);
-            let f =
-                vl::fit_simulation_observed(&data, known.as_ref(), None, &settings, &mut |done| {
-                    bar.set_position((done * 1000.0) as u64)
-                })
-                .map_err(|e| bad(e.to_string()))?;
-            bar.finish_and_clear();
-            let name = match objective {
-                SimulationObjective::ClosedLoop => "closed-loop".to_owned(),
-                SimulationObjective::Segmented { length } => format!("segmented({length})"),
-            };
-            (f.fit, f.rmse, f.delay, name, f.ci_method, f.warnings)
-        }
-    };
-    let model = fit.model.as_ref().context("the fit gives a model")?;
-    let file = ispkit_paper::velocity_loop::model_file(model, rmse);
-    let parameters: serde_json::Map<String, serde_json::Value> = fit
-        .parameters
-        .iter()
-        .map(|(n, v)| (n.clone(), serde_json::json!(v)))
-        .collect();
-    let ci95: serde_json::Map<String, serde_json::Value> = fit
-        .parameters
-        .iter()
-        .zip(&fit.ci95)
-        .map(|((n, _), c)| (n.clone(), serde_json::json!(c)))
-        .collect();
-    let report = serde_json::json!({
-        "model": "velocity-loop",
-        "objective": objective,
-        "parameters": parameters,
-        "ci95": ci95,
-        "ci_method": method,
-        "rmse": rmse,
-        "delay": delay,
-        "ke": ke,
-        "evaluations": fit.evaluations,
-        "seconds": started.elapsed().as_secs_f64(),
-        "warnings": warnings,
-    });
-    let mut svgs = Vec::new();
-    if a.out.is_some() {
-        let t: Vec<f64> = (0..data.w.len()).map(|k| k as f64 * ts).collect();
-        let simulated = match &known {
-            Some(k) => vl::closed_loop_response(model, k, &data.w, ts, delay),
-            None => one_step_response(model, &data, delay),
-        };
-        let residual: Vec<f64> = simulated.iter().zip(&data.w).map(|(m, w)| m - w).collect();
-        let fit_chart = Chart {
-            title: format!("Velocity-loop model ({objective}) against the measured rate"),
-            x_label: "t (s)".into(),
-            y_label: "rate (deg/s)".into(),
-            series: vec![
-                Series::line("measured", &t, &data.w),
-                Series::line("model", &t, &simulated),
-            ],
-        };
-        let residual_chart = Chart {
-            title: "Residuals of the fit".into(),
-            x_label: "t (s)".into(),
-            y_label: "model - measured (deg/s)".into(),
-            series: vec![Series::line("residual", &t, &residual)],
-        };
-        // The friction curve of each half-plane, with the envelope of the
-        // curves whose parameters sit at the ends of their 95 % intervals,
-        // one at a time.
-        let top = data.w.iter().fold(0.0f64, |m, w| m.max(w.abs())).max(1e-6);
-        let ws: Vec<f64> = (-200..=200).map(|i| f64::from(i) / 200.0 * top).collect();
-        let p = model.to_array();
-        let curve_of = |q: &[f64; 24], theta: f64| -> Option<Vec<f64>> {
-            let m = VelocityLoopModel::from_array(q, ke).ok()?;
-            Some(
-                ws.iter()
-                    .map(|w| {
-                        m.friction()
-                            .torque(w * ispkit_core::math::RAD_PER_DEG, theta)
-                    })
-                    .collect(),
-            )
-        };
-        let mut series = Vec::new();
-        for (name, theta) in [("left half-plane", -1.0), ("right half-plane", 1.0)] {
-            let Some(mid) = curve_of(&p, theta) else {
-                continue;
-            };
-            let (lo, hi) = band(&mid, &p, &fit.ci95, |q| curve_of(q.try_into().ok()?, theta));
-            series.push(Series::line(&format!("{name}: fit"), &ws, &mid));
-            series.push(Series::line(&format!("{name}: 95 % low"), &ws, &lo));
-            series.push(Series::line(&format!("{name}: 95 % high"), &ws, &hi));
-        }
-        let friction_chart = Chart {
-            title: "Identified friction with its 95 % band".into(),
-            x_label: "rate (deg/s)".into(),
-            y_label: "friction torque (N m)".into(),
-            series,
-        };
-        svgs.push(("fit.svg", fit_chart.to_svg(900, 420)?));
-        svgs.push(("residuals.svg", residual_chart.to_svg(900, 320)?));
-        svgs.push(("friction.svg", friction_chart.to_svg(900, 420)?));
-    }
-    Ok((report, file, svgs))
+    Ok(Some(Validation {
+        file: path.display().to_string(),
+        rmse,
+        relative_error_percent: relative,
+    }))
 }
 
 /// The envelope of `curve(x')` over the points `x'` that move one
@@ -844,24 +655,6 @@ fn band(
         }
     }
     (lo, hi)
-}
-
-/// The model's one-step predictions of the measured rate (delay `d`).
-fn one_step_response(
-    model: &ispkit_core::friction::VelocityLoopModel,
-    data: &ispkit_ident::velocity_loop::VelocityLoopData,
-    d: usize,
-) -> Vec<f64> {
-    let mut out = Vec::with_capacity(data.w.len());
-    for k in 0..data.w.len() {
-        if k == 0 {
-            out.push(data.w[0]);
-        } else {
-            let v = if k > d { data.v[k - 1 - d] } else { 0.0 };
-            out.push(model.step_with_stiction(data.w[k - 1], v, data.theta[k - 1]));
-        }
-    }
-    out
 }
 
 fn print_report(r: &serde_json::Value, file: &Path) -> Result<(), crate::exit::OutputError> {

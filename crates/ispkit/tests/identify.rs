@@ -418,7 +418,16 @@ fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_cs
         );
     }
     assert_eq!(r["method"], "idim-ls");
-    assert_eq!(r["standard_errors"].as_array().unwrap().len(), 4);
+    // Standard errors by name, like the parameters, each the half-width
+    // of its interval over Student's t (large dof: about 1.96).
+    let se = r["standard_errors"].as_object().unwrap();
+    assert_eq!(se.len(), 4);
+    for (name, s) in se {
+        let ci = &r["ci95"][name];
+        let half = 0.5 * (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap());
+        let t = half / s.as_f64().unwrap();
+        assert!((t - 1.96).abs() < 0.05, "{name}: t = {t}");
+    }
     let e = r["relative_error_percent"].as_f64().unwrap();
     let v = r["validation"]["relative_error_percent"].as_f64().unwrap();
     assert!(e < 2.0 && v < 2.0, "estimation {e} %, validation {v} %");
