@@ -230,7 +230,7 @@ pub(crate) fn check_ts(ts: f64) -> Result<f64, IdentError> {
     } else {
         Err(IdentError::setting(
             "ts",
-            ts,
+            Num(ts),
             "the sample time must be a positive number of seconds",
         ))
     }
@@ -308,7 +308,7 @@ mod tests {
         }
         // A regular column gives its mean step, as before.
         let t: Vec<f64> = (0..100).map(|k| k as f64 * 0.5).collect();
-        assert_eq!(sample_time_of("t", &t).unwrap(), 0.5);
+        assert_eq!(sample_time_of("t", &t).unwrap().to_bits(), 0.5f64.to_bits());
     }
 
     #[test]

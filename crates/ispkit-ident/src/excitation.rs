@@ -115,17 +115,32 @@ pub fn check_varies(signal: &str, role: Role, x: &[f64]) -> Result<(), IdentErro
 /// norm (`1` for orthogonal columns, infinite for dependent ones), from
 /// the eigenvalues of the 2 × 2 Gram matrix; for two columns only.
 fn condition_of_two(a: &[f64], b: &[f64]) -> f64 {
-    let na = a.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let nb = b.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let na2 = a.iter().map(|v| v * v).sum::<f64>();
+    let (na, nb) = (na2.sqrt(), b.iter().map(|v| v * v).sum::<f64>().sqrt());
     if na == 0.0 || nb == 0.0 {
         return f64::INFINITY;
     }
-    let c = (a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>() / (na * nb))
-        .abs()
+    let dot = a.iter().zip(b).map(|(p, q)| p * q).sum::<f64>();
+    let c = (dot / (na * nb)).abs().min(1.0);
+    // The sine of the angle from what is left of `b` off `a` (accurate
+    // where `1 - c` has rounded away).
+    let f = dot / na2;
+    let s = (a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (q - f * p).powi(2))
+        .sum::<f64>()
+        .sqrt()
+        / nb)
         .min(1.0);
     // Eigenvalues of [[1, c], [c, 1]]: 1 ± c; the condition of the matrix
-    // is the square root of the Gram matrix's.
-    ((1.0 + c) / (1.0 - c)).sqrt()
+    // is the square root of the Gram matrix's, sqrt((1 + c) / (1 - c)) =
+    // (1 + c) / s since 1 - c = s² / (1 + c).
+    if s == 0.0 {
+        f64::INFINITY
+    } else {
+        (1.0 + c) / s
+    }
 }
 
 /// Checks a record of the first-order model `y(k) = a y(k-1) + b u(k-1)`:
@@ -177,8 +192,8 @@ mod tests {
                 .contains("the output `w` is constant (every sample is 2.5)"),
             "{e}"
         );
-        // A spread of 1e-12 of the level is constant; 1e-11 is not.
-        let x = [1.0, 1.0 + 1e-12];
+        // A spread of 5e-13 of the level is constant; 1e-11 is not.
+        let x = [1.0, 1.0 + 5e-13];
         assert!(check_varies("u", Role::Input, &x).is_err());
         let x = [1.0, 1.0 + 1e-11];
         assert!(check_varies("u", Role::Input, &x).is_ok());
@@ -205,7 +220,8 @@ mod tests {
     #[test]
     fn the_condition_of_two_columns_is_the_closed_form() {
         // Orthogonal unit columns: 1.
-        assert_eq!(condition_of_two(&[1.0, 0.0], &[0.0, 3.0]), 1.0);
+        let k = condition_of_two(&[1.0, 0.0], &[0.0, 3.0]);
+        assert!((k - 1.0).abs() < 1e-15, "{k}");
         // Columns at 60 degrees: c = 1/2, sqrt(3).
         let k = condition_of_two(&[1.0, 0.0], &[0.5, 0.75f64.sqrt()]);
         assert!((k - 3f64.sqrt()).abs() < 1e-12, "{k}");

@@ -27,7 +27,7 @@ impl Butterworth2 {
         if !(cutoff_hz > 0.0 && cutoff_hz < nyquist) {
             return Err(IdentError::setting(
                 "cutoff_hz",
-                cutoff_hz,
+                crate::error::Num(cutoff_hz),
                 format!("must be in (0, {nyquist}) Hz, below the Nyquist frequency"),
             ));
         }

@@ -217,6 +217,11 @@ fn section2a_velocity_loop_from_the_command_line() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(j["model"], "velocity-loop");
+    let typed = typed_round_trip(&r.stdout);
+    assert!(matches!(
+        typed,
+        ispkit_ident::identify::IdentifyReport::VelocityLoop(_)
+    ));
     let p = j["parameters"].as_object().unwrap();
     assert_eq!(p.len(), 24);
     for (name, v) in p {
@@ -366,7 +371,17 @@ fn json_of(out: &std::process::Output) -> serde_json::Value {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    typed_round_trip(&out.stdout);
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The `--json` output read as the typed report, which prints it back
+/// byte for byte.
+fn typed_round_trip(stdout: &[u8]) -> ispkit_ident::identify::IdentifyReport {
+    let text = std::str::from_utf8(stdout).unwrap();
+    let typed = ispkit_ident::identify::IdentifyReport::from_json(text).unwrap();
+    assert_eq!(typed.to_json().unwrap() + "\n", text);
+    typed
 }
 
 #[test]

@@ -167,10 +167,12 @@ mod tests {
         FitReport {
             model: "rigid-body".into(),
             objective: "one-step".into(),
-            parameters: vec![("inertia".into(), 0.5), ("coulomb".into(), 0.25)],
+            // In the JSON's (sorted) order, so that the report read back
+            // is this one.
+            parameters: vec![("coulomb".into(), 0.25), ("inertia".into(), 0.5)],
             ci95: vec![
-                ("inertia".into(), [0.25, 0.75]),
                 ("coulomb".into(), [0.125, 0.375]),
+                ("inertia".into(), [0.25, 0.75]),
             ],
             ci_method: "jacobian".into(),
             rmse: 0.0625,
@@ -201,7 +203,7 @@ mod tests {
             IdentifyReport::Idim(IdimReport {
                 report: fit_report(),
                 method: "idim-ls".into(),
-                standard_errors: vec![("inertia".into(), 0.125), ("coulomb".into(), 0.0625)],
+                standard_errors: vec![("coulomb".into(), 0.0625), ("inertia".into(), 0.125)],
                 relative_error_percent: 2.5,
                 bandwidth_hz: 1.5,
                 cutoff_hz: 60.0,
@@ -251,7 +253,7 @@ mod tests {
             validation: None,
         });
         r.set_seconds(7.25);
-        assert_eq!(r.seconds(), 7.25);
+        assert_eq!(r.seconds().to_bits(), 7.25f64.to_bits());
         assert_eq!(r.to_value().unwrap()["seconds"], 7.25);
     }
 }

@@ -278,7 +278,7 @@ impl Design {
             Some(d) => {
                 return Err(IdentError::setting(
                     "deadband",
-                    d,
+                    crate::error::Num(d),
                     "must be a finite number >= 0",
                 ));
             }
@@ -449,7 +449,6 @@ pub fn fit_linear(
 ) -> Result<LinearFitResult, IdentError> {
     let t0 = Instant::now();
     form.check_identifiable()?;
-    data.check_excitation()?;
     let asym = form.is_asymmetric();
     if asym {
         data.check_directions(0.0, 10)?;
@@ -465,6 +464,7 @@ pub fn fit_linear(
             needed: min_rows,
         });
     }
+    data.check_excitation()?;
     let mut names: Vec<&str> = vec!["inertia"];
     names.extend(cols.iter().map(|c| c.name()));
     let peak = data

@@ -171,7 +171,7 @@ impl Regression {
         if !(cutoff.is_finite() && cutoff > 0.0 && cutoff < 0.5 * fs) {
             return Err(IdentError::setting(
                 "cutoff_hz",
-                cutoff,
+                crate::error::Num(cutoff),
                 format!("must be in (0, {}) Hz, below Nyquist", 0.5 * fs),
             ));
         }
@@ -193,7 +193,7 @@ impl Regression {
             Some(d) => {
                 return Err(IdentError::setting(
                     "deadband",
-                    d,
+                    crate::error::Num(d),
                     "must be a finite number >= 0",
                 ));
             }

@@ -378,7 +378,7 @@ impl RigidBodyData {
         if !input_gain.is_finite() || input_gain == 0.0 {
             return Err(IdentError::setting(
                 "input_gain",
-                input_gain,
+                crate::error::Num(input_gain),
                 "must be a finite, nonzero number",
             ));
         }

@@ -279,8 +279,7 @@ fn assemble(x: &[f64], c: &[f64], ke: f64) -> [f64; 24] {
 }
 
 /// Checks a record: equal lengths, finite samples, a positive `Ke`, and
-/// that it can identify the model ([`MIN_RECORD`] samples, `v` and `w`
-/// varying).
+/// that it can identify the model ([`MIN_RECORD`] samples, `w` varying).
 pub(crate) fn check_data(data: &VelocityLoopData) -> Result<(), IdentError> {
     let n = data.w.len();
     if data.v.len() != n || data.theta.len() != n {
@@ -310,10 +309,15 @@ pub(crate) fn check_data(data: &VelocityLoopData) -> Result<(), IdentError> {
         ));
     }
     // What the record must hold to identify the model: two samples per
-    // parameter at least, a voltage and a rate that vary.
+    // parameter at least, a rate that varies (and, checked by each fit
+    // after what it needs of the rate, [`check_input`]).
     crate::excitation::check_length("velocity-loop record", n, MIN_RECORD)?;
-    crate::excitation::check_varies("v", crate::excitation::Role::Input, &data.v)?;
     crate::excitation::check_varies("w", crate::excitation::Role::Output, &data.w)
+}
+
+/// Checks that the record's voltage varies (it excites the model).
+pub(crate) fn check_input(data: &VelocityLoopData) -> Result<(), IdentError> {
+    crate::excitation::check_varies("v", crate::excitation::Role::Input, &data.v)
 }
 
 /// Fewest samples of a velocity-loop record: two per parameter.
@@ -346,6 +350,7 @@ pub fn fit(
             });
         }
     }
+    check_input(data)?;
     let names: Vec<(String, f64, f64)> = (0..4)
         .map(|i| {
             (

@@ -475,6 +475,7 @@ pub fn fit_simulation_observed(
     progress: &mut dyn FnMut(f64),
 ) -> Result<SimulationFit, IdentError> {
     super::check_data(data)?;
+    super::check_input(data)?;
     if let Some(k) = known
         && k.reference.len() != data.w.len()
     {
