@@ -20,7 +20,9 @@ fn log(
     let p = dir.join(name);
     let mut text = String::from("t,u,w,theta\n");
     for k in 0..n {
-        let theta = (k as f64 * 0.01).sin();
+        // Slower than the rates below, so that every sub-movement
+        // (direction and half-plane) is visited.
+        let theta = (k as f64 * 0.0037).sin();
         text.push_str(&format!("{},{},{},{theta}\n", k as f64 * 1e-3, u(k), w(k)));
     }
     std::fs::write(&p, text).unwrap();
