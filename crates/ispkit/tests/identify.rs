@@ -217,6 +217,11 @@ fn section2a_velocity_loop_from_the_command_line() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
     assert_eq!(j["model"], "velocity-loop");
+    let typed = typed_round_trip(&r.stdout);
+    assert!(matches!(
+        typed,
+        ispkit_ident::identify::IdentifyReport::VelocityLoop(_)
+    ));
     let p = j["parameters"].as_object().unwrap();
     assert_eq!(p.len(), 24);
     for (name, v) in p {
@@ -366,7 +371,17 @@ fn json_of(out: &std::process::Output) -> serde_json::Value {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    typed_round_trip(&out.stdout);
     serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The `--json` output read as the typed report, which prints it back
+/// byte for byte.
+fn typed_round_trip(stdout: &[u8]) -> ispkit_ident::identify::IdentifyReport {
+    let text = std::str::from_utf8(stdout).unwrap();
+    let typed = ispkit_ident::identify::IdentifyReport::from_json(text).unwrap();
+    assert_eq!(typed.to_json().unwrap() + "\n", text);
+    typed
 }
 
 #[test]
@@ -418,7 +433,16 @@ fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_cs
         );
     }
     assert_eq!(r["method"], "idim-ls");
-    assert_eq!(r["standard_errors"].as_array().unwrap().len(), 4);
+    // Standard errors by name, like the parameters, each the half-width
+    // of its interval over Student's t (large dof: about 1.96).
+    let se = r["standard_errors"].as_object().unwrap();
+    assert_eq!(se.len(), 4);
+    for (name, s) in se {
+        let ci = &r["ci95"][name];
+        let half = 0.5 * (ci[1].as_f64().unwrap() - ci[0].as_f64().unwrap());
+        let t = half / s.as_f64().unwrap();
+        assert!((t - 1.96).abs() < 0.05, "{name}: t = {t}");
+    }
     let e = r["relative_error_percent"].as_f64().unwrap();
     let v = r["validation"]["relative_error_percent"].as_f64().unwrap();
     assert!(e < 2.0 && v < 2.0, "estimation {e} %, validation {v} %");

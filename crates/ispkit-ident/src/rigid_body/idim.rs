@@ -171,7 +171,7 @@ impl Regression {
         if !(cutoff.is_finite() && cutoff > 0.0 && cutoff < 0.5 * fs) {
             return Err(IdentError::setting(
                 "cutoff_hz",
-                cutoff,
+                crate::error::Num(cutoff),
                 format!("must be in (0, {}) Hz, below Nyquist", 0.5 * fs),
             ));
         }
@@ -193,7 +193,7 @@ impl Regression {
             Some(d) => {
                 return Err(IdentError::setting(
                     "deadband",
-                    d,
+                    crate::error::Num(d),
                     "must be a finite number >= 0",
                 ));
             }
@@ -260,6 +260,13 @@ pub fn fit_idim(
 ) -> Result<IdimFit, IdentError> {
     let t0 = Instant::now();
     let cols = columns_of(form)?;
+    {
+        use crate::excitation::{Role, check_varies};
+        check_finite("torque", torque)?;
+        check_finite("output", output)?;
+        check_varies("torque", Role::Input, torque)?;
+        check_varies("output", Role::Output, output)?;
+    }
     if form.is_asymmetric() {
         let w = zero_phase_lowpass(output, 0.1 / ts, ts)?;
         let w = match kind {

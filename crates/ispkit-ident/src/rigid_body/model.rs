@@ -378,7 +378,7 @@ impl RigidBodyData {
         if !input_gain.is_finite() || input_gain == 0.0 {
             return Err(IdentError::setting(
                 "input_gain",
-                input_gain,
+                crate::error::Num(input_gain),
                 "must be a finite, nonzero number",
             ));
         }
@@ -415,6 +415,19 @@ impl RigidBodyData {
     /// Whether the record is empty (never, once built).
     pub fn is_empty(&self) -> bool {
         self.torque.is_empty()
+    }
+
+    /// Checks that the record can identify a rigid body: the torque and
+    /// the rate vary (see [`crate::excitation`]), naming what is missing.
+    ///
+    /// # Errors
+    ///
+    /// [`IdentError::Unidentifiable`] for a constant (or all-zero) torque
+    /// or rate, [`IdentError::TooLarge`] for overflowing values.
+    pub fn check_excitation(&self) -> Result<(), IdentError> {
+        use crate::excitation::{Role, check_varies};
+        check_varies("torque", Role::Input, &self.torque)?;
+        check_varies("velocity", Role::Output, &self.velocity)
     }
 
     /// Checks that the rate moves in both directions (for asymmetric
