@@ -257,6 +257,42 @@ fn section2a_velocity_loop_from_the_command_line() {
     ]);
     assert_eq!(r.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&r.stderr).contains("--theta"));
+    // A controller that cannot be built: exit 2, naming the file and the key.
+    let text = std::fs::read_to_string(&scenario).unwrap();
+    let kp = text.find("\nkp = ").unwrap() + 1;
+    let line_end = kp + text[kp..].find('\n').unwrap();
+    let bad = dir.path().join("bad-controller.toml");
+    std::fs::write(
+        &bad,
+        format!("{}kp = -1.0{}", &text[..kp], &text[line_end..]),
+    )
+    .unwrap();
+    let r = ispkit(&[
+        "identify",
+        "--model",
+        "velocity-loop",
+        "--input",
+        "v",
+        "--output",
+        "w1_gyro",
+        "--theta",
+        "theta2",
+        "--ke",
+        "0.1695",
+        "--objective",
+        "closed-loop",
+        "--reference",
+        "u",
+        "--controller",
+        bad.to_str().unwrap(),
+        log.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&r.stderr);
+    assert_eq!(r.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("bad-controller.toml") && err.contains("controller.pi.kp"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -28,8 +28,7 @@ pub(super) fn velocity_loop(
 ) -> anyhow::Result<VelocityLoopOutput> {
     use ispkit_core::friction::VelocityLoopModel;
     use ispkit_ident::velocity_loop::{
-        self as vl, KnownLoop, SimulationObjective, SimulationSettings, VelocityLoopData,
-        VelocityLoopSettings,
+        self as vl, SimulationObjective, SimulationSettings, VelocityLoopData, VelocityLoopSettings,
     };
     let started = Instant::now();
     let bad = |m: String| BadInput::new(format!("{}: {m}", a.data.display()));
@@ -54,22 +53,14 @@ pub(super) fn velocity_loop(
                 BadInput::new("--objective closed-loop needs --controller SCENARIO.toml (the PI and notch the record was taken with)")
             })?;
             let s = ispkit_sim::scenario::Scenario::read(path).map_err(BadInput::new)?;
-            let pi =
-                s.controller.pi.try_build(ts).map_err(|e| {
-                    BadInput::new(format!("{}: controller.pi: {e}", path.display()))
-                })?;
-            let notch = match &s.controller.notch {
-                Some(n) => Some(n.try_build(ts).map_err(|e| {
-                    BadInput::new(format!("{}: controller.notch: {e}", path.display()))
-                })?),
-                None => None,
-            };
-            Some(KnownLoop {
-                pi,
-                notch,
-                reference: table.column(r)?.to_vec(),
-                theta0: data.theta.first().copied().unwrap_or(0.0),
-            })
+            let known = ispkit_paper::velocity_loop::known_loop(
+                &s.controller,
+                ts,
+                table.column(r)?.to_vec(),
+                data.theta.first().copied().unwrap_or(0.0),
+            )
+            .map_err(|e| BadInput::new(format!("{}: {e}", path.display())))?;
+            Some(known)
         }
         _ => None,
     };
