@@ -150,9 +150,9 @@ pub struct IdentifyArgs {
     /// Decimation factor of idim-ls (default: ceil(fs / (2 cutoff))).
     #[arg(long)]
     decimate: Option<usize>,
-    /// Start of a simulation-error fit (rigid-body).
-    #[arg(long, value_enum, default_value = "auto")]
-    start: StartArg,
+    /// Start of a simulation-error fit (rigid-body; default: auto).
+    #[arg(long, value_enum)]
+    start: Option<StartArg>,
     /// A second record (same columns, CSV or .mat) on which the fitted model
     /// is validated (rigid-body): the objective's RMSE and, for a Coulomb
     /// law, the inverse model's relative torque error.
@@ -275,6 +275,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         )
         .into());
     }
+    check_idim_options(a)?;
     let started = Instant::now();
     let table = Table::read_any(&a.data)?;
     crate::verbose!(
@@ -503,9 +504,31 @@ fn idim_settings(a: &IdentifyArgs) -> rigid_body::IdimSettings {
     }
 }
 
-/// The start of a simulation-error fit (`--start`).
+/// Refuses `--start` where no simulation-error fit runs, and `--cutoff` or
+/// `--decimate` where no idim-ls runs (as the method, or as the start of a
+/// simulation-error fit), instead of ignoring them.
+fn check_idim_options(a: &IdentifyArgs) -> Result<(), BadInput> {
+    let rigid_body = a.model == ModelArg::RigidBody;
+    let simulation_error = rigid_body && a.method == MethodArg::SimulationError;
+    if a.start.is_some() && !simulation_error {
+        return Err(BadInput::new(
+            "--start is the start of a simulation-error fit: it applies to --model rigid-body with --method simulation-error",
+        ));
+    }
+    let runs_idim = rigid_body
+        && (a.method == MethodArg::IdimLs
+            || matches!(start_of(a, friction_of(a)), rigid_body::Start::Idim(_)));
+    if (a.cutoff.is_some() || a.decimate.is_some()) && !runs_idim {
+        return Err(BadInput::new(
+            "--cutoff and --decimate set the idim-ls filter: they apply to --model rigid-body with --method idim-ls, or to a simulation-error fit that starts from it (--start idim-ls, or auto with --friction coulomb)",
+        ));
+    }
+    Ok(())
+}
+
+/// The start of a simulation-error fit (`--start`, default auto).
 fn start_of(a: &IdentifyArgs, friction: Friction) -> rigid_body::Start {
-    match (a.start, friction) {
+    match (a.start.unwrap_or(StartArg::Auto), friction) {
         (StartArg::EquationError, _)
         | (StartArg::Auto, Friction::Stribeck | Friction::AsymmetricStribeck) => {
             rigid_body::Start::EquationError

@@ -649,3 +649,67 @@ fn rigid_body_options_with_another_model_exit_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("cannot be told apart"), "{err}");
 }
+
+#[test]
+fn idim_options_where_no_idim_ls_runs_are_refused_not_ignored() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("axis.csv");
+    demo_record(&log, 3_000, 1, false);
+    let log = log.to_str().unwrap();
+    let rigid = |extra: &[&str]| {
+        let mut args = vec![
+            "identify",
+            "--model",
+            "rigid-body",
+            "--input",
+            "u",
+            "--output",
+            "q",
+            "--output-kind",
+            "position",
+        ];
+        args.extend_from_slice(extra);
+        args.push(log);
+        ispkit(&args)
+    };
+    // A Stribeck fit starts from the equation error: no idim-ls runs.
+    let r = rigid(&["--friction", "stribeck", "--cutoff", "30"]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--cutoff and --decimate"));
+    let r = rigid(&[
+        "--friction",
+        "coulomb",
+        "--start",
+        "equation-error",
+        "--decimate",
+        "4",
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    // idim-ls is not a simulation-error fit: --start has nothing to start.
+    let r = rigid(&[
+        "--friction",
+        "coulomb",
+        "--method",
+        "idim-ls",
+        "--start",
+        "idim-ls",
+    ]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("--start"));
+    // Where idim-ls runs, the options are taken: as the method, and as the
+    // start of a Coulomb-law simulation-error fit (`--start auto`).
+    let r = rigid(&[
+        "--friction",
+        "coulomb",
+        "--method",
+        "idim-ls",
+        "--cutoff",
+        "30",
+        "--json",
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    assert_eq!(j["cutoff_hz"].as_f64(), Some(30.0));
+    let r = rigid(&["--friction", "coulomb", "--cutoff", "30", "--json"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
