@@ -8,6 +8,7 @@
 
 mod calibrate;
 mod exit;
+mod friction_bins;
 mod identify;
 mod merge;
 mod numbers;

@@ -9,6 +9,7 @@ use ispkit_paper::{Reproduction, Runs, paper};
 use ispkit_sim::Table;
 use ispkit_sim::experiment::SimResult;
 
+use crate::friction_bins::{MIN_BIN, measured_friction};
 use crate::plot::{Chart, Series};
 use crate::report::Report;
 
@@ -95,62 +96,6 @@ fn sensor_chain(rep: &mut Report, chain: &[SensorEntry]) {
 
 /// Width of the bins of the record's friction, deg/s.
 const BIN_DEG_S: f64 = 0.2;
-/// Fewest samples of a bin that is drawn.
-const MIN_BIN: usize = 5;
-
-/// One bin of the record's friction.
-#[derive(Debug, Clone, PartialEq)]
-struct FrictionBin {
-    /// The right half-plane (theta2 > 0).
-    right: bool,
-    /// Centre of the bin, deg/s.
-    w_deg_s: f64,
-    /// Mean friction torque in the bin, N m.
-    torque: f64,
-    /// Samples in the bin.
-    samples: usize,
-}
-
-/// The friction the velocity-loop model implies at each step of a record,
-/// from `w(k) = a w(k-1) + b [v(k-1-d) - Tf(w(k-1), theta(k-1)) / Ke]`:
-/// `Tf = Ke (v(k-1-d) - (w(k) - a w(k-1)) / b)`, averaged per half-plane
-/// in bins of [`BIN_DEG_S`] of `w(k-1)` (deg/s) within ±4 deg/s; bins of
-/// fewer than [`MIN_BIN`] samples, and non-finite samples, are left out.
-fn measured_friction(
-    n: usize,
-    w: &[f64],
-    v: &[f64],
-    theta: &[f64],
-    lin: &ispkit_sim::model::LinearPart,
-    delay: usize,
-) -> Vec<FrictionBin> {
-    use std::collections::BTreeMap;
-    let n = n.min(w.len()).min(v.len()).min(theta.len());
-    if lin.b == 0.0 || !lin.b.is_finite() {
-        return Vec::new();
-    }
-    let mut bins: BTreeMap<(bool, i64), (f64, usize)> = BTreeMap::new();
-    for k in (delay + 1)..n {
-        let w0 = w[k - 1];
-        let tf = lin.ke * (v[k - 1 - delay] - (w[k] - lin.a * w0) / lin.b);
-        if !tf.is_finite() || !w0.is_finite() || w0.abs() > 4.0 {
-            continue;
-        }
-        let bin = (w0 / BIN_DEG_S).floor() as i64;
-        let e = bins.entry((theta[k - 1] > 0.0, bin)).or_insert((0.0, 0));
-        e.0 += tf;
-        e.1 += 1;
-    }
-    bins.into_iter()
-        .filter(|(_, (_, count))| *count >= MIN_BIN)
-        .map(|((right, bin), (sum, count))| FrictionBin {
-            right,
-            w_deg_s: (bin as f64 + 0.5) * BIN_DEG_S,
-            torque: sum / count as f64,
-            samples: count,
-        })
-        .collect()
-}
 
 /// The envelope of the friction curves over `ws` (deg/s) at angle `theta`
 /// (rad) whose 24 parameters are the fit's with one moved to an end of its
@@ -358,7 +303,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
             None => curves.iter().map(|c| (c.clone(), c.clone())).collect(),
         };
         let measured = match &m.linear {
-            Some(lin) => measured_friction(t.len(), w, v, theta2, lin, vl.delay),
+            Some(lin) => measured_friction(t.len(), w, v, theta2, lin, vl.delay, 4.0, BIN_DEG_S),
             None => Vec::new(),
         };
         let file = csv(
@@ -829,40 +774,5 @@ mod tests {
             "{html}"
         );
         assert!(html.contains(&crate::report::escape(chain[0].part_class.as_str())));
-    }
-
-    /// A record made by the model itself with a known friction per
-    /// half-plane gives that friction back in every bin: 0.3 N m on the
-    /// left, 0.5 N m on the right, whatever the rate.
-    #[test]
-    fn the_records_friction_is_the_models_inverse() {
-        let lin = ispkit_sim::model::LinearPart {
-            a: 0.98,
-            b: 0.012,
-            ke: 0.6,
-        };
-        let delay = 2;
-        let n = 20_000;
-        let mut w = vec![0.0; n];
-        let v: Vec<f64> = (0..n).map(|k| 2.0 * (k as f64 * 0.002).sin()).collect();
-        let theta: Vec<f64> = (0..n)
-            .map(|k| if (k / 3000) % 2 == 0 { -1.0 } else { 1.0 })
-            .collect();
-        for k in 1..n {
-            let tf = if theta[k - 1] > 0.0 { 0.5 } else { 0.3 };
-            let drive = if k > delay { v[k - 1 - delay] } else { 0.0 };
-            w[k] = lin.a * w[k - 1] + lin.b * (drive - tf / lin.ke);
-        }
-        let bins = measured_friction(n, &w, &v, &theta, &lin, delay);
-        assert!(bins.len() > 10, "{} bins", bins.len());
-        for b in &bins {
-            let truth = if b.right { 0.5 } else { 0.3 };
-            assert!((b.torque - truth).abs() < 1e-9, "{b:?}");
-            assert!(b.samples >= MIN_BIN && b.w_deg_s.abs() <= 4.0 + BIN_DEG_S);
-        }
-        assert!(bins.iter().any(|b| b.right) && bins.iter().any(|b| !b.right));
-        // No gain, no inverse.
-        let flat = ispkit_sim::model::LinearPart { b: 0.0, ..lin };
-        assert!(measured_friction(n, &w, &v, &theta, &flat, delay).is_empty());
     }
 }

@@ -240,6 +240,15 @@ fn section2a_velocity_loop_from_the_command_line() {
         let path = out.join(f);
         assert!(path.is_file(), "{f}");
     }
+    // The friction is drawn with its band and against the record's own
+    // friction, binned, in each half-plane.
+    let friction = std::fs::read_to_string(out.join("friction.svg")).unwrap();
+    for side in ["left", "right"] {
+        for part in ["fit", "95 % band", "record, binned"] {
+            let legend = format!("{side} half-plane: {part}");
+            assert!(friction.contains(&legend), "no {legend}");
+        }
+    }
     // The model file loads as a scenario's compensator.
     ispkit_sim::model::read_compensator(&out.join("model.toml")).unwrap();
     // Missing --theta: usage error.

@@ -165,18 +165,41 @@ pub(super) fn velocity_loop(
                     .collect(),
             )
         };
+        // The record's friction by the model's inverse, binned: the data the
+        // curves were fitted to (40 bins over the record's rates).
+        let measured = match &file.linear {
+            Some(lin) => crate::friction_bins::measured_friction(
+                data.w.len(),
+                &data.w,
+                &data.v,
+                &data.theta,
+                lin,
+                delay,
+                top,
+                top / 20.0,
+            ),
+            None => Vec::new(),
+        };
         let mut series = Vec::new();
-        for (name, theta) in [("left half-plane", -1.0), ("right half-plane", 1.0)] {
+        for (i, (name, theta)) in [("left half-plane", -1.0), ("right half-plane", 1.0)]
+            .into_iter()
+            .enumerate()
+        {
             let Some(mid) = curve_of(&p, theta) else {
                 continue;
             };
             let (lo, hi) = band(&mid, &p, &fit.ci95, |q| curve_of(q.try_into().ok()?, theta));
-            series.push(Series::line(&format!("{name}: fit"), &ws, &mid));
-            series.push(Series::line(&format!("{name}: 95 % low"), &ws, &lo));
-            series.push(Series::line(&format!("{name}: 95 % high"), &ws, &hi));
+            series.push(Series::band(&format!("{name}: 95 % band"), &ws, &lo, &hi).coloured(i));
+            series.push(Series::line(&format!("{name}: fit"), &ws, &mid).coloured(i));
+            let (bw, bt): (Vec<f64>, Vec<f64>) = measured
+                .iter()
+                .filter(|b| b.right == (i == 1))
+                .map(|b| (b.w_deg_s, b.torque))
+                .unzip();
+            series.push(Series::points(&format!("{name}: record, binned"), &bw, &bt).coloured(i));
         }
         let friction_chart = Chart {
-            title: "Identified friction with its 95 % band".into(),
+            title: "Identified friction, its 95 % band and the record's (left: theta <= 0, right: theta > 0)".into(),
             x_label: "rate (deg/s)".into(),
             y_label: "friction torque (N m)".into(),
             series,
