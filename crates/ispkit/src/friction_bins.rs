@@ -36,7 +36,7 @@ pub fn measured_friction(
 ) -> Vec<FrictionBin> {
     use std::collections::BTreeMap;
     let n = n.min(w.len()).min(v.len()).min(theta.len());
-    if lin.b == 0.0 || !lin.b.is_finite() || !(bin_deg_s > 0.0) {
+    if lin.b == 0.0 || !lin.b.is_finite() || !bin_deg_s.is_finite() || bin_deg_s <= 0.0 {
         return Vec::new();
     }
     let mut bins: BTreeMap<(bool, i64), (f64, usize)> = BTreeMap::new();
