@@ -1,7 +1,8 @@
 //! The data both the simulator and identification stand on: column tables
-//! read from and written to CSV ([`table`]) or MATLAB MAT-files ([`mat`]), and the seeds and random
+//! read from and written to CSV ([`table`]), only from regular files ([`file`]), or MATLAB MAT-files ([`mat`]), and the seeds and random
 //! generators of a campaign ([`seed`]). Neither knows of the other's models.
 
+pub mod file;
 pub mod mat;
 pub mod seed;
 pub mod table;

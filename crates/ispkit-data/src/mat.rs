@@ -215,7 +215,6 @@ fn matrix(data: &[u8], big: bool) -> Result<Variable, String> {
     if complex {
         return Ok((name, Err(format!("a complex {what} array ({shape})"))));
     }
-    let len: usize = dims.iter().product();
     if dims.iter().filter(|d| **d > 1).count() > 1 {
         return Ok((
             name,
@@ -224,6 +223,13 @@ fn matrix(data: &[u8], big: bool) -> Result<Variable, String> {
             )),
         ));
     }
+    // A vector: at most one dimension above 1, so the product is that one
+    // (or 0), and cannot overflow.
+    let len: usize = if dims.contains(&0) {
+        0
+    } else {
+        dims.iter().copied().max().unwrap_or(0)
+    };
     let (ty, real) = c.element().ok_or_else(bad)?;
     let v = numbers(ty, real, big)
         .ok_or_else(|| format!("variable `{name}`: unknown storage type {ty}"))?;
@@ -234,6 +240,34 @@ fn matrix(data: &[u8], big: bool) -> Result<Variable, String> {
         ));
     }
     Ok((name, Ok(v)))
+}
+
+/// The element compressed in `data`, inflated no further than the byte
+/// count its own tag declares (and its padding): a compressed element that
+/// inflates past what it says it holds is cut there, not read to the end
+/// of memory.
+fn inflate(data: &[u8], big: bool) -> std::io::Result<Vec<u8>> {
+    let mut z = flate2::read::ZlibDecoder::new(data);
+    let mut tag = [0u8; 8];
+    z.read_exact(&mut tag)?;
+    let word = |b: [u8; 4]| {
+        if big {
+            u32::from_be_bytes(b)
+        } else {
+            u32::from_le_bytes(b)
+        }
+    };
+    let first = word([tag[0], tag[1], tag[2], tag[3]]);
+    // The small form holds its count in the upper half of the first word
+    // and its data in the tag itself.
+    let declared = if first >> 16 != 0 {
+        0
+    } else {
+        u64::from(word([tag[4], tag[5], tag[6], tag[7]]))
+    };
+    let mut out = tag.to_vec();
+    z.take(declared.div_ceil(8) * 8).read_to_end(&mut out)?;
+    Ok(out)
 }
 
 /// Reads the variables of a Level 5 MAT-file held in `bytes`; `file` names it in errors.
@@ -275,11 +309,8 @@ fn variables(bytes: &[u8], file: &Path) -> Result<Vec<Variable>, TableError> {
             .ok_or_else(|| bad(format!("a data element at byte {at} runs past the end")))?;
         let inflated;
         let (ty, data) = if ty == MI_COMPRESSED {
-            let mut z = Vec::new();
-            flate2::read::ZlibDecoder::new(data)
-                .read_to_end(&mut z)
+            inflated = inflate(data, big)
                 .map_err(|e| bad(format!("the compressed element at byte {at}: {e}")))?;
-            inflated = z;
             let mut inner = Cursor {
                 buf: &inflated,
                 pos: 0,
@@ -303,7 +334,7 @@ fn variables(bytes: &[u8], file: &Path) -> Result<Vec<Variable>, TableError> {
 
 /// Reads a MAT-file (version 5/7) as a table; see the module docs.
 pub fn read_mat(path: &Path) -> Result<Table, TableError> {
-    let bytes = std::fs::read(path).map_err(|source| TableError::Io {
+    let bytes = crate::file::read_bytes(path).map_err(|source| TableError::Io {
         file: path.to_owned(),
         source,
     })?;
@@ -369,6 +400,7 @@ pub fn write_mat<W: Write>(table: &Table, mut out: W, compressed: bool) -> std::
     out.write_all(&header)?;
     for name in table.names() {
         let col = table.column(name).map_err(std::io::Error::other)?;
+        fits(name, col.len())?;
         let el = matrix_element(name, col);
         if compressed {
             let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
@@ -386,6 +418,29 @@ pub fn write_mat<W: Write>(table: &Table, mut out: W, compressed: bool) -> std::
         }
     }
     out.flush()
+}
+
+/// The most samples of a column a MAT-file of version 5/7 holds (with a
+/// name of up to 8 bytes; a longer name takes its room): the byte count of
+/// its matrix element is a 32-bit number, and holds 8 bytes a sample and
+/// 48 of tags, flags and dimensions besides the padded name.
+pub const MAX_MAT_SAMPLES: usize = (u32::MAX as usize - 48 - 8) / 8;
+
+/// Refuses a column `name` of `len` samples that the format cannot hold
+/// (its lengths would be cut to 32 bits).
+fn fits(name: &str, len: usize) -> std::io::Result<()> {
+    let body = len
+        .checked_mul(8)
+        .and_then(|d| d.checked_add(48 + name.len().div_ceil(8) * 8));
+    if body.is_none_or(|b| b > u32::MAX as usize) || i32::try_from(len).is_err() {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!(
+                "column `{name}` of {len} samples: a MAT-file of version 5/7 holds at most {MAX_MAT_SAMPLES} samples per column (its lengths are 32-bit numbers); write CSV instead"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A tagged, padded element.
@@ -532,6 +587,59 @@ mod tests {
         assert_eq!(t.rows(), 10);
         let e = t.column("ts").unwrap_err().to_string();
         assert!(e.contains("2 samples, the log's vectors have 10"), "{e}");
+    }
+
+    #[test]
+    fn columns_the_format_cannot_hold_are_refused_not_cut() {
+        // 2^29 samples are 4 GiB of data: more than a 32-bit byte count.
+        let e = fits("w", 1 << 29).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidInput);
+        assert!(
+            e.to_string().contains("column `w` of 536870912 samples"),
+            "{e}"
+        );
+        assert!(fits("w", 1 << 31).is_err());
+        assert!(fits("w", MAX_MAT_SAMPLES).is_ok());
+        assert!(fits("w", MAX_MAT_SAMPLES + 1).is_err());
+        assert!(fits("a_longer_name", MAX_MAT_SAMPLES).is_err());
+        // By hand: (2^32 - 1 - 48 - 8) / 8 = 536870904 (rounded down).
+        assert_eq!(MAX_MAT_SAMPLES, 536_870_904);
+    }
+
+    #[test]
+    fn dimensions_whose_product_overflows_are_a_matrix_not_a_panic() {
+        // A 2^31-1 x 2^31-1 x 2^31-1 x 2^31-1 double: its product overflows
+        // 64 bits; it is named a matrix.
+        let mut f = vec![b' '; 128];
+        f[124..126].copy_from_slice(&0x0100u16.to_le_bytes());
+        f[126..128].copy_from_slice(b"IM");
+        let mut body = Vec::new();
+        tagged(MI_UINT32, &[6, 0, 0, 0, 0, 0, 0, 0], &mut body);
+        let dims: Vec<u8> = (0..4).flat_map(|_| i32::MAX.to_le_bytes()).collect();
+        tagged(MI_INT32, &dims, &mut body);
+        tagged(MI_INT8, b"m", &mut body);
+        tagged(MI_DOUBLE, &1.0f64.to_le_bytes(), &mut body);
+        tagged(MI_MATRIX, &body, &mut f);
+        let v = variables(&f, Path::new("m.mat")).unwrap();
+        assert_eq!(v[0].0, "m");
+        let why = v[0].1.as_ref().unwrap_err();
+        assert!(why.contains("matrix, not a row or column vector"), "{why}");
+    }
+
+    #[test]
+    fn a_compressed_element_inflates_no_further_than_it_declares() {
+        // An element that declares 8 bytes of data but whose stream goes on
+        // with 1 MiB of zeros: inflated to its 16 bytes, not 1 MiB.
+        let mut el = Vec::new();
+        el.extend_from_slice(&MI_MATRIX.to_le_bytes());
+        el.extend_from_slice(&8u32.to_le_bytes());
+        el.extend_from_slice(&[0u8; 8]);
+        el.extend(std::iter::repeat_n(0u8, 1 << 20));
+        let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+        z.write_all(&el).unwrap();
+        let z = z.finish().unwrap();
+        assert!(z.len() < 4096);
+        assert_eq!(inflate(&z, false).unwrap().len(), 16);
     }
 
     #[test]

@@ -155,7 +155,7 @@ impl Table {
 
     /// Reads a CSV file (header line, then rows of numbers).
     pub fn read_csv(path: &Path) -> Result<Self, TableError> {
-        let file = std::fs::File::open(path).map_err(|source| TableError::Io {
+        let file = crate::file::open_regular(path).map_err(|source| TableError::Io {
             file: path.to_owned(),
             source,
         })?;
@@ -180,8 +180,10 @@ impl Table {
         if names.iter().all(String::is_empty) {
             return Err(TableError::Empty { file: file() });
         }
-        for (i, n) in names.iter().enumerate() {
-            if names[..i].contains(n) {
+        // Hashed: a header of 100,000 columns is checked at once.
+        let mut seen = std::collections::HashSet::with_capacity(names.len());
+        for n in &names {
+            if !seen.insert(n.as_str()) {
                 return Err(TableError::DuplicateColumn {
                     file: file(),
                     column: n.clone(),
@@ -223,6 +225,27 @@ impl Table {
             source: name.to_owned(),
             skipped: Vec::new(),
         })
+    }
+
+    /// The most memory the numbers of the log `path` take once read
+    /// whole, from its size alone, before it is read: a CSV number takes at
+    /// least 2 bytes of the file (a digit and a separator) and 8 in memory,
+    /// so at most 4 times the file's size; a MAT-file's numbers are stored
+    /// as at most 8 bytes each, but a compressed one's size is known only
+    /// once it is read (`None`), as is a file that cannot be looked at.
+    pub fn memory_bound(path: &Path) -> Option<u64> {
+        let size = std::fs::metadata(path).ok().filter(|m| m.is_file())?.len();
+        let mat = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("mat"));
+        if mat { None } else { size.checked_mul(4) }
+    }
+
+    /// The memory the table's numbers take: 8 bytes each.
+    pub fn bytes(&self) -> u64 {
+        (self.rows() as u64)
+            .saturating_mul(self.columns.len() as u64)
+            .saturating_mul(8)
     }
 
     /// Number of rows.
@@ -355,6 +378,60 @@ mod tests {
         ));
         let e = read("a,b\n1,\n").unwrap_err().to_string();
         assert!(e.contains("line 2, column 2"), "{e}");
+    }
+
+    #[test]
+    fn memory_is_bounded_before_and_counted_after() {
+        let dir = std::env::temp_dir().join(format!("ispkit-mem-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // The densest CSV: one-digit numbers, 2 bytes each; 8 in memory.
+        let p = dir.join("log.csv");
+        let text = "a,b\n1,2\n3,4\n";
+        std::fs::write(&p, text).unwrap();
+        let t = Table::read_csv(&p).unwrap();
+        assert_eq!(t.bytes(), 4 * 8);
+        assert_eq!(Table::memory_bound(&p), Some(4 * text.len() as u64));
+        assert!(t.bytes() <= 4 * text.len() as u64);
+        assert_eq!(Table::memory_bound(&dir.join("log.mat")), None);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_header_of_100000_columns_is_checked_for_repeats() {
+        let names: Vec<String> = (0..100_000).map(|j| format!("c{j}")).collect();
+        let ones = vec!["1"; names.len()].join(",");
+        let t = read(&format!("{}\n{ones}\n", names.join(","))).unwrap();
+        assert_eq!(t.names().len(), 100_000);
+        assert_eq!(t.column("c99999").unwrap(), &[1.0]);
+        // The last column repeats the first: found, and named.
+        let mut dup = names.clone();
+        dup[99_999] = "c0".to_owned();
+        let e = read(&format!("{}\n{ones}\n", dup.join(","))).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "log.csv, line 1: column `c0` appears twice in the header"
+        );
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_fifo_is_refused_not_waited_on() {
+        let dir = std::env::temp_dir().join(format!("ispkit-fifo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fifo = dir.join("log.csv");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(made.success());
+        // Opening a FIFO for reading blocks until a writer comes: refused first.
+        let e = Table::read_csv(&fifo).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("a FIFO (named pipe), not a regular file"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     proptest! {
