@@ -39,13 +39,17 @@ impl Shard {
 
     /// The experiment indices of this shard among `0..experiments`.
     /// A shard that is none has none.
+    /// They are counted, not searched for: index, index + count, ...
     pub fn indices(&self, experiments: u64) -> Vec<u64> {
-        if self.count == 0 {
-            return Vec::new();
-        }
-        (0..experiments)
-            .filter(|k| k % u64::from(self.count) == u64::from(self.index))
+        (0..self.len(experiments))
+            .map(|p| self.experiment(p))
             .collect()
+    }
+
+    /// The experiment at position `p` of this shard: `index + p count`
+    /// (below the campaign's size for `p` below [`Shard::len`]).
+    pub fn experiment(&self, p: u64) -> u64 {
+        u64::from(self.index).saturating_add(p.saturating_mul(u64::from(self.count)))
     }
 
     /// The number of experiments of this shard in a campaign of `experiments`.
@@ -119,44 +123,72 @@ pub struct Missing {
     pub experiments: Vec<u64>,
 }
 
+/// The most experiments (or sweep points) a merge names as missing: a
+/// part file's total beyond what its parts hold by more than this is
+/// refused before any list is made (a hand-edited total of 10^18 would
+/// otherwise be counted through).
+pub const MAX_MISSING: u64 = 10_000_000;
+
 impl Missing {
-    /// What is missing from the experiments `present` (sorted, unique) of
-    /// a campaign of `total` run as `shard_count` shards; `None` if nothing.
-    pub fn find(total: u64, shard_count: Option<u32>, present: &[u64]) -> Option<Missing> {
+    /// What is missing from the experiments `present` (sorted, unique, all
+    /// below `total`) of a campaign of `total` run as `shard_count` shards;
+    /// `None` if nothing. The work is in proportion to the experiments
+    /// present and missing, never to `total` or the shard count alone.
+    ///
+    /// # Errors
+    ///
+    /// [`SimError`] if more than [`MAX_MISSING`] are missing.
+    pub fn find(
+        total: u64,
+        shard_count: Option<u32>,
+        present: &[u64],
+    ) -> Result<Option<Missing>, SimError> {
+        let lacking = total.saturating_sub(present.len() as u64);
+        if lacking > MAX_MISSING {
+            return Err(SimError::invalid(
+                "merge",
+                format!(
+                    "the parts hold {} of {total}, so {lacking} would be missing: more than the {MAX_MISSING} a merge names (is the total in the part files right?)",
+                    present.len()
+                ),
+            ));
+        }
         let mut have = present.iter().peekable();
         let mut experiments = Vec::new();
-        for k in 0..total {
+        let mut k = 0;
+        while (experiments.len() as u64) < lacking && k < total {
+            // Skip the run of present indices from k on.
+            while have.next_if(|&&p| p < k).is_some() {}
             if have.next_if(|&&p| p == k).is_none() {
                 experiments.push(k);
             }
+            k += 1;
         }
         if experiments.is_empty() {
-            return None;
+            return Ok(None);
         }
         let (mut missing_shards, mut incomplete_shards) = (Vec::new(), Vec::new());
-        if let Some(n) = shard_count {
-            for i in 0..n {
+        if let Some(n) = shard_count.filter(|n| *n > 0) {
+            let mut per_shard = std::collections::BTreeMap::<u32, u64>::new();
+            for &k in &experiments {
+                let i = u32::try_from(k % u64::from(n)).unwrap_or(u32::MAX);
+                *per_shard.entry(i).or_default() += 1;
+            }
+            for (i, lacking) in per_shard {
                 let shard = Shard { index: i, count: n };
-                let lacking = experiments
-                    .iter()
-                    .filter(|&&k| k % u64::from(n) == u64::from(i))
-                    .count();
-                if lacking == 0 {
-                    continue;
-                }
-                if lacking as u64 == shard.len(total) {
+                if lacking == shard.len(total) {
                     missing_shards.push(i);
                 } else {
                     incomplete_shards.push(i);
                 }
             }
         }
-        Some(Missing {
+        Ok(Some(Missing {
             shard_count,
             missing_shards,
             incomplete_shards,
             experiments,
-        })
+        }))
     }
 
     /// One line per missing or incomplete shard (`shard 2/4 missing:
@@ -164,7 +196,7 @@ impl Missing {
     /// shard count is not known; `items` names what is counted
     /// (`experiments`, or the `points` of a sweep).
     pub fn describe(&self, total: u64, items: &str) -> Vec<String> {
-        let Some(n) = self.shard_count else {
+        let Some(n) = self.shard_count.filter(|n| *n > 0) else {
             return vec![format!(
                 "{} of {} {items} missing: {}",
                 self.experiments.len(),
@@ -172,13 +204,11 @@ impl Missing {
                 list(&self.experiments)
             )];
         };
-        let of = |i: u32| -> Vec<u64> {
-            self.experiments
-                .iter()
-                .copied()
-                .filter(|k| k % u64::from(n) == u64::from(i))
-                .collect()
-        };
+        let mut by_shard = std::collections::BTreeMap::<u64, Vec<u64>>::new();
+        for &k in &self.experiments {
+            by_shard.entry(k % u64::from(n)).or_default().push(k);
+        }
+        let of = |i: u32| -> Vec<u64> { by_shard.get(&u64::from(i)).cloned().unwrap_or_default() };
         let mut lines = Vec::new();
         for &i in &self.missing_shards {
             lines.push(format!("shard {i}/{n} missing: {items} {}", list(&of(i))));
@@ -359,7 +389,7 @@ impl CampaignResult {
             }
         }
         let present: Vec<u64> = all.iter().map(|r| r.index).collect();
-        let missing = Missing::find(total, shard_count, &present);
+        let missing = Missing::find(total, shard_count, &present)?;
         if all.is_empty() {
             return Err(SimError::invalid("merge", "the parts hold no experiments"));
         }
@@ -479,8 +509,49 @@ pub fn batches(indices: &[u64]) -> Vec<Batch> {
     out
 }
 
+/// The number of [`batches`] of `len` indices.
+pub fn batch_count(len: u64) -> u64 {
+    let rest = len % BATCH_LANES as u64;
+    len / BATCH_LANES as u64 + rest / 4 + (rest % 4) / 2 + rest % 2
+}
+
+/// Batch `b` (below [`batch_count`] of its length) of the fixed partition
+/// [`batches`] of `shard`'s experiments in a campaign of `experiments`,
+/// made from its number alone: the seeds of a campaign are never listed
+/// up front, so a shard of ten experiments of a campaign of 10^9 costs ten.
+pub fn shard_batch(shard: Shard, experiments: u64, b: u64) -> Batch {
+    let len = shard.len(experiments);
+    let lanes = BATCH_LANES as u64;
+    let full = len / lanes;
+    let at = |p: u64| shard.experiment(p);
+    if b < full {
+        let start = b * lanes;
+        return Batch::Full(core::array::from_fn(|j| at(start + j as u64)));
+    }
+    // The remainder: a four, then a two, then a one, each if there is room.
+    let (mut start, mut rest, mut left) = (full * lanes, len - full * lanes, b - full);
+    if rest >= 4 {
+        if left == 0 {
+            return Batch::Four(core::array::from_fn(|j| at(start + j as u64)));
+        }
+        (start, rest, left) = (start + 4, rest - 4, left - 1);
+    }
+    if rest >= 2 {
+        if left == 0 {
+            return Batch::Two([at(start), at(start + 1)]);
+        }
+        start += 2;
+    }
+    Batch::One(at(start))
+}
+
+/// The most worker threads a campaign accepts: more than any machine's
+/// cores, few enough that their stacks are sure to be made (100,000
+/// threads ran out of memory for their signal stacks and panicked).
+pub const MAX_THREADS: usize = 1024;
+
 /// Runs experiments `0..experiments` of `experiment` restricted to `shard`,
-/// on `threads` threads (None: rayon's default), calling `progress` after
+/// on `threads` threads (None: rayon's default; at most [`MAX_THREADS`]), calling `progress` after
 /// each batch with the number of experiments done so far. The experiments
 /// are run in the fixed [`batches`] of the shard's indices.
 pub fn run_campaign(
@@ -493,15 +564,23 @@ pub fn run_campaign(
 ) -> Result<CampaignResult, SimError> {
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let indices = shard.indices(experiments);
-    let batches = batches(&indices);
+    if let Some(t) = threads
+        && t > MAX_THREADS
+    {
+        return Err(SimError::invalid(
+            "--threads",
+            format!("{t} threads: at most {MAX_THREADS} are accepted"),
+        ));
+    }
+    let batch_count = usize::try_from(batch_count(shard.len(experiments)))
+        .map_err(|_| SimError::invalid("--experiments", "too many experiments to count"))?;
     let done = AtomicUsize::new(0);
     let work = || -> Vec<SimResult> {
-        batches
-            .par_iter()
+        (0..batch_count)
+            .into_par_iter()
             .with_max_len(1)
             .flat_map_iter(|b| {
-                let r = b.run(experiment, record);
+                let r = shard_batch(shard, experiments, b as u64).run(experiment, record);
                 progress(done.fetch_add(r.len(), Ordering::Relaxed) + r.len());
                 r
             })
@@ -666,6 +745,50 @@ mod tests {
     }
 
     #[test]
+    fn shard_batches_are_the_batches_of_the_shard_indices() {
+        for total in 0..60u64 {
+            for count in 1..5u32 {
+                for index in 0..count {
+                    let shard = Shard { index, count };
+                    let listed = batches(&shard.indices(total));
+                    let n = batch_count(shard.len(total));
+                    assert_eq!(n, listed.len() as u64, "{total} {index}/{count}");
+                    let made: Vec<Batch> = (0..n).map(|b| shard_batch(shard, total, b)).collect();
+                    assert_eq!(made, listed, "{total} {index}/{count}");
+                }
+            }
+        }
+        // A shard of ten of a campaign of 10^9: a full batch and a two,
+        // made at once (nothing is listed, so nothing is big).
+        let shard = Shard {
+            index: 0,
+            count: 100_000_000,
+        };
+        assert_eq!(shard.len(1_000_000_000), 10);
+        assert_eq!(batch_count(10), 2);
+        let b = shard_batch(shard, 1_000_000_000, 1);
+        assert_eq!(b, Batch::Two([800_000_000, 900_000_000]));
+        // And the last experiment of the largest campaign.
+        let last = Shard {
+            index: 7,
+            count: 10,
+        };
+        assert_eq!(last.len(u64::MAX), u64::MAX / 10);
+        let b = shard_batch(last, u64::MAX, batch_count(last.len(u64::MAX)) - 1);
+        assert_eq!(b.indices().last(), Some(&(u64::MAX - 8)));
+    }
+
+    #[test]
+    fn too_many_threads_are_refused_not_a_panic() {
+        let e = Experiment::new(&varied(scenario("cb1-pa")), Path::new(".")).unwrap();
+        let err = run_campaign(&e, 1, Shard::WHOLE, Some(100_000), false, &|_| {}).unwrap_err();
+        assert_eq!(
+            err.to_string(),
+            "`--threads`: 100000 threads: at most 1024 are accepted"
+        );
+    }
+
+    #[test]
     fn shard_len_counts_the_shard_indices() {
         for total in 0..30u64 {
             for count in 1..7u32 {
@@ -679,9 +802,14 @@ mod tests {
 
     #[test]
     fn missing_names_missing_and_incomplete_shards() {
-        assert_eq!(Missing::find(6, Some(3), &[0, 1, 2, 3, 4, 5]), None);
+        assert_eq!(
+            Missing::find(6, Some(3), &[0, 1, 2, 3, 4, 5]).unwrap(),
+            None
+        );
         // Shard 1/3 gone, shard 2/3 without experiment 5.
-        let m = Missing::find(9, Some(3), &[0, 2, 3, 6, 8]).unwrap();
+        let m = Missing::find(9, Some(3), &[0, 2, 3, 6, 8])
+            .unwrap()
+            .unwrap();
         assert_eq!(m.missing_shards, [1]);
         assert_eq!(m.incomplete_shards, [2]);
         assert_eq!(m.experiments, [1, 4, 5, 7]);
@@ -693,10 +821,48 @@ mod tests {
             ]
         );
         // Shards of different counts: the experiments are named.
-        let m = Missing::find(12, None, &(0..11).collect::<Vec<_>>()).unwrap();
+        let m = Missing::find(12, None, &(0..11).collect::<Vec<_>>())
+            .unwrap()
+            .unwrap();
         assert_eq!(m.describe(12, "points"), ["1 of 12 points missing: 11"]);
-        let long = Missing::find(20, None, &[]).unwrap();
+        let long = Missing::find(20, None, &[]).unwrap().unwrap();
         assert!(long.describe(20, "experiments")[0].ends_with("6, 7 and 12 more"));
+    }
+
+    #[test]
+    fn a_hostile_total_is_refused_before_any_loop() {
+        // A part file claiming 10^18 experiments, of which it holds two:
+        // refused at once (counting to 10^18 would not end).
+        let e = Missing::find(1_000_000_000_000_000_000, Some(4_000_000_000), &[0, 1]).unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("the parts hold 2 of 1000000000000000000"),
+            "{e}"
+        );
+        // At the limit: exactly MAX_MISSING missing is named, after the
+        // present ones, and the shards are counted by the missing ones
+        // alone (not by looping over 4e9 shards).
+        let total = MAX_MISSING + 3;
+        let m = Missing::find(total, Some(2), &[0, 1, 2]).unwrap().unwrap();
+        assert_eq!(m.experiments.len() as u64, MAX_MISSING);
+        assert_eq!(m.experiments.first(), Some(&3));
+        assert_eq!(m.experiments.last(), Some(&(total - 1)));
+        assert_eq!(
+            (m.missing_shards, m.incomplete_shards),
+            (vec![], vec![0, 1])
+        );
+        assert!(Missing::find(total + 1, Some(2), &[0, 1, 2]).is_err());
+        // 4e9 shards, of which 2, 3 and 4 are missing (one experiment each).
+        let m = Missing::find(5, Some(4_000_000_000), &[0, 1])
+            .unwrap()
+            .unwrap();
+        assert_eq!(m.missing_shards, [2, 3, 4]);
+        // A shard count of 0 (no shard) names the experiments.
+        let m = Missing::find(3, Some(0), &[1]).unwrap().unwrap();
+        assert_eq!(
+            m.describe(3, "experiments"),
+            ["2 of 3 experiments missing: 0, 2"]
+        );
     }
 
     #[test]

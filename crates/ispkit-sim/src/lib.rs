@@ -9,6 +9,7 @@ pub mod converter;
 pub mod environment;
 pub mod experiment;
 pub mod faults;
+pub mod input;
 pub mod model;
 pub mod plant;
 pub mod replay;
@@ -18,4 +19,5 @@ pub mod serde_nan;
 pub mod sweep;
 
 pub use error::SimError;
+pub use ispkit_data::file;
 pub use ispkit_data::table::{self, Table, TableError};

@@ -69,10 +69,7 @@ pub struct ModelFile {
 impl ModelFile {
     /// Reads and parses a model file.
     pub fn read(path: &Path) -> Result<ModelFile, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            file: path.to_owned(),
-            source,
-        })?;
+        let text = crate::input::read_toml_text(path)?;
         Self::from_toml(&text, path)
     }
 

@@ -218,10 +218,7 @@ impl Scenario {
 
     /// Reads a scenario file.
     pub fn read(path: &Path) -> Result<Scenario, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            file: path.to_owned(),
-            source,
-        })?;
+        let text = crate::input::read_toml_text(path)?;
         Self::from_toml(&text, path)
     }
 

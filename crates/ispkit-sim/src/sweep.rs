@@ -43,32 +43,82 @@ pub enum SweepError {
     /// A campaign could not be run (a thread pool could not be made).
     #[error("{0}")]
     Campaign(SimError),
+    /// The grid has more points than [`MAX_POINTS`].
+    #[error(
+        "the grid of {} has {} points; a sweep runs at most {MAX_POINTS}: give fewer values",
+        sizes.iter().map(|n| format!("{n} values")).collect::<Vec<_>>().join(" x "),
+        points.map_or_else(|| "more than 2^64".to_owned(), |p| p.to_string())
+    )]
+    TooLarge {
+        /// The number of values of each key.
+        sizes: Vec<usize>,
+        /// The grid's points (None: more than a `u64` counts).
+        points: Option<u64>,
+    },
+    /// A key has no values, so the grid has no points.
+    #[error("a key with no values makes a grid of no points")]
+    Empty,
 }
 
-/// The points of the grid of `axes` (one list of values per key), the first
-/// key slowest.
-pub fn grid(axes: &[Vec<f64>]) -> Vec<Vec<f64>> {
-    let mut grid: Vec<Vec<f64>> = vec![Vec::new()];
-    for axis in axes {
-        grid = grid
-            .into_iter()
-            .flat_map(|p| {
-                axis.iter().map(move |v| {
-                    let mut q = p.clone();
-                    q.push(*v);
-                    q
-                })
-            })
-            .collect();
+/// The most points a sweep's grid may have: each point is a campaign, so
+/// a grid larger than this is a mistake in its values (or a hand-edited
+/// part file), refused before anything is run or built.
+pub const MAX_POINTS: u64 = 1_000_000;
+
+/// The grid of the values of several keys, the first key slowest: counted
+/// and indexed arithmetically (point `i` to its values), never built.
+#[derive(Debug, Clone, Copy)]
+pub struct Grid<'a> {
+    axes: &'a [Vec<f64>],
+    len: u64,
+}
+
+impl<'a> Grid<'a> {
+    /// The grid of `axes` (one list of values per key).
+    ///
+    /// # Errors
+    ///
+    /// [`SweepError::TooLarge`] if it has more than [`MAX_POINTS`] points
+    /// (or more than a `u64` counts), [`SweepError::Empty`] if it has none.
+    pub fn new(axes: &'a [Vec<f64>]) -> Result<Self, SweepError> {
+        let len = axes
+            .iter()
+            .try_fold(1u64, |n, axis| n.checked_mul(axis.len() as u64));
+        match len {
+            Some(0) => Err(SweepError::Empty),
+            Some(len) if len <= MAX_POINTS => Ok(Grid { axes, len }),
+            _ => Err(SweepError::TooLarge {
+                sizes: axes.iter().map(Vec::len).collect(),
+                points: len,
+            }),
+        }
     }
-    grid
-}
 
-/// The number of points of the grid of `axes` (saturating: a grid too
-/// large to count is too large to run), without building it.
-pub fn point_count(axes: &[Vec<f64>]) -> u64 {
-    axes.iter()
-        .fold(1u64, |n, axis| n.saturating_mul(axis.len() as u64))
+    /// The number of points.
+    pub fn len(&self) -> u64 {
+        self.len
+    }
+
+    /// Whether the grid has no points (never: [`Grid::new`] refuses that).
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The values of point `i` (first key slowest), `None` past the end.
+    pub fn point(&self, i: u64) -> Option<Vec<f64>> {
+        if i >= self.len {
+            return None;
+        }
+        let mut rest = i;
+        let mut values = vec![0.0; self.axes.len()];
+        for (axis, v) in self.axes.iter().zip(values.iter_mut()).rev() {
+            let n = axis.len() as u64;
+            let at = usize::try_from(rest % n).ok()?;
+            *v = *axis.get(at)?;
+            rest /= n;
+        }
+        Some(values)
+    }
 }
 
 /// `key = value` pairs of a point, joined by commas.
@@ -140,12 +190,15 @@ pub fn sweep_shard(
     plan: &SweepPlan<'_>,
     on_point: &mut dyn FnMut(u64, &Point, &CampaignResult),
 ) -> Result<Vec<(u64, Point)>, SweepError> {
+    let grid = Grid::new(plan.axes)?;
     let (count, index) = (u64::from(plan.shard.count), u64::from(plan.shard.index));
     let mut points = Vec::new();
-    for (values, g) in grid(plan.axes).into_iter().zip(0u64..) {
-        if count == 0 || g % count != index {
-            continue;
-        }
+    if count == 0 || index >= count {
+        return Ok(points);
+    }
+    // The shard's points, index, index + count, ...: only they are visited.
+    for g in (index..grid.len()).step_by(usize::try_from(count).unwrap_or(usize::MAX)) {
+        let Some(values) = grid.point(g) else { break };
         let mut s = scenario.clone();
         for (key, v) in plan.keys.iter().zip(&values) {
             s = s.with_value(key, *v).map_err(SweepError::Key)?;
@@ -181,13 +234,77 @@ mod tests {
 
     #[test]
     fn the_grid_runs_the_first_key_slowest() {
-        let g = grid(&[vec![1.0, 2.0], vec![10.0, 20.0, 30.0]]);
+        let axes = [vec![1.0, 2.0], vec![10.0, 20.0, 30.0]];
+        let g = Grid::new(&axes).unwrap();
         assert_eq!(g.len(), 6);
-        assert_eq!(g[0], [1.0, 10.0]);
-        assert_eq!(g[2], [1.0, 30.0]);
-        assert_eq!(g[3], [2.0, 10.0]);
-        assert_eq!(grid(&[vec![0.5]]), vec![vec![0.5]]);
-        assert_eq!(point_count(&[vec![1.0, 2.0], vec![10.0, 20.0, 30.0]]), 6);
+        let all: Vec<Vec<f64>> = (0..6).map(|i| g.point(i).unwrap()).collect();
+        assert_eq!(
+            all,
+            [
+                [1.0, 10.0],
+                [1.0, 20.0],
+                [1.0, 30.0],
+                [2.0, 10.0],
+                [2.0, 20.0],
+                [2.0, 30.0]
+            ]
+        );
+        assert_eq!(g.point(6), None);
+        let one = [vec![0.5]];
+        assert_eq!(Grid::new(&one).unwrap().point(0), Some(vec![0.5]));
+        // Three keys: point 1*12 + 2*4 + 3 = 23 of a 2 x 3 x 4 grid.
+        let three = [
+            vec![0.0, 1.0],
+            vec![0.0, 1.0, 2.0],
+            vec![0.0, 1.0, 2.0, 3.0],
+        ];
+        let g = Grid::new(&three).unwrap();
+        assert_eq!((g.len(), g.point(23)), (24, Some(vec![1.0, 2.0, 3.0])));
+        assert_eq!(g.point(13), Some(vec![1.0, 0.0, 1.0]));
+    }
+
+    #[test]
+    fn a_grid_too_large_is_refused_before_it_is_built() {
+        // 1e5 x 1e5 = 1e10 points; and three keys of 1e5: 1e15. Only the
+        // lengths are read, so the values may be any (here: repeated).
+        let big = vec![0.0; 100_000];
+        let two = [big.clone(), big.clone()];
+        let e = Grid::new(&two).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                SweepError::TooLarge {
+                    points: Some(10_000_000_000),
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "the grid of 100000 values x 100000 values has 10000000000 points; a sweep runs at most 1000000: give fewer values"
+        );
+        let three = [big.clone(), big.clone(), big.clone()];
+        assert!(matches!(
+            Grid::new(&three),
+            Err(SweepError::TooLarge {
+                points: Some(1_000_000_000_000_000),
+                ..
+            })
+        ));
+        // Past what a u64 counts: 1e5^4 = 1e20 > 1.8e19.
+        let four = [big.clone(), big.clone(), big.clone(), big];
+        assert!(matches!(
+            Grid::new(&four),
+            Err(SweepError::TooLarge { points: None, .. })
+        ));
+        // The limit itself is accepted.
+        let edge = [vec![0.0; 1000], vec![0.0; 1000]];
+        assert_eq!(Grid::new(&edge).unwrap().len(), MAX_POINTS);
+        assert!(matches!(
+            Grid::new(&[vec![1.0], vec![]]),
+            Err(SweepError::Empty)
+        ));
     }
 
     #[test]
