@@ -210,7 +210,12 @@ pub fn sweep<'py>(
     let s = scenario.scenario.clone();
     let base = scenario.base.clone();
     drop(scenario);
-    let n = experiments.unwrap_or(u64::from(s.experiments.count)).max(1);
+    let n = experiments.unwrap_or(u64::from(s.experiments.count));
+    if n == 0 {
+        return Err(ScenarioError::new_err(
+            "experiments must be at least 1 (a point of a sweep is a campaign)",
+        ));
+    }
     let points = py
         .detach(|| ispkit_sim::sweep::sweep(&s, &base, &names, &axes, n, threads, &mut |_, _| {}))
         .map_err(|e| match e {

@@ -184,6 +184,14 @@ def test_a_sweep_is_the_command_lines(ispkit_cli):
         ispkit.sweep(s, {"carrier.yaw.frequency_hz": "fast"})
 
 
+def test_zero_experiments_are_refused_not_made_one():
+    s = ispkit.Scenario.load(CB1)
+    with pytest.raises(ValueError, match="experiments must be at least 1"):
+        ispkit.run(s, experiments=0)
+    with pytest.raises(ValueError, match="experiments must be at least 1"):
+        ispkit.sweep(s, {"carrier.yaw.frequency_hz": [0.1]}, experiments=0)
+
+
 def test_a_sweep_as_a_data_frame():
     s = ispkit.Scenario.load(CB1)
     keys = {"controller.mrac.b0": [0.5, 1.0]}

@@ -78,6 +78,25 @@ impl BadInput {
     }
 }
 
+/// The lines printed for `e`: `error: ...`, then each cause that the
+/// lines before do not already say (an I/O error is often in its wrapper's
+/// message already: `nothere.csv: No such file or directory (os error 2)`
+/// is said once, not again as its cause).
+fn message_lines(e: &anyhow::Error) -> Vec<String> {
+    let mut said = e.to_string();
+    let mut lines = vec![format!("error: {said}")];
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        if said.contains(&text) {
+            continue;
+        }
+        lines.push(format!("  caused by: {text}"));
+        said.push('\n');
+        said.push_str(&text);
+    }
+    lines
+}
+
 /// Prints the error chain and chooses the exit code.
 pub fn finish(result: anyhow::Result<()>) -> ExitCode {
     match result {
@@ -102,9 +121,8 @@ pub fn finish(result: anyhow::Result<()>) -> ExitCode {
             // Standard error may be closed too: there is then nowhere to
             // say so, and the exit code still tells.
             let mut stderr = std::io::stderr().lock();
-            let _ = writeln!(stderr, "error: {e}");
-            for cause in e.chain().skip(1) {
-                let _ = writeln!(stderr, "  caused by: {cause}");
+            for line in message_lines(&e) {
+                let _ = writeln!(stderr, "{line}");
             }
             ExitCode::from(if diverged {
                 DIVERGED
@@ -114,5 +132,30 @@ pub fn finish(result: anyhow::Result<()>) -> ExitCode {
                 1
             })
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cause_is_said_once() {
+        let io = || std::io::Error::from(std::io::ErrorKind::NotFound);
+        let table = ispkit_sim::TableError::Io {
+            file: "nothere.csv".into(),
+            source: io(),
+        };
+        let lines = message_lines(&anyhow::Error::from(table));
+        assert_eq!(lines, [format!("error: nothere.csv: {}", io())]);
+        // A cause that adds something is still printed.
+        let e = anyhow::Error::from(io()).context("reading x.toml");
+        assert_eq!(
+            message_lines(&e),
+            [
+                "error: reading x.toml".to_owned(),
+                format!("  caused by: {}", io())
+            ]
+        );
     }
 }

@@ -270,12 +270,27 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         .into());
     }
     let started = Instant::now();
+    // The fit holds the whole record: say how much before it is read.
+    let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+    if let Some(bound) = Table::memory_bound(&a.data) {
+        let note = format!(
+            "reading {} whole: its numbers take at most {:.1} MiB (8 bytes each)",
+            a.data.display(),
+            mib(bound)
+        );
+        if bound >= 1 << 30 {
+            crate::status!("{note}");
+        } else {
+            crate::verbose!("{note}");
+        }
+    }
     let table = Table::read_any(&a.data)?;
     crate::verbose!(
-        "read {}: {} rows, columns {}",
+        "read {}: {} rows, columns {} ({:.1} MiB of numbers)",
         a.data.display(),
         table.rows(),
-        table.names().join(", ")
+        table.names().join(", "),
+        mib(table.bytes())
     );
     let ts = sample_time(a, &table)?;
     crate::verbose!("sample period {ts} s");

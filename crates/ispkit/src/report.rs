@@ -139,6 +139,18 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
     use anyhow::Context;
     let dir = &a.dir;
     crate::verbose!("report: reading {}", dir.display());
+    if !dir.is_dir() {
+        let what = if dir.exists() {
+            "is not a folder"
+        } else {
+            "does not exist"
+        };
+        return Err(crate::exit::BadInput::new(format!(
+            "{}: {what} (expected the output folder of `ispkit run --out`, `ispkit sweep --out` or `ispkit identify --out`)",
+            dir.display()
+        ))
+        .into());
+    }
     let r = if dir.join("summary.json").exists() {
         run_report(dir)?
     } else if dir.join("sweep.csv").exists() {

@@ -68,7 +68,7 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         Some(s) => Shard::parse(s).map_err(BadInput::new)?,
         None => Shard::WHOLE,
     };
-    let count = shard.indices(n).len() as u64;
+    let count = shard.len(n);
     let s = experiment.scenario();
     crate::verbose!(
         "scenario {}: {:?}, mode {:?}, ts {} s, {} periods ({} s), isolation from {} s",
@@ -214,6 +214,17 @@ fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
         crate::outln!(
             "{diverged} of {} experiment(s) diverged: no mean",
             r.experiments.len()
+        )?;
+        return Ok(());
+    }
+    if r.experiments.is_empty() {
+        crate::outln!(
+            "shard {}/{} of a campaign of {} experiment(s) holds none of them (its experiments are k with k mod {} = {})",
+            r.shard.index,
+            r.shard.count,
+            r.total_experiments,
+            r.shard.count,
+            r.shard.index
         )?;
         return Ok(());
     }

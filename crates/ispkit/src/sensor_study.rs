@@ -56,7 +56,7 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
         a.chains
             .iter()
             .map(|p| {
-                let text = std::fs::read_to_string(p)
+                let text = ispkit_sim::file::read_text(p, ispkit_sim::file::TEXT_LIMIT)
                     .with_context(|| format!("reading {}", p.display()))
                     .map_err(BadInput::new)?;
                 Chain::from_toml(&text, &p.display().to_string())

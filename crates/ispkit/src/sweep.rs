@@ -8,7 +8,7 @@ use clap::Args;
 use ispkit_sim::Table;
 use ispkit_sim::campaign::{Missing, Shard};
 use ispkit_sim::scenario::Scenario;
-use ispkit_sim::sweep::{Point, SweepError, SweepPlan, describe, grid, point_count, sweep_shard};
+use ispkit_sim::sweep::{Grid, Point, SweepError, SweepPlan, describe, sweep_shard};
 use serde::{Deserialize, Serialize};
 
 use crate::exit::BadInput;
@@ -74,19 +74,45 @@ pub fn parse_values(spec: &str) -> Result<Vec<f64>, BadInput> {
             if log && (a <= 0.0 || b <= 0.0) {
                 return Err(bad("a logarithmic range needs positive ends"));
             }
-            Ok((0..n)
-                .map(|i| {
-                    let f = i as f64 / (n - 1) as f64;
-                    if log {
-                        (a.ln() + f * (b.ln() - a.ln())).exp()
-                    } else {
-                        a + f * (b - a)
-                    }
-                })
-                .collect())
+            Ok((0..n).map(|i| range_value(a, b, i, n, log)).collect())
         }
         _ => Err(bad("expected a list a,b,c or a range a:b:n or a:b:logn")),
     }
+}
+
+/// Value `i` of the `n` of the range from `a` to `b` (linear, or with `log`
+/// logarithmic): `a` and `b` exactly at the ends, and between them
+/// `a + i (b - a) / (n - 1)` (or its logarithmic counterpart) rounded to 15
+/// significant digits, so that `0.1:0.5:5` gives 0.1, 0.2, 0.3, 0.4, 0.5
+/// and not 0.30000000000000004 (a float's rounding, not a value asked for).
+fn range_value(a: f64, b: f64, i: usize, n: usize, log: bool) -> f64 {
+    if i == 0 {
+        return a;
+    }
+    if i + 1 >= n {
+        return b;
+    }
+    let (i, steps) = (i as f64, (n - 1) as f64);
+    let v = if log {
+        (a.ln() + i * (b.ln() - a.ln()) / steps).exp()
+    } else {
+        a + i * (b - a) / steps
+    };
+    // 15 significant digits read back as the nearest f64; a float's
+    // formatting of a finite value always parses.
+    format!("{v:.14e}").parse().unwrap_or(v)
+}
+
+/// Values as a person reads them: at most 6 significant digits.
+fn readable(values: &[f64]) -> String {
+    values
+        .iter()
+        .map(|v| {
+            let short: f64 = format!("{v:.5e}").parse().unwrap_or(*v);
+            short.to_string()
+        })
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A point of a [`SweepPart`]: its place in the grid and its results,
@@ -185,6 +211,11 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         .iter()
         .map(|s| parse_values(s))
         .collect::<Result<_, _>>()?;
+    // Counted before anything is read or run: a grid too large is refused.
+    let grid = Grid::new(&axes).map_err(BadInput::new)?;
+    if a.experiments == Some(0) {
+        return Err(BadInput::new("--experiments 0: a point needs at least 1 experiment").into());
+    }
     crate::verbose!("reading scenario {}", a.scenario.display());
     let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
     let base = a.scenario.parent().unwrap_or(Path::new("."));
@@ -192,17 +223,21 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         Some(s) => Shard::parse(s).map_err(BadInput::new)?,
         None => Shard::WHOLE,
     };
-    let total_points = point_count(&axes);
+    let total_points = grid.len();
     // The points of this shard: grid indices `g` with `g % count == index`.
-    let mine = (0..total_points)
-        .filter(|g| g % u64::from(shard.count) == u64::from(shard.index))
-        .count();
+    let mine = shard.len(total_points);
     let n = a
         .experiments
-        .unwrap_or(u64::from(scenario.experiments.count))
-        .max(1);
+        .unwrap_or(u64::from(scenario.experiments.count));
+    if n == 0 {
+        return Err(BadInput::new(format!(
+            "{}: experiments.count = 0: a point needs at least 1 experiment (give --experiments)",
+            a.scenario.display()
+        ))
+        .into());
+    }
     for (key, axis) in a.key.iter().zip(&axes) {
-        crate::verbose!("{key}: {} value(s) {axis:?}", axis.len());
+        crate::verbose!("{key}: {} value(s): {}", axis.len(), readable(axis));
     }
     crate::verbose!(
         "{} of {total_points} point(s), {n} experiment(s) each, base seed {}",
@@ -211,7 +246,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     );
     let fingerprint = ispkit_sim::campaign::fingerprint(&scenario)?;
     let started = std::time::Instant::now();
-    let bar = crate::progress::bar(mine as u64, "points", a.json);
+    let bar = crate::progress::bar(mine, "points", a.json);
     let plan = SweepPlan {
         keys: &a.key,
         axes: &axes,
@@ -366,8 +401,8 @@ fn check_part(
             shard.index, shard.count
         )));
     }
-    let grid = grid(&part.axes);
-    if grid.len() as u64 != part.total_points {
+    let grid = Grid::new(&part.axes).map_err(|e| bad(e.to_string()))?;
+    if grid.len() != part.total_points {
         return Err(bad(format!(
             "{} points, but its values make a grid of {}",
             part.total_points,
@@ -375,8 +410,7 @@ fn check_part(
         )));
     }
     for p in &part.points {
-        let at = usize::try_from(p.index).ok().and_then(|i| grid.get(i));
-        let Some(values) = at else {
+        let Some(values) = grid.point(p.index) else {
             return Err(bad(format!(
                 "point {} of a grid of {}",
                 p.index, part.total_points
@@ -388,7 +422,7 @@ fn check_part(
                 p.index, shard.index, shard.count
             )));
         }
-        if !same_bits(values, &p.values) {
+        if !same_bits(&values, &p.values) {
             return Err(bad(format!(
                 "point {} has values {:?}, not the grid's {values:?}",
                 p.index, p.values
@@ -458,7 +492,8 @@ pub fn merge(
         .flatten()
         .filter(|c| counts.iter().all(|d| *d == Some(*c)));
     let present: Vec<u64> = owner.keys().copied().collect();
-    let missing = Missing::find(first.total_points, shard_count, &present);
+    let missing =
+        Missing::find(first.total_points, shard_count, &present).map_err(BadInput::new)?;
     crate::parts::incomplete(
         &format!("the sweep of `{}`", first.scenario),
         missing.as_ref(),
