@@ -2,7 +2,7 @@
 //! refused (exit 2) or done in little memory, and the messages say what is
 //! wrong once, in words.
 
-#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers: a failure is the test failing
 
 mod common;
 use common::*;
