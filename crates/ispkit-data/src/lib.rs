@@ -1,5 +1,5 @@
 //! The data both the simulator and identification stand on: column tables
-//! read from and written to CSV ([`table`]), only from regular files ([`file`]), or MATLAB MAT-files ([`mat`]), and the seeds and random
+//! read from and written to CSV ([`table`]), only from regular files ([`mod@file`]), or MATLAB MAT-files ([`mat`]), and the seeds and random
 //! generators of a campaign ([`seed`]). Neither knows of the other's models.
 
 pub mod file;

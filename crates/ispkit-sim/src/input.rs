@@ -1,5 +1,5 @@
 //! Reading scenario and model files: regular files only, at most
-//! [`TEXT_LIMIT`](ispkit_data::file::TEXT_LIMIT) bytes, and a syntax error
+//! [`TEXT_LIMIT`] bytes, and a syntax error
 //! in a file that is not named `.toml` reported by its line and column
 //! alone, without the line itself: pointed at `/etc/passwd`, the error must
 //! not print its first line.
