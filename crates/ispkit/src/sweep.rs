@@ -567,5 +567,10 @@ mod tests {
         assert!(parse_values("a,b").is_err());
         assert!(parse_values("0:1:1").is_err());
         assert!(parse_values("1:2").is_err());
+        // The ends of a range are its ends, bit for bit.
+        let r = parse_values("0.1:178.5448420380003:log7").unwrap();
+        assert_eq!((r[0], r[6]), (0.1, 178.5448420380003));
+        // The terminal shows 6 significant digits.
+        assert_eq!(readable(&[178.5448420380003, 0.1, -2.0]), "178.545, 0.1, -2");
     }
 }
