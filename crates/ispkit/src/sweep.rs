@@ -571,6 +571,9 @@ mod tests {
         let r = parse_values("0.1:178.5448420380003:log7").unwrap();
         assert_eq!((r[0], r[6]), (0.1, 178.5448420380003));
         // The terminal shows 6 significant digits.
-        assert_eq!(readable(&[178.5448420380003, 0.1, -2.0]), "178.545, 0.1, -2");
+        assert_eq!(
+            readable(&[178.5448420380003, 0.1, -2.0]),
+            "178.545, 0.1, -2"
+        );
     }
 }
