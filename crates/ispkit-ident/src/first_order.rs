@@ -53,9 +53,9 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{IdentError, check_finite, check_same_length};
+use crate::fit_report::{FitReport, Stage};
 use crate::least_squares::{LinearFit, least_squares};
 use crate::optimize::{Bounds, Budget, Executor, GeneticAlgorithm, Problem, Termination};
-use crate::report::{FitReport, Stage};
 use crate::uncertainty::{cluster_covariance, t95};
 
 mod ga;

@@ -40,7 +40,7 @@ fn ident1_voltage_is_the_cb1_pi_loop_bit_for_bit() {
     let m = noise.iter().sum::<f64>() / noise.len() as f64;
     let sd = (noise.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / noise.len() as f64).sqrt();
     assert!((sd - 0.01).abs() < 3e-4 && m.abs() < 5e-4, "{m} {sd}");
-    assert!((ispkit_ident::filter::noise_std(data.velocity()) / 0.01 - 1.0).abs() < 0.05);
+    assert!((ispkit_ident::conditioning::noise_std(data.velocity()) / 0.01 - 1.0).abs() < 0.05);
 }
 
 fn check_targets(fit: &RigidBodyFit) {

@@ -7,7 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::report::{FitReport, named};
+use crate::fit_report::{FitReport, named};
 
 /// The report of one `ispkit identify` run, by model and method.
 ///

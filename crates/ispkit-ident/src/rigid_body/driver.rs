@@ -11,13 +11,13 @@ use super::{
     IdimSettings, LinearSettings, ModelForm, Objective, OutputKind, RigidBodyData, RigidBodyParams,
     SegmentSurrogate, SimulationError, fit_idim, fit_linear,
 };
+use crate::conditioning::{central_difference, zero_phase_lowpass};
 use crate::error::IdentError;
-use crate::filter::{central_difference, zero_phase_lowpass};
+use crate::fit_report::{FitReport, Stage};
 use crate::optimize::{
     Bounds, Budget, DifferentialEvolution, EvolutionStrategy, Executor, GeneticAlgorithm,
     JacobianMethod, LevenbergMarquardt, NelderMead, OptimResult, Problem, Termination,
 };
-use crate::report::{FitReport, Stage};
 use crate::uncertainty::{self, CiMethod};
 
 /// The global search before the local polish.
@@ -71,7 +71,7 @@ pub enum Polish {
         /// Relative RMSE increase per step of the smooth part.
         step: f64,
         /// Rate (rate unit) under which a segment counts as rough; `None` is
-        /// five times the noise level of the rate ([`crate::filter::noise_std`]).
+        /// five times the noise level of the rate ([`crate::conditioning::noise_std`]).
         threshold: Option<f64>,
     },
 }
@@ -413,7 +413,7 @@ pub fn fit(
         } => {
             let thr = match threshold {
                 Some(t) => *t,
-                None => 5.0 * crate::filter::noise_std(&data.velocity),
+                None => 5.0 * crate::conditioning::noise_std(&data.velocity),
             };
             let (xp, cp, st, ev) = surrogate_polish(
                 &problem,
@@ -452,7 +452,7 @@ pub fn fit(
     )?;
     let mut bias = None;
     if settings.confidence == CiMethod::BiasAware && ci.bread.iter().all(|v| v.is_finite()) {
-        let sigma = crate::filter::noise_std(&data.velocity);
+        let sigma = crate::conditioning::noise_std(&data.velocity);
         let (b, ev) = bias::reset_noise_bias(&problem, &x, sigma, &ci.bread, rel);
         evaluations += ev;
         ci.widen_by_bias(&x, &b, bounds);

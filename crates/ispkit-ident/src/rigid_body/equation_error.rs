@@ -9,11 +9,11 @@ use serde::{Deserialize, Serialize};
 
 use super::kernel;
 use super::{Friction, ModelForm, RigidBodyData, RigidBodyParams};
+use crate::conditioning::zero_phase_lowpass;
 use crate::error::IdentError;
-use crate::filter::zero_phase_lowpass;
+use crate::fit_report::{FitReport, Stage};
 use crate::least_squares::least_squares;
 use crate::optimize::{Bounds, Termination};
-use crate::report::{FitReport, Stage};
 use crate::uncertainty;
 
 /// How the equation error is formed.
@@ -50,7 +50,7 @@ pub struct LinearSettings {
     pub cutoff_hz: Option<f64>,
     /// Periods with `|w̄|` below this (rate unit) are left out (filtered
     /// derivative) or count as stuck (integral); `None` is three times the
-    /// noise level ([`crate::filter::noise_std`]).
+    /// noise level ([`crate::conditioning::noise_std`]).
     pub deadband: Option<f64>,
     /// Keep every `decimate`-th row.
     pub decimate: usize,
@@ -282,7 +282,7 @@ impl Design {
                     "must be a finite number >= 0",
                 ));
             }
-            None => 3.0 * crate::filter::noise_std(&data.velocity),
+            None => 3.0 * crate::conditioning::noise_std(&data.velocity),
         };
         let step = s.decimate.max(1);
         match s.method {

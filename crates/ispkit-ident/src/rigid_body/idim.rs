@@ -7,7 +7,7 @@
 //!
 //! 1. **Derivatives.** The measured position (or rate) is low-passed without
 //!    phase (second-order Butterworth forward and backward,
-//!    [`crate::filter::zero_phase_lowpass`]) at the cut-off `fc`, and
+//!    [`crate::conditioning::zero_phase_lowpass`]) at the cut-off `fc`, and
 //!    differentiated by central differences; the rate `w` and acceleration
 //!    `a` are taken at the middle of each period, where the held torque acts.
 //! 2. **Parallel decimation.** The torque and every regressor column (`a`,
@@ -33,7 +33,7 @@
 //! least `2 fb`); `nd = ceil(fs / (2 fc))`, the samples per half period of
 //! the cut-off, over which the filtered noise decorrelates; the dead band
 //! `max(3 σ_w, 0.02 max|w|)` (`σ_w` the noise level of the filtered rate,
-//! [`crate::filter::noise_std`]).
+//! [`crate::conditioning::noise_std`]).
 //!
 //! On simulated closed-loop records (a PD loop on an encoder with noise)
 //! the intervals are conservative: the estimates' spread is about 0.4 of
@@ -49,11 +49,11 @@ use serde::{Deserialize, Serialize};
 
 use super::equation_error::Column;
 use super::{Friction, ModelForm, OutputKind, RigidBodyParams};
+use crate::conditioning::{central_difference, zero_phase_lowpass};
 use crate::error::{IdentError, check_finite, check_same_length, check_ts};
-use crate::filter::{central_difference, zero_phase_lowpass};
+use crate::fit_report::{FitReport, Stage};
 use crate::least_squares::least_squares;
 use crate::optimize::Termination;
-use crate::report::{FitReport, Stage};
 use crate::uncertainty;
 
 /// Settings of [`fit_idim`]; `None` fields take the documented defaults.
@@ -199,7 +199,7 @@ impl Regression {
             }
             None => {
                 let peak = mid.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                (3.0 * crate::filter::noise_std(&mid)).max(0.02 * peak)
+                (3.0 * crate::conditioning::noise_std(&mid)).max(0.02 * peak)
             }
         };
         let mut raw = vec![acc];

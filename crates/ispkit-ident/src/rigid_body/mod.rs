@@ -21,7 +21,7 @@
 //!    searched on a grid over their bounds with the linear parameters solved
 //!    at each point, variable projection). Two forms ([`EquationError`]):
 //!    - *filtered derivative*: the rate low-passed without phase
-//!      ([`crate::filter::zero_phase_lowpass`]), differentiated by a central
+//!      ([`crate::conditioning::zero_phase_lowpass`]), differentiated by a central
 //!      difference about the middle of each period (where the held torque
 //!      acts), the torque and every regressor filtered alike; samples near
 //!      rest (`|w|` in a dead band) left out, since there the friction is

@@ -5,8 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 use super::kernel::Coefs;
+use crate::conditioning::{central_difference, zero_phase_lowpass};
 use crate::error::{IdentError, check_finite, check_same_length, check_ts};
-use crate::filter::{central_difference, zero_phase_lowpass};
 
 /// The parameter set of the model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]

@@ -149,7 +149,7 @@ struct Prepared<'a> {
     data: &'a VelocityLoopData,
     /// Zero-phase filter applied to every column (and the target) of the
     /// equation, which keeps it exact for the linear coefficients.
-    filter: Option<crate::filter::Butterworth2>,
+    filter: Option<crate::conditioning::Butterworth2>,
     /// The samples `k - 1` used as regressors.
     rows: Vec<usize>,
     target: Vec<f64>,
@@ -331,7 +331,7 @@ pub fn fit(
     check_data(data)?;
     let n = data.w.len();
     let filter = match settings.prefilter_hz {
-        Some(fc) => Some(crate::filter::Butterworth2::new(fc, data.ts)?),
+        Some(fc) => Some(crate::conditioning::Butterworth2::new(fc, data.ts)?),
         None => None,
     };
     let mut counts = [0usize; 4];
