@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::SimError;
-use crate::experiment::{Experiment, SimResult};
+use crate::experiment::{Experiment, Recorder, SimResult};
 
 /// Which part of a campaign to run: experiments `k` with `k % count == index`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -98,6 +98,12 @@ pub struct CampaignResult {
     /// unless the parts merged with it bring the missing experiments.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub partial: Option<Missing>,
+    /// Set when the recorded signals (`ispkit run --out --record-every n`)
+    /// hold every n-th control period only (`t = 0, n ts, 2n ts, ...`), n >
+    /// 1; absent when every period is recorded (or none). The statistics
+    /// always cover every period.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recorded_every: Option<u64>,
 }
 
 /// The experiments of a campaign that the parts of a merge do not hold.
@@ -273,6 +279,7 @@ impl CampaignResult {
             experiments,
             fingerprint: None,
             partial: None,
+            recorded_every: None,
         }
     }
 
@@ -461,6 +468,62 @@ impl Batch {
             Batch::One(k) => vec![experiment.run(*k, record)],
         }
     }
+
+    /// Runs the batch's experiments, each period of experiment `k` handed
+    /// to the recorder `open(k)` gives ([`Experiment::run_batch_recorded`]),
+    /// and each recorder then handed with its experiment's result to
+    /// `close`. The results are bitwise those of [`Batch::run`] without
+    /// recording.
+    ///
+    /// # Errors
+    ///
+    /// The first error of `open` (nothing is run then) or of `close` (every
+    /// recorder is closed all the same, so that each can clean up).
+    pub fn run_recorded<R: Recorder, E>(
+        &self,
+        experiment: &Experiment,
+        open: &dyn Fn(u64) -> Result<R, E>,
+        close: &dyn Fn(R, &SimResult) -> Result<(), E>,
+    ) -> Result<Vec<SimResult>, E> {
+        fn lanes<const L: usize, R: Recorder, E>(
+            e: &Experiment,
+            v: &[u64; L],
+            open: &dyn Fn(u64) -> Result<R, E>,
+            close: &dyn Fn(R, &SimResult) -> Result<(), E>,
+        ) -> Result<Vec<SimResult>, E> {
+            let mut first_error = None;
+            // A recorder opened before another failed to open is dropped
+            // unclosed (a file recorder then removes its file).
+            let mut recorders = v.map(|k| match open(k) {
+                Ok(r) => Some(r),
+                Err(err) => {
+                    first_error.get_or_insert(err);
+                    None
+                }
+            });
+            if let Some(err) = first_error {
+                return Err(err);
+            }
+            let results = e.run_batch_recorded(v.map(|k| (k, e.seed_of(k))), &mut recorders);
+            for (r, result) in recorders.into_iter().zip(&results) {
+                if let Some(r) = r
+                    && let Err(err) = close(r, result)
+                {
+                    first_error.get_or_insert(err);
+                }
+            }
+            match first_error {
+                Some(err) => Err(err),
+                None => Ok(results.into()),
+            }
+        }
+        match self {
+            Batch::Full(v) => lanes(experiment, v, open, close),
+            Batch::Four(v) => lanes(experiment, v, open, close),
+            Batch::Two(v) => lanes(experiment, v, open, close),
+            Batch::One(k) => lanes(experiment, &[*k], open, close),
+        }
+    }
 }
 
 /// The fixed partition of `indices` into batches: consecutive runs of
@@ -477,6 +540,79 @@ pub fn batches(indices: &[u64]) -> Vec<Batch> {
     out.extend(two.iter().map(|b| Batch::Two(*b)));
     out.extend(rest.iter().map(|k| Batch::One(*k)));
     out
+}
+
+/// Runs experiments `0..experiments` of `experiment` restricted to `shard`
+/// as [`run_campaign`] does, each experiment's periods streamed to the
+/// recorder `open` gives for its index, which `close` then gets with the
+/// experiment's result (to finish a file, say): no experiment's signals are
+/// kept, so that the memory is that of the recorders in flight (one per
+/// lane of the batches running, [`BATCH_LANES`] per thread) whatever the
+/// run's length and the number of experiments. The result is bitwise that of
+/// [`run_campaign`] without recording.
+///
+/// # Errors
+///
+/// The first error of `open` or `close` (once one fails no further batch
+/// starts), or a [`SimError`] if the threads cannot be started.
+pub fn run_campaign_recorded<R: Recorder, E: From<SimError> + Send>(
+    experiment: &Experiment,
+    experiments: u64,
+    shard: Shard,
+    threads: Option<usize>,
+    open: &(dyn Fn(u64) -> Result<R, E> + Sync),
+    close: &(dyn Fn(R, &SimResult) -> Result<(), E> + Sync),
+    progress: &(dyn Fn(usize) + Sync),
+) -> Result<CampaignResult, E> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let indices = shard.indices(experiments);
+    let batches = batches(&indices);
+    let done = AtomicUsize::new(0);
+    let work = || -> Result<Vec<Vec<SimResult>>, E> {
+        batches
+            .par_iter()
+            .with_max_len(1)
+            .map(|b| {
+                let r = b.run_recorded(experiment, open, close)?;
+                progress(done.fetch_add(r.len(), Ordering::Relaxed) + r.len());
+                Ok(r)
+            })
+            .collect()
+    };
+    let results = in_pool(threads, work)??;
+    summarize_campaign(experiment, experiments, shard, results.into_iter().flatten().collect())
+        .map_err(E::from)
+}
+
+/// Runs `work` on `threads` threads (None: rayon's default pool).
+fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T, SimError> {
+    Ok(match threads {
+        None => work(),
+        Some(t) => rayon::ThreadPoolBuilder::new()
+            .num_threads(t.max(1))
+            .build()
+            .map_err(|e| SimError::invalid("--threads", e))?
+            .install(work),
+    })
+}
+
+/// The campaign result of `results`, with the scenario's fingerprint.
+fn summarize_campaign(
+    experiment: &Experiment,
+    experiments: u64,
+    shard: Shard,
+    results: Vec<SimResult>,
+) -> Result<CampaignResult, SimError> {
+    let mut result = CampaignResult::summarize(
+        experiment.scenario().name.clone(),
+        experiment.scenario().experiments.seed,
+        experiments,
+        shard,
+        results,
+    );
+    result.fingerprint = Some(fingerprint(experiment.scenario())?);
+    Ok(result)
 }
 
 /// Runs experiments `0..experiments` of `experiment` restricted to `shard`,
@@ -507,23 +643,8 @@ pub fn run_campaign(
             })
             .collect()
     };
-    let results = match threads {
-        None => work(),
-        Some(t) => rayon::ThreadPoolBuilder::new()
-            .num_threads(t.max(1))
-            .build()
-            .map_err(|e| SimError::invalid("--threads", e))?
-            .install(work),
-    };
-    let mut result = CampaignResult::summarize(
-        experiment.scenario().name.clone(),
-        experiment.scenario().experiments.seed,
-        experiments,
-        shard,
-        results,
-    );
-    result.fingerprint = Some(fingerprint(experiment.scenario())?);
-    Ok(result)
+    let results = in_pool(threads, work)?;
+    summarize_campaign(experiment, experiments, shard, results)
 }
 
 #[cfg(test)]
@@ -663,6 +784,99 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// A recorder that keeps no row: it compares each with its experiment's
+    /// in-memory recording as it comes, and counts.
+    struct Compare {
+        expect: Vec<Vec<f64>>,
+        rows: usize,
+        mismatches: usize,
+    }
+
+    impl crate::experiment::Recorder for Compare {
+        fn record(&mut self, row: &crate::experiment::Row) {
+            let same = self
+                .expect
+                .iter()
+                .zip(row)
+                .all(|(col, v)| col.get(self.rows).is_some_and(|c| c.to_bits() == v.to_bits()));
+            if !same {
+                self.mismatches += 1;
+            }
+            self.rows += 1;
+        }
+    }
+
+    #[test]
+    fn a_recorded_campaign_streams_each_experiments_rows_and_keeps_none() {
+        use crate::experiment::CHANNELS;
+        use std::sync::Mutex;
+        for s in [varied(scenario("cb1-pa")), platform()] {
+            let e = Experiment::new(&s, Path::new(".")).unwrap();
+            let closed = Mutex::new(Vec::new());
+            // 11 experiments: batches of 8, 2 and 1 lanes, on 2 threads.
+            let open = |k: u64| -> Result<Compare, SimError> {
+                let r = e.run(k, true);
+                let t = r.signals.unwrap();
+                let expect = CHANNELS
+                    .iter()
+                    .map(|(name, _)| t.table().column(name).unwrap().to_vec())
+                    .collect();
+                Ok(Compare {
+                    expect,
+                    rows: 0,
+                    mismatches: 0,
+                })
+            };
+            let close = |c: Compare, r: &SimResult| -> Result<(), SimError> {
+                closed
+                    .lock()
+                    .unwrap()
+                    .push((r.index, c.rows, c.mismatches, r.signals.is_none()));
+                Ok(())
+            };
+            let recorded =
+                run_campaign_recorded(&e, 11, Shard::WHOLE, Some(2), &open, &close, &|_| {})
+                    .unwrap();
+            let plain = run_campaign(&e, 11, Shard::WHOLE, Some(1), false, &|_| {}).unwrap();
+            assert_eq!(
+                serde_json::to_string(&recorded).unwrap(),
+                serde_json::to_string(&plain).unwrap(),
+                "{}",
+                s.name
+            );
+            let mut closed = closed.into_inner().unwrap();
+            closed.sort_unstable();
+            let expect: Vec<_> = (0..11).map(|k| (k, e.periods(), 0, true)).collect();
+            assert_eq!(closed, expect, "{}: (index, rows, mismatches, no signals kept)", s.name);
+        }
+    }
+
+    #[test]
+    fn a_recorders_failure_stops_the_campaign_and_is_returned() {
+        let e = Experiment::new(&varied(scenario("cb1-pa")), Path::new(".")).unwrap();
+        let started = std::sync::atomic::AtomicUsize::new(0);
+        let open = |k: u64| -> Result<u64, SimError> {
+            started.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            Ok(k)
+        };
+        let close = |k: u64, _: &SimResult| -> Result<(), SimError> {
+            if k == 3 {
+                Err(SimError::invalid("recorder", "disk full on experiment 3"))
+            } else {
+                Ok(())
+            }
+        };
+        impl crate::experiment::Recorder for u64 {
+            fn record(&mut self, _: &crate::experiment::Row) {}
+        }
+        // 24 experiments in three batches of 8, on one thread: the first
+        // batch fails, the others never start.
+        let err = run_campaign_recorded(&e, 24, Shard::WHOLE, Some(1), &open, &close, &|_| {})
+            .unwrap_err();
+        assert!(err.to_string().contains("disk full on experiment 3"), "{err}");
+        assert_eq!(started.load(std::sync::atomic::Ordering::Relaxed), 8);
     }
 
     #[test]

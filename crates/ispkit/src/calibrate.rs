@@ -61,6 +61,13 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
     let base = Scenario::read(&a.scenario).map_err(BadInput::new)?;
     crate::verbose!("read {}", a.scenario.display());
     let dir = a.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
+    if a.write {
+        // The files --write replaces, checked before the calibration.
+        crate::out_path::check_file(&a.scenario)?;
+        if let CompensatorParams::File(file) = &base.compensator {
+            crate::out_path::check_file(&dir.join(file))?;
+        }
+    }
     let settings = CalibrationSettings {
         targets: [a.pi, a.pi_nffcs],
         tolerance: a.tolerance,
@@ -85,7 +92,7 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
         )?;
         if let CompensatorParams::File(file) = &base.compensator {
             let path = dir.join(file);
-            model.write(&path)?;
+            crate::out_path::write_model(&path, &model)?;
             say(&format!("wrote {}", path.display()));
         }
         say(&format!("wrote {}", a.scenario.display()));
@@ -183,6 +190,7 @@ fn write_scenario(path: &Path, base: &Scenario, kp: f64, ratio: f64, f: f64) -> 
         &["plant", "friction", "curve", "bias_right"],
         round(curve.bias_right * f),
     )?;
-    std::fs::write(path, doc.to_string()).with_context(|| format!("writing {}", path.display()))?;
+    // Whole or not at all: a failed write leaves the scenario as it was.
+    crate::out_path::write_whole(path, &doc.to_string())?;
     Ok(())
 }

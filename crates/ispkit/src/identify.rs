@@ -258,9 +258,16 @@ fn sample_time(a: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
 
 /// Runs `ispkit identify`.
 pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
-    if let Some(dir) = &a.out {
-        crate::out_path::check_dir(dir)?;
-    }
+    // Its files are checked, and its folder made, before the fit.
+    let out = match &a.out {
+        Some(dir) => Some(crate::out_path::OutDir::open(
+            dir,
+            "identify",
+            None,
+            &["report.json".to_owned()],
+        )?),
+        None => None,
+    };
     if a.model != ModelArg::RigidBody
         && (a.offset || a.validate.is_some() || a.method == MethodArg::IdimLs)
     {
@@ -285,11 +292,9 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
     let (report, svg, model_toml) = match a.model {
         ModelArg::VelocityLoop => {
             let (report, model, svgs) = velocity_loop(a, ts, &table, input, output)?;
-            if let Some(dir) = &a.out {
-                std::fs::create_dir_all(dir)
-                    .with_context(|| format!("creating {}", dir.display()))?;
+            if let Some(out) = &out {
                 for (name, svg) in &svgs {
-                    std::fs::write(dir.join(name), svg)?;
+                    out.write(name, svg)?;
                 }
             }
             (report, None, Some(model))
@@ -437,21 +442,18 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             serde_json::json!(started.elapsed().as_secs_f64()),
         );
     }
-    if let Some(dir) = &a.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        std::fs::write(
-            dir.join("report.json"),
-            serde_json::to_string_pretty(&report)?,
-        )?;
+    if let Some(out) = out {
         if let Some(svg) = &svg {
-            std::fs::write(dir.join("friction.svg"), svg)?;
+            out.write("friction.svg", svg)?;
         }
         for (name, svg) in &extra_svgs {
-            std::fs::write(dir.join(name), svg)?;
+            out.write(name, svg)?;
         }
         if let Some(m) = &model_toml {
-            m.write(&dir.join("model.toml"))?;
+            out.write_model("model.toml", m)?;
         }
+        out.write("report.json", &serde_json::to_string_pretty(&report)?)?;
+        out.finish()?;
     }
     if a.json {
         crate::outln!("{}", serde_json::to_string_pretty(&report)?)?;

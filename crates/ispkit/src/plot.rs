@@ -316,7 +316,8 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
     };
     // The default lies beside FILE: a missing FILE is reported as such.
     if a.out.is_some() || a.file.exists() {
-        crate::out_path::check_file(&out)?;
+        crate::out_path::not_the_input(&out, &a.file)?;
+        crate::out_path::check_single(&out, "plot")?;
     }
     let table = Table::read_any(&a.file)?;
     crate::verbose!(
@@ -342,10 +343,12 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
     };
     let (width, height) = a.size;
     if png {
-        chart.write_png(&out, width, height)?;
+        crate::out_path::write_single_by_path(&out, "plot", |p| chart.write_png(p, width, height))?;
     } else {
-        std::fs::write(&out, chart.to_svg(width, height)?)
-            .with_context(|| format!("writing {}", out.display()))?;
+        let svg = chart.to_svg(width, height)?;
+        crate::out_path::write_single(&out, "plot", |f| {
+            std::io::Write::write_all(f, svg.as_bytes())
+        })?;
     }
     crate::verbose!(
         "{} x {} px, {} series, in {:.3} s",

@@ -114,13 +114,19 @@ pub struct ControllerArgs {
 
 /// Runs a replay command.
 pub fn run(cmd: ReplayCommand) -> anyhow::Result<()> {
-    let out = match &cmd {
-        ReplayCommand::AdaptiveLaw(a) => a.out.as_deref(),
-        ReplayCommand::Controller(a) => a.out.as_deref(),
-        ReplayCommand::Observer(a) => a.out.as_deref(),
+    let (out, inputs) = match &cmd {
+        ReplayCommand::AdaptiveLaw(a) => (a.out.as_deref(), vec![a.input.as_path()]),
+        ReplayCommand::Controller(a) => (
+            a.out.as_deref(),
+            vec![a.log.as_path(), a.scenario.as_path()],
+        ),
+        ReplayCommand::Observer(a) => (a.out.as_deref(), vec![a.input.as_path()]),
     };
     if let Some(p) = out {
-        crate::out_path::check_file(p)?;
+        for input in inputs {
+            crate::out_path::not_the_input(p, input)?;
+        }
+        crate::out_path::check_single(p, "replay")?;
     }
     match cmd {
         ReplayCommand::AdaptiveLaw(a) => adaptive_law(&a),
@@ -274,7 +280,7 @@ fn read_log(path: &Path) -> anyhow::Result<Table> {
 fn write_table(table: &Table, out: Option<&Path>) -> anyhow::Result<()> {
     match out {
         Some(path) => {
-            table.write_csv_file(path)?;
+            crate::out_path::write_single(path, "replay", |f| table.write_csv(f))?;
             crate::verbose!("wrote {} ({} row(s))", path.display(), table.rows());
             Ok(())
         }

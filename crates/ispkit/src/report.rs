@@ -136,7 +136,6 @@ pub struct ReportArgs {
 
 /// Runs `ispkit report`: `DIR/index.html` from the outputs found in `DIR`.
 pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
-    use anyhow::Context;
     let dir = &a.dir;
     crate::verbose!("report: reading {}", dir.display());
     let r = if dir.join("summary.json").exists() {
@@ -153,7 +152,9 @@ pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
         .into());
     };
     let out = dir.join("index.html");
-    std::fs::write(&out, r.to_html()).with_context(|| format!("writing {}", out.display()))?;
+    crate::out_path::write_single(&out, "report", |f| {
+        std::io::Write::write_all(f, r.to_html().as_bytes())
+    })?;
     crate::status!("wrote {}", out.display());
     Ok(())
 }

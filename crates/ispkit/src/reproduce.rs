@@ -4,7 +4,6 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use clap::Args;
 use ispkit_paper::general_process::Table1Fit;
 use ispkit_paper::{Plan, Progress, Reproduction, paper};
@@ -345,7 +344,8 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
 
 /// Runs `ispkit reproduce`.
 pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
-    crate::out_path::check_dir(&a.out)?;
+    let planned = ["index.html", "reproduce.json", "identified-model.toml"].map(String::from);
+    crate::out_path::OutDir::preflight(&a.out, "reproduce", None, &planned)?;
     let (platform, base) = platform(a.scenario.as_deref())?;
     let mut plan = if a.quick {
         Plan::quick()
@@ -353,7 +353,7 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         Plan::full(&platform)
     };
     plan.threads = a.threads;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let out = crate::out_path::OutDir::open(&a.out, "reproduce", None, &planned)?;
     let mut progress = Terminal::new(a.json);
     let (reproduction, runs) = ispkit_paper::reproduce(
         &platform,
@@ -363,8 +363,9 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
         &mut progress,
     )
     .map_err(procedure_error)?;
-    runs.model.write(&a.out.join("identified-model.toml"))?;
-    crate::reproduce_report::write(&a.out, &reproduction, &runs)?;
+    out.write_model("identified-model.toml", &runs.model)?;
+    crate::reproduce_report::write(&out, &reproduction, &runs)?;
+    out.finish()?;
     if a.json {
         crate::outln!("{}", serde_json::to_string_pretty(&reproduction)?)?;
     } else {

@@ -1,7 +1,6 @@
 //! The HTML report of `ispkit reproduce`, with its figures and the CSV
 //! behind every figure.
 
-use std::path::Path;
 
 use anyhow::Context;
 use ispkit_paper::reproduction::{Figure, SensorEntry};
@@ -9,6 +8,7 @@ use ispkit_paper::{Reproduction, Runs, paper};
 use ispkit_sim::Table;
 use ispkit_sim::experiment::SimResult;
 
+use crate::out_path::OutDir;
 use crate::plot::{Chart, Series};
 use crate::report::Report;
 
@@ -21,7 +21,7 @@ fn col<'a>(r: &'a SimResult, name: &str) -> anyhow::Result<&'a [f64]> {
 }
 
 /// Writes a figure's data as CSV and returns the file name.
-fn csv(dir: &Path, name: &str, columns: &[(&str, &[f64])]) -> anyhow::Result<String> {
+fn csv(dir: &OutDir, name: &str, columns: &[(&str, &[f64])]) -> anyhow::Result<String> {
     let names: Vec<&str> = columns.iter().map(|c| c.0).collect();
     let mut t = Table::with_columns(&names);
     let n = columns.iter().map(|c| c.1.len()).min().unwrap_or(0);
@@ -30,7 +30,7 @@ fn csv(dir: &Path, name: &str, columns: &[(&str, &[f64])]) -> anyhow::Result<Str
         t.push_row(&row);
     }
     let file = format!("{name}.csv");
-    t.write_csv_file(&dir.join(&file))?;
+    dir.write_with(&file, |f| t.write_csv(f))?;
     Ok(file)
 }
 
@@ -96,7 +96,7 @@ fn sensor_chain(rep: &mut Report, chain: &[SensorEntry]) {
 }
 
 /// Writes `dir/index.html` and the CSV files.
-pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
+pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
     let mut rep = Report::new("ispkit reproduce: discrete-time direct MRAC in an ISP");
     rep.paragraph(&format!(
         "The paper's procedure on the default platform (scenarios/paper-platform.toml), {:.1} s. \
@@ -218,7 +218,7 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
         Some(&file),
     );
     // The identified friction curves.
-    let model_path = dir.join("identified-model.toml");
+    let model_path = dir.dir().join("identified-model.toml");
     if let Ok(m) = ispkit_sim::model::ModelFile::read(&model_path)
         && let Ok(curve) = m.friction.try_build()
     {
@@ -606,9 +606,8 @@ pub fn write(dir: &Path, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> {
             s0row("RLS", r.s0_statistics.rls, paper::S0_RLS),
         ],
     );
-    std::fs::write(dir.join("index.html"), rep.to_html())
-        .with_context(|| format!("writing {}", dir.join("index.html").display()))?;
-    std::fs::write(dir.join("reproduce.json"), serde_json::to_string_pretty(r)?)?;
+    dir.write("index.html", &rep.to_html())?;
+    dir.write("reproduce.json", &serde_json::to_string_pretty(r)?)?;
     Ok(())
 }
 

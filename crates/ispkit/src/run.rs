@@ -2,13 +2,15 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
+use std::io::Write as _;
+
 use clap::Args;
-use ispkit_sim::campaign::{CampaignResult, Shard, run_campaign};
-use ispkit_sim::experiment::Experiment;
+use ispkit_sim::campaign::{CampaignResult, Shard, run_campaign, run_campaign_recorded};
+use ispkit_sim::experiment::{CHANNELS, Experiment, Recorder, Row};
 use ispkit_sim::scenario::Scenario;
 
 use crate::exit::BadInput;
+use crate::out_path::{AtomicFile, OutDir, Summary, WriteError, experiment_csv};
 
 /// Arguments of `ispkit run`.
 #[derive(Debug, Args)]
@@ -28,9 +30,17 @@ pub struct RunArgs {
     /// `ispkit merge` joins the parts.
     #[arg(long)]
     shard: Option<String>,
-    /// Write the recorded signals (one CSV per experiment) and `summary.json` here.
+    /// Write the recorded signals (one CSV per experiment, streamed to disk
+    /// as the experiment runs), `scenario.toml` and `summary.json` here. A
+    /// folder of an earlier run is reused: its files that this run does not
+    /// write are removed; a file ispkit did not write is never overwritten.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// With --out: record every N-th control period only (t = 0, N ts, 2N ts,
+    /// ...), for long runs; the statistics still cover every period, and
+    /// summary.json notes N as `recorded_every`.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    record_every: u64,
     /// Print the summary as JSON on standard output.
     #[arg(long)]
     json: bool,
@@ -57,6 +67,12 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
         crate::out_path::check_dir(dir)?;
     }
+    if a.record_every == 0 {
+        return Err(BadInput::new("--record-every must be at least 1").into());
+    }
+    if a.record_every > 1 && a.out.is_none() {
+        return Err(BadInput::new("--record-every is for --out (the recorded signals)").into());
+    }
     let experiment = load(&a.scenario, a.seed)?;
     let n = a
         .experiments
@@ -68,7 +84,17 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         Some(s) => Shard::parse(s).map_err(BadInput::new)?,
         None => Shard::WHOLE,
     };
-    let count = shard.indices(n).len() as u64;
+    let indices = shard.indices(n);
+    let count = indices.len() as u64;
+    // Every file this run writes, checked before any work.
+    let out = match &a.out {
+        Some(dir) => {
+            let mut planned: Vec<String> = indices.iter().map(|&k| experiment_csv(k)).collect();
+            planned.extend(["scenario.toml", "summary.json"].map(String::from));
+            Some(OutDir::open(dir, "run", Some(Summary::Run), &planned)?)
+        }
+        None => None,
+    };
     let s = experiment.scenario();
     crate::verbose!(
         "scenario {}: {:?}, mode {:?}, ts {} s, {} periods ({} s), isolation from {} s",
@@ -88,21 +114,37 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     );
     let started = std::time::Instant::now();
     let bar = crate::progress::bar(count, "experiments", a.json);
-    let result = run_campaign(&experiment, n, shard, a.threads, a.out.is_some(), &|_| {
-        bar.inc(1)
-    })?;
+    let progress = |_| bar.inc(1);
+    let result = match &out {
+        Some(out) => {
+            let every = a.record_every;
+            let open = |k: u64| -> anyhow::Result<CsvRecorder> {
+                CsvRecorder::create(out.create(&experiment_csv(k))?, every)
+            };
+            let close = |rec: CsvRecorder, _: &_| -> anyhow::Result<()> {
+                let path = rec.finish()?;
+                crate::verbose!("wrote {}", path.display());
+                Ok(())
+            };
+            let mut result =
+                run_campaign_recorded(&experiment, n, shard, a.threads, &open, &close, &progress)?;
+            result.recorded_every = (every > 1).then_some(every);
+            result
+        }
+        None => run_campaign(&experiment, n, shard, a.threads, false, &progress)?,
+    };
     bar.finish_and_clear();
     crate::verbose!("simulated in {:.3} s", started.elapsed().as_secs_f64());
-    if let Some(dir) = &a.out {
-        write_out(dir, &result)?;
-        let path = dir.join("scenario.toml");
+    if let Some(out) = out {
         // Its files made absolute, so that the copy runs from the output folder.
         let saved = experiment
             .scenario()
             .with_absolute_files(base_of(&a.scenario));
-        std::fs::write(&path, saved.to_toml()?)
-            .with_context(|| format!("writing {}", path.display()))?;
-        crate::verbose!("wrote {}", path.display());
+        out.write("scenario.toml", &saved.to_toml()?)?;
+        // Written last: a `summary.json` is there only if its shard
+        // finished (`merge` names a folder without one).
+        out.write("summary.json", &serde_json::to_string_pretty(&result)?)?;
+        out.finish()?;
     }
     if a.json {
         crate::outln!("{}", serde_json::to_string_pretty(&result)?)?;
@@ -157,21 +199,68 @@ fn diverged(r: &CampaignResult) -> Result<(), crate::exit::Diverged> {
     Err(diverged_error(&which, &lines))
 }
 
-fn write_out(dir: &Path, result: &CampaignResult) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    for r in &result.experiments {
-        if let Some(sig) = &r.signals {
-            let path = dir.join(format!("experiment-{:04}.csv", r.index));
-            sig.table().write_csv_file(&path)?;
-            crate::verbose!("wrote {}", path.display());
+/// One experiment's recorded signals written as they are produced: the CSV
+/// of [`Table::write_csv`](ispkit_sim::Table::write_csv) (header of
+/// [`CHANNELS`], each value in Rust's shortest round-trip form), byte for
+/// byte, to an [`AtomicFile`] renamed into place when the experiment ends.
+/// It holds one line, whatever the run's length; with `every` = n it writes
+/// periods 0, n, 2n, ...
+struct CsvRecorder {
+    file: AtomicFile,
+    line: String,
+    every: u64,
+    period: u64,
+    /// The first write failure: later rows are dropped, and
+    /// [`CsvRecorder::finish`] reports it.
+    error: Option<std::io::Error>,
+}
+
+impl CsvRecorder {
+    fn create(mut file: AtomicFile, every: u64) -> anyhow::Result<CsvRecorder> {
+        let mut header = CHANNELS.map(|c| c.0).join(",");
+        header.push('\n');
+        file.write_all(header.as_bytes()).map_err(|e| file.error(e))?;
+        Ok(CsvRecorder {
+            file,
+            line: String::with_capacity(512),
+            every,
+            period: 0,
+            error: None,
+        })
+    }
+
+    /// Renames the file into place, or reports its first failure (the
+    /// temporary file removed); returns the file's path.
+    fn finish(self) -> Result<PathBuf, WriteError> {
+        let path = self.file.path().to_owned();
+        if let Some(e) = self.error {
+            return Err(self.file.error(e));
+        }
+        self.file.commit()?;
+        Ok(path)
+    }
+}
+
+impl Recorder for CsvRecorder {
+    fn record(&mut self, row: &Row) {
+        use std::fmt::Write as _;
+        let keep = self.period.is_multiple_of(self.every);
+        self.period += 1;
+        if !keep || self.error.is_some() {
+            return;
+        }
+        self.line.clear();
+        for (j, v) in row.iter().enumerate() {
+            if j > 0 {
+                self.line.push(',');
+            }
+            let _ = write!(self.line, "{v}");
+        }
+        self.line.push('\n');
+        if let Err(e) = self.file.write_all(self.line.as_bytes()) {
+            self.error = Some(e);
         }
     }
-    // Written whole and renamed into place: a `summary.json` is there only
-    // if its shard finished (`merge` names a folder without one).
-    let path = dir.join("summary.json");
-    crate::out_path::write_whole(&path, &serde_json::to_string_pretty(result)?)?;
-    crate::verbose!("wrote {}", path.display());
-    Ok(())
 }
 
 /// A percentage with four decimals, or a dash where there is none (Eq. (1)

@@ -48,7 +48,9 @@ pub struct SensorStudyArgs {
 
 /// Runs `ispkit sensor-study`.
 pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
-    crate::out_path::check_dir(&a.out)?;
+    let planned = ["sensor-study.json", "sensor-study.md"].map(String::from);
+    let summary = Some(crate::out_path::Summary::SensorStudy);
+    crate::out_path::OutDir::preflight(&a.out, "sensor-study", summary, &planned)?;
     let (platform, base) = crate::reproduce::platform(a.scenario.as_deref())?;
     let list: Vec<Chain> = if a.chains.is_empty() {
         chains().map_err(crate::reproduce::procedure_error)?
@@ -79,11 +81,8 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
         &mut progress,
     )
     .map_err(crate::reproduce::procedure_error)?;
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let out = crate::out_path::OutDir::open(&a.out, "sensor-study", summary, &planned)?;
     let json = serde_json::to_string_pretty(&study)?;
-    let jp = a.out.join("sensor-study.json");
-    std::fs::write(&jp, &json).with_context(|| format!("writing {}", jp.display()))?;
-    let mp = a.out.join("sensor-study.md");
     let files: Vec<String> = if a.chains.is_empty() {
         CHAIN_FILES
             .iter()
@@ -92,8 +91,10 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
     } else {
         a.chains.iter().map(|p| p.display().to_string()).collect()
     };
-    std::fs::write(&mp, markdown(&study, &files, a))
-        .with_context(|| format!("writing {}", mp.display()))?;
+    out.write("sensor-study.md", &markdown(&study, &files, a))?;
+    // The summary last: it names the folder's files as the study's.
+    out.write("sensor-study.json", &json)?;
+    out.finish()?;
     if a.json {
         crate::outln!("{json}")?;
     } else {
@@ -101,8 +102,8 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
         if !crate::progress::quiet() {
             crate::progress::diagnostic(format_args!(
                 "wrote {} and {}",
-                mp.display(),
-                jp.display()
+                a.out.join("sensor-study.md").display(),
+                a.out.join("sensor-study.json").display()
             ));
         }
     }

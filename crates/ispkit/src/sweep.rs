@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use clap::Args;
 use ispkit_sim::Table;
 use ispkit_sim::campaign::{Missing, Shard};
@@ -12,6 +11,7 @@ use ispkit_sim::sweep::{Point, SweepError, SweepPlan, describe, grid, point_coun
 use serde::{Deserialize, Serialize};
 
 use crate::exit::BadInput;
+use crate::out_path::{OutDir, Summary};
 use crate::plot::{Chart, Series};
 
 /// Arguments of `ispkit sweep`.
@@ -170,7 +170,7 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 /// Runs `ispkit sweep`.
 pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.out {
-        crate::out_path::check_dir(dir)?;
+        preflight(dir, a.shard.is_some())?;
     }
     if a.key.len() != a.values.len() {
         return Err(BadInput::new(format!(
@@ -281,6 +281,21 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The files a sweep writes in its folder (`sweep-part.json` too if `part`).
+fn sweep_files(part: bool) -> Vec<String> {
+    let mut names = vec!["sweep.csv", "sweep.json", "sweep.svg"];
+    if part {
+        names.push("sweep-part.json");
+    }
+    names.into_iter().map(String::from).collect()
+}
+
+/// Checks, before any work, that the sweep's files can be written in `dir`.
+fn preflight(dir: &Path, part: bool) -> anyhow::Result<()> {
+    crate::out_path::OutDir::preflight(dir, "sweep", Some(Summary::Sweep), &sweep_files(part))?;
+    Ok(())
+}
+
 /// Writes the results of `part`: `sweep.csv`, `sweep.json`, `sweep.svg` (and
 /// `sweep-part.json` if `write_part`) in `out`, and the CSV (or with `json`
 /// the points as JSON) on standard output.
@@ -300,22 +315,19 @@ fn write_outputs(
         table.push_row(&row);
     }
     if let Some(dir) = out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        table.write_csv_file(&dir.join("sweep.csv"))?;
-        std::fs::write(
-            dir.join("sweep.json"),
-            serde_json::to_string_pretty(&points)?,
-        )?;
-        std::fs::write(
-            dir.join("sweep.svg"),
-            chart(&part.keys, &part.axes, &points).to_svg(900, 500)?,
+        let out = OutDir::open(dir, "sweep", Some(Summary::Sweep), &sweep_files(write_part))?;
+        out.write_with("sweep.csv", |f| table.write_csv(f))?;
+        out.write("sweep.json", &serde_json::to_string_pretty(&points)?)?;
+        out.write(
+            "sweep.svg",
+            &chart(&part.keys, &part.axes, &points).to_svg(900, 500)?,
         )?;
         if write_part {
-            // Written last and renamed into place: a `sweep-part.json` is
-            // there only if the part finished.
-            let path = dir.join("sweep-part.json");
-            crate::out_path::write_whole(&path, &serde_json::to_string_pretty(part)?)?;
+            // Written last: a `sweep-part.json` is there only if the part
+            // finished.
+            out.write("sweep-part.json", &serde_json::to_string_pretty(part)?)?;
         }
+        out.finish()?;
         crate::verbose!(
             "wrote sweep.csv, sweep.json and sweep.svg in {}",
             dir.display()
@@ -411,7 +423,7 @@ pub fn merge(
     partial: bool,
 ) -> anyhow::Result<()> {
     if let Some(dir) = out {
-        crate::out_path::check_dir(dir)?;
+        preflight(dir, partial)?;
     }
     let mut first: Option<(PathBuf, SweepPart)> = None;
     let mut owner = std::collections::BTreeMap::<u64, (PathBuf, PartPoint)>::new();

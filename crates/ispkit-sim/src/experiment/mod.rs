@@ -79,6 +79,33 @@ pub const CHANNELS: [(&str, &str); 16] = [
 /// One period's signals, in the order of [`CHANNELS`].
 pub type Row = [f64; CHANNELS.len()];
 
+/// Where a run's recorded periods go as they are produced, one row (in the
+/// order of [`CHANNELS`]) per control period, from `t = 0` on: a file being
+/// written, a counter, a decimator. The run hands every period to it and
+/// keeps none, so that a recording's memory is the recorder's, whatever the
+/// run's length ([`Experiment::run_batch_recorded`],
+/// [`run_campaign_recorded`](crate::campaign::run_campaign_recorded)).
+pub trait Recorder {
+    /// Takes the row of one period. A recorder that fails (a full disk)
+    /// keeps its failure and reports it when it is closed.
+    fn record(&mut self, row: &Row);
+}
+
+impl<F: FnMut(&Row)> Recorder for F {
+    fn record(&mut self, row: &Row) {
+        self(row);
+    }
+}
+
+/// A recorder that may be absent: `None` records nothing.
+impl<R: Recorder> Recorder for Option<R> {
+    fn record(&mut self, row: &Row) {
+        if let Some(r) = self {
+            r.record(row);
+        }
+    }
+}
+
 impl Signals {
     /// The signals as a table (columns as [`CHANNELS`]).
     pub fn table(&self) -> &Table {
@@ -325,6 +352,24 @@ impl Experiment {
                 observe(row)
             });
         r
+    }
+
+    /// Runs `L` experiments `(index, seed)` in lock-step as
+    /// [`Experiment::run_batch`] does, handing each period's row of lane `l`
+    /// to `recorders[l]` as it is produced instead of keeping it: the
+    /// memory of a run then does not grow with its length. The results
+    /// (statistics, environment, divergence) are bitwise those of
+    /// [`Experiment::run_batch`]; their `signals` are `None`.
+    pub fn run_batch_recorded<const L: usize, R: Recorder>(
+        &self,
+        jobs: [(u64, u64); L],
+        recorders: &mut [R; L],
+    ) -> [SimResult; L] {
+        self.run_lanes::<L, true>(jobs, false, &mut |l, row| {
+            if let Some(r) = recorders.get_mut(l) {
+                r.record(row);
+            }
+        })
     }
 
     fn run_lanes<const L: usize, const OBSERVE: bool>(

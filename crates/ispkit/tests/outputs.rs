@@ -1,0 +1,331 @@
+//! What ispkit writes, and how: recordings streamed to disk byte for byte
+//! as the in-memory table writes them, decimated on request; every file
+//! written whole; no file that ispkit did not write overwritten; a reused
+//! folder left without the earlier run's files; a full disk named.
+
+#![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
+
+mod common;
+use common::*;
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use ispkit_sim::experiment::Experiment;
+use ispkit_sim::scenario::Scenario;
+
+/// CB-1 PA, 1 s long (1000 periods), with noise and a drawn environment so
+/// that every experiment differs.
+fn short_scenario(dir: &Path) -> PathBuf {
+    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
+    let text = base
+        .replace("duration = 12.0", "duration = 1.0")
+        .replace("settle = 6.0", "settle = 0.5")
+        .replace(
+            "[sensors]",
+            "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
+        )
+        + "\n[environment]\nfriction_scale_std = 0.1\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 3\nseed = 7\n";
+    assert!(text.contains("duration = 1.0"), "the scenario's duration moved");
+    let p = dir.join("short.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The names in `dir`, sorted (hidden ones too).
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
+fn ok(o: &Output) {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// The experiment's signals as the in-memory path writes them.
+fn in_memory_csv(scenario: &Path, index: u64) -> Vec<u8> {
+    let sc = Scenario::read(scenario).unwrap();
+    let e = Experiment::new(&sc, scenario.parent().unwrap()).unwrap();
+    let r = e.run(index, true);
+    let mut buf = Vec::new();
+    r.signals.unwrap().table().write_csv(&mut buf).unwrap();
+    buf
+}
+
+#[test]
+fn streamed_recordings_are_the_in_memory_tables_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let out = dir.path().join("o");
+    // Three experiments: a batch of two lanes and a batch of one.
+    let o = ispkit(&["run", s(&sc), "--json", "--out", s(&out)]);
+    ok(&o);
+    for k in 0..3 {
+        let file = std::fs::read(out.join(format!("experiment-000{k}.csv"))).unwrap();
+        let memory = in_memory_csv(&sc, k);
+        // 1000 periods and the header.
+        assert_eq!(memory.iter().filter(|&&b| b == b'\n').count(), 1001);
+        assert!(file == memory, "experiment {k}: the streamed CSV differs");
+    }
+    // The summary of the recording run is the summary without recording,
+    // byte for byte (the statistics do not depend on the recording).
+    let plain = ispkit(&["run", s(&sc), "--json"]);
+    ok(&plain);
+    assert_eq!(o.stdout, plain.stdout);
+    let summary = std::fs::read(out.join("summary.json")).unwrap();
+    assert_eq!(summary, plain.stdout.trim_ascii_end());
+    assert_eq!(
+        listing(&out),
+        [
+            "experiment-0000.csv",
+            "experiment-0001.csv",
+            "experiment-0002.csv",
+            "scenario.toml",
+            "summary.json"
+        ]
+    );
+}
+
+#[test]
+fn record_every_keeps_every_nth_period_and_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let out = dir.path().join("o");
+    ok(&ispkit(&[
+        "run",
+        s(&sc),
+        "--experiments",
+        "2",
+        "--record-every",
+        "7",
+        "--out",
+        s(&out),
+    ]));
+    for k in 0..2 {
+        let memory = String::from_utf8(in_memory_csv(&sc, k)).unwrap();
+        let lines: Vec<&str> = memory.lines().collect();
+        // The header, then periods 0, 7, ..., 994: 143 of the 1000.
+        let mut expect = vec![lines[0]];
+        expect.extend(lines[1..].iter().step_by(7));
+        assert_eq!(expect.len(), 1 + 143);
+        let file = std::fs::read_to_string(out.join(format!("experiment-000{k}.csv"))).unwrap();
+        assert_eq!(file.lines().collect::<Vec<_>>(), expect);
+        // t = 7 ts on the second row (ts = 1 ms).
+        assert!(file.lines().nth(2).unwrap().starts_with("0.007,"));
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["recorded_every"], 7);
+    // The statistics are those of every period.
+    let plain = ispkit(&["run", s(&sc), "--experiments", "2", "--json"]);
+    ok(&plain);
+    let plain: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
+    assert_eq!(summary["experiments"], plain["experiments"]);
+    assert!(plain.get("recorded_every").is_none());
+}
+
+#[test]
+fn record_every_zero_or_without_out_is_refused_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let out = dir.path().join("o");
+    for args in [
+        vec!["run", s(&sc), "--record-every", "0", "--out", s(&out)],
+        vec!["run", s(&sc), "--record-every", "3"],
+    ] {
+        let o = ispkit(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--record-every"), "{err}");
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let out = dir.path().join("o");
+    ok(&ispkit(&["run", s(&sc), "--experiments", "5", "--out", s(&out)]));
+    assert_eq!(listing(&out).len(), 7);
+    // A report added to the folder is of the earlier run too.
+    ok(&ispkit(&["report", s(&out)]));
+    assert!(out.join("index.html").exists());
+    ok(&ispkit(&["run", s(&sc), "--experiments", "2", "--out", s(&out)]));
+    assert_eq!(
+        listing(&out),
+        [
+            "experiment-0000.csv",
+            "experiment-0001.csv",
+            "scenario.toml",
+            "summary.json"
+        ]
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["experiments"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+fn run_refuses_to_overwrite_the_users_scenario_in_its_out_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let my = dir.path().join("my");
+    std::fs::create_dir(&my).unwrap();
+    let text = format!(
+        "# my notes\n{}",
+        std::fs::read_to_string(short_scenario(dir.path())).unwrap()
+    );
+    let mine = my.join("scenario.toml");
+    std::fs::write(&mine, &text).unwrap();
+    let o = ispkit(&["-v", "run", s(&mine), "--out", s(&my)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(s(&mine)), "{err}");
+    assert!(err.contains("not written by ispkit"), "{err}");
+    // Refused before the work, and nothing touched.
+    assert!(!err.contains("simulated in"), "{err}");
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), text);
+    assert_eq!(listing(&my), ["scenario.toml"]);
+    // Its own scenario.toml a run replaces.
+    let out = dir.path().join("o");
+    ok(&ispkit(&["run", s(&mine), "--experiments", "1", "--out", s(&out)]));
+    let copy = out.join("scenario.toml");
+    ok(&ispkit(&["run", s(&copy), "--experiments", "1", "--out", s(&out)]));
+}
+
+#[test]
+fn single_file_outputs_replace_only_their_own_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let out = dir.path().join("o");
+    ok(&ispkit(&["run", s(&sc), "--experiments", "1", "--out", s(&out)]));
+    let csv = out.join("experiment-0000.csv");
+    let before = std::fs::read(&csv).unwrap();
+    // Replay given its input as --out: refused, the log intact.
+    let o = ispkit(&["replay", "observer", s(&csv), "--out", s(&csv)]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("is the input"), "{err}");
+    assert_eq!(std::fs::read(&csv).unwrap(), before);
+    // A file of the user's is not replaced by a plot.
+    let theirs = dir.path().join("w1.svg");
+    std::fs::write(&theirs, "theirs").unwrap();
+    let plot = |to: &Path| ispkit(&["plot", s(&csv), "--x", "t", "--y", "w1", "--out", s(to)]);
+    let o = plot(&theirs);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(s(&theirs)) && err.contains("not written by ispkit"), "{err}");
+    assert_eq!(std::fs::read_to_string(&theirs).unwrap(), "theirs");
+    // One that ispkit wrote is, as often as asked.
+    let mine = dir.path().join("mine.svg");
+    ok(&plot(&mine));
+    ok(&plot(&mine));
+    assert!(std::fs::read_to_string(&mine).unwrap().contains("<svg"));
+    let manifest = std::fs::read_to_string(dir.path().join(".ispkit-outputs")).unwrap();
+    assert!(manifest.lines().any(|l| l == "plot mine.svg"), "{manifest}");
+    // A path that is not a plain file (a link to /dev/full) is refused.
+    let link = dir.path().join("full.svg");
+    std::os::unix::fs::symlink("/dev/full", &link).unwrap();
+    let o = plot(&link);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("not a plain file"));
+    // No temporary file is left anywhere.
+    for d in [dir.path(), out.as_path()] {
+        assert!(
+            listing(d).iter().all(|n| !n.contains("partial")),
+            "{:?}",
+            listing(d)
+        );
+    }
+}
+
+/// A tmpfs of `kib` KiB mounted on a new folder, if this process may mount
+/// one (root in a container that allows it); `None` otherwise.
+struct SmallDisk {
+    dir: tempfile::TempDir,
+}
+
+impl SmallDisk {
+    fn mount(kib: u32) -> Option<SmallDisk> {
+        let dir = tempfile::tempdir().ok()?;
+        let st = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={kib}k"), "tmpfs"])
+            .arg(dir.path())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .ok()?;
+        st.success().then_some(SmallDisk { dir })
+    }
+
+    fn path(&self) -> &Path {
+        self.dir.path()
+    }
+}
+
+impl Drop for SmallDisk {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount")
+            .arg(self.dir.path())
+            .status();
+    }
+}
+
+#[test]
+fn a_full_disk_names_the_file_exits_1_and_leaves_no_partial_file() {
+    let Some(disk) = SmallDisk::mount(64) else {
+        eprintln!("skipped: no tmpfs can be mounted here (not root?)");
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    // An experiment's CSV is about 250 kB: the 64 KiB disk fills during the first.
+    let out = disk.path().join("o");
+    let o = ispkit(&["run", s(&sc), "--experiments", "2", "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("experiment-000"), "{err}");
+    assert!(err.contains("No space left on device"), "{err}");
+    // Only the manifest: no CSV, partial or whole, and no summary.
+    assert_eq!(listing(&out), [".ispkit-outputs"]);
+    // The folder is still the run's: a run that fits reuses it.
+    ok(&ispkit(&[
+        "run",
+        s(&sc),
+        "--experiments",
+        "1",
+        "--record-every",
+        "100",
+        "--out",
+        s(&out),
+    ]));
+    assert_eq!(
+        listing(&out),
+        ["experiment-0000.csv", "scenario.toml", "summary.json"]
+    );
+    // A plot that does not fit: named, and nothing left.
+    let csv = out.join("experiment-0000.csv");
+    let filler = disk.path().join("filler");
+    let free = 64 * 1024 - 4096 * 4;
+    std::fs::write(&filler, vec![0u8; free]).unwrap_or(());
+    let big = dir.path().join("big.csv");
+    let mut text = String::from("t,w\n");
+    for k in 0..20000 {
+        text.push_str(&format!("{k},{}\n", (f64::from(k) * 0.01).sin()));
+    }
+    std::fs::write(&big, text).unwrap();
+    let svg = out.join("w.svg");
+    let o = ispkit(&["plot", s(&big), "--x", "t", "--y", "w", "--out", s(&svg)]);
+    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains(s(&svg)), "{err}");
+    assert!(!svg.exists());
+    assert!(listing(&out).iter().all(|n| !n.contains("partial")));
+    assert!(csv.exists());
+}
