@@ -581,12 +581,20 @@ pub fn run_campaign_recorded<R: Recorder, E: From<SimError> + Send>(
             .collect()
     };
     let results = in_pool(threads, work)??;
-    summarize_campaign(experiment, experiments, shard, results.into_iter().flatten().collect())
-        .map_err(E::from)
+    summarize_campaign(
+        experiment,
+        experiments,
+        shard,
+        results.into_iter().flatten().collect(),
+    )
+    .map_err(E::from)
 }
 
 /// Runs `work` on `threads` threads (None: rayon's default pool).
-fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T, SimError> {
+fn in_pool<T: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> T + Send,
+) -> Result<T, SimError> {
     Ok(match threads {
         None => work(),
         Some(t) => rayon::ThreadPoolBuilder::new()
@@ -796,11 +804,10 @@ mod tests {
 
     impl crate::experiment::Recorder for Compare {
         fn record(&mut self, row: &crate::experiment::Row) {
-            let same = self
-                .expect
-                .iter()
-                .zip(row)
-                .all(|(col, v)| col.get(self.rows).is_some_and(|c| c.to_bits() == v.to_bits()));
+            let same = self.expect.iter().zip(row).all(|(col, v)| {
+                col.get(self.rows)
+                    .is_some_and(|c| c.to_bits() == v.to_bits())
+            });
             if !same {
                 self.mismatches += 1;
             }
@@ -849,33 +856,44 @@ mod tests {
             let mut closed = closed.into_inner().unwrap();
             closed.sort_unstable();
             let expect: Vec<_> = (0..11).map(|k| (k, e.periods(), 0, true)).collect();
-            assert_eq!(closed, expect, "{}: (index, rows, mismatches, no signals kept)", s.name);
+            assert_eq!(
+                closed, expect,
+                "{}: (index, rows, mismatches, no signals kept)",
+                s.name
+            );
         }
+    }
+
+    /// A recorder that records nothing but its experiment's index.
+    struct Index(u64);
+
+    impl crate::experiment::Recorder for Index {
+        fn record(&mut self, _: &crate::experiment::Row) {}
     }
 
     #[test]
     fn a_recorders_failure_stops_the_campaign_and_is_returned() {
         let e = Experiment::new(&varied(scenario("cb1-pa")), Path::new(".")).unwrap();
         let started = std::sync::atomic::AtomicUsize::new(0);
-        let open = |k: u64| -> Result<u64, SimError> {
+        let open = |k: u64| -> Result<Index, SimError> {
             started.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            Ok(k)
+            Ok(Index(k))
         };
-        let close = |k: u64, _: &SimResult| -> Result<(), SimError> {
+        let close = |Index(k): Index, _: &SimResult| -> Result<(), SimError> {
             if k == 3 {
                 Err(SimError::invalid("recorder", "disk full on experiment 3"))
             } else {
                 Ok(())
             }
         };
-        impl crate::experiment::Recorder for u64 {
-            fn record(&mut self, _: &crate::experiment::Row) {}
-        }
         // 24 experiments in three batches of 8, on one thread: the first
         // batch fails, the others never start.
         let err = run_campaign_recorded(&e, 24, Shard::WHOLE, Some(1), &open, &close, &|_| {})
             .unwrap_err();
-        assert!(err.to_string().contains("disk full on experiment 3"), "{err}");
+        assert!(
+            err.to_string().contains("disk full on experiment 3"),
+            "{err}"
+        );
         assert_eq!(started.load(std::sync::atomic::Ordering::Relaxed), 8);
     }
 

@@ -248,9 +248,7 @@ impl Summary {
         match self {
             Summary::Run => {
                 let text = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
-                if let Ok(r) =
-                    serde_json::from_str::<ispkit_sim::campaign::CampaignResult>(&text)
-                {
+                if let Ok(r) = serde_json::from_str::<ispkit_sim::campaign::CampaignResult>(&text) {
                     names.extend(["summary.json", "scenario.toml", REPORT].map(String::from));
                     names.extend(r.experiments.iter().map(|e| experiment_csv(e.index)));
                 }
@@ -314,11 +312,7 @@ fn read_manifest(dir: &Path) -> BTreeSet<Entry> {
 
 /// A file name with no folder part: what a manifest may name.
 fn is_plain_name(name: &str) -> bool {
-    !name.is_empty()
-        && name != "."
-        && name != ".."
-        && !name.contains('/')
-        && !name.contains('\\')
+    !name.is_empty() && name != "." && name != ".." && !name.contains('/') && !name.contains('\\')
 }
 
 /// The outputs of one command in one folder: which existing files it may
@@ -329,6 +323,9 @@ pub struct OutDir {
     dir: PathBuf,
     command: &'static str,
     summary: Option<Summary>,
+    /// A single `--out FILE`: it adds its file to the folder and removes
+    /// none (the folder is not its own).
+    single: bool,
     /// The files ispkit wrote in the folder before, by the folder's summary
     /// and manifest.
     known: BTreeSet<String>,
@@ -398,6 +395,7 @@ impl OutDir {
             dir: dir.to_owned(),
             command,
             summary,
+            single: false,
             known,
             earlier,
             manifest: Mutex::new(manifest),
@@ -406,6 +404,13 @@ impl OutDir {
         for name in planned {
             out.check(name)?;
         }
+        Ok(out)
+    }
+
+    /// [`OutDir::open`] for the single file `name` of `command` in `dir`.
+    fn single(dir: &Path, command: &'static str, name: &str) -> anyhow::Result<OutDir> {
+        let mut out = OutDir::open(dir, command, None, &[name.to_owned()])?;
+        out.single = true;
         Ok(out)
     }
 
@@ -427,17 +432,56 @@ impl OutDir {
         match std::fs::symlink_metadata(&path) {
             Err(_) => Ok(()),
             Ok(m) if !m.file_type().is_file() => Err(refuse("exists and is not a plain file")),
-            Ok(_) if !self.known.contains(name) => Err(refuse("exists and was not written by ispkit")),
+            Ok(_) if !self.known.contains(name) && !self.recognized(&path, name) => {
+                Err(refuse("exists and was not written by ispkit"))
+            }
             Ok(_) => Ok(()),
         }
+    }
+
+    /// A file of a run whose summary is gone (a shard cut short, a summary
+    /// removed), known by its contents: a recording whose first line is the
+    /// header of [`CHANNELS`](ispkit_sim::experiment::CHANNELS), or a
+    /// `scenario.toml` in ispkit's canonical form (it reads back and writes
+    /// out as the same text: no comments, every key), which a scenario
+    /// written by hand is not.
+    fn recognized(&self, path: &Path, name: &str) -> bool {
+        if self.summary != Some(Summary::Run) {
+            return false;
+        }
+        if name.starts_with("experiment-") && name.ends_with(".csv") {
+            use std::io::BufRead as _;
+            let header = ispkit_sim::experiment::CHANNELS.map(|c| c.0).join(",");
+            let mut first = String::new();
+            return std::fs::File::open(path)
+                .map(std::io::BufReader::new)
+                .and_then(|mut r| r.read_line(&mut first))
+                .is_ok_and(|_| first.trim_end_matches('\n') == header);
+        }
+        if name == "scenario.toml" {
+            let Ok(text) = std::fs::read_to_string(path) else {
+                return false;
+            };
+            return ispkit_sim::scenario::Scenario::from_toml(&text, path)
+                .ok()
+                .and_then(|s| s.to_toml().ok())
+                .is_some_and(|t| t == text);
+        }
+        false
     }
 
     /// Notes `names` in the manifest (and the claimed set) before they are
     /// written, so that a run cut short still knows them as its own.
     fn record(&self, names: &[String]) -> Result<(), WriteError> {
-        let mut claimed = self.claimed.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut claimed = self
+            .claimed
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         claimed.extend(names.iter().cloned());
-        let mut manifest = self.manifest.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut manifest = self
+            .manifest
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let before = manifest.len();
         manifest.extend(names.iter().map(|n| Entry {
             command: self.command.to_owned(),
@@ -492,7 +536,11 @@ impl OutDir {
     }
 
     /// Writes the model file `name` whole.
-    pub fn write_model(&self, name: &str, model: &ispkit_sim::model::ModelFile) -> anyhow::Result<()> {
+    pub fn write_model(
+        &self,
+        name: &str,
+        model: &ispkit_sim::model::ModelFile,
+    ) -> anyhow::Result<()> {
         let path = self.claim(name)?;
         write_model(&path, model)?;
         crate::verbose!("wrote {}", path.display());
@@ -512,12 +560,22 @@ impl OutDir {
             .claimed
             .into_inner()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        for stale in self.earlier.difference(&claimed) {
+        let earlier = if self.single {
+            BTreeSet::new()
+        } else {
+            self.earlier
+        };
+        for stale in earlier.difference(&claimed) {
             let path = self.dir.join(stale);
             match std::fs::remove_file(&path) {
                 Ok(()) => crate::verbose!("removed {} (of the earlier run)", path.display()),
                 Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                Err(e) => return Err(WriteError { file: path, source: e }),
+                Err(e) => {
+                    return Err(WriteError {
+                        file: path,
+                        source: e,
+                    });
+                }
             }
         }
         let mut manifest = self
@@ -526,7 +584,7 @@ impl OutDir {
             .unwrap_or_else(std::sync::PoisonError::into_inner);
         let before = manifest.clone();
         manifest.retain(|e| {
-            let mine = e.command == self.command;
+            let mine = e.command == self.command && !self.single;
             if mine {
                 // This command's lines: those of this run, unless its summary names them.
                 self.summary.is_none() && claimed.contains(&e.name)
@@ -556,12 +614,18 @@ fn write_manifest(dir: &Path, entries: &BTreeSet<Entry>) -> Result<(), WriteErro
     let path = dir.join(MANIFEST);
     if entries.is_empty() {
         return match std::fs::remove_file(&path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(WriteError { file: path, source: e }),
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(WriteError {
+                file: path,
+                source: e,
+            }),
             _ => Ok(()),
         };
     }
     write_with(&path, |f| {
-        writeln!(f, "# Files ispkit wrote here (command name); see docs/reliability.md.")?;
+        writeln!(
+            f,
+            "# Files ispkit wrote here (command name); see docs/reliability.md."
+        )?;
         for e in entries {
             writeln!(f, "{} {}", e.command, e.name)?;
         }
@@ -608,7 +672,7 @@ pub fn write_single(
     write: impl FnOnce(&mut AtomicFile) -> std::io::Result<()>,
 ) -> anyhow::Result<()> {
     let (dir, name) = split(path)?;
-    let out = OutDir::open(dir, command, None, std::slice::from_ref(&name))?;
+    let out = OutDir::single(dir, command, &name)?;
     out.write_with(&name, write)?;
     out.finish()?;
     Ok(())
@@ -625,7 +689,7 @@ pub fn write_single_by_path(
     write: impl FnOnce(&Path) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
     let (dir, name) = split(path)?;
-    let out = OutDir::open(dir, command, None, std::slice::from_ref(&name))?;
+    let out = OutDir::single(dir, command, &name)?;
     write_by_path(&out.claim(&name)?, write)?;
     out.finish()?;
     Ok(())

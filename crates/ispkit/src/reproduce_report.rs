@@ -1,7 +1,6 @@
 //! The HTML report of `ispkit reproduce`, with its figures and the CSV
 //! behind every figure.
 
-
 use anyhow::Context;
 use ispkit_paper::reproduction::{Figure, SensorEntry};
 use ispkit_paper::{Reproduction, Runs, paper};

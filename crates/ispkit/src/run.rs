@@ -219,7 +219,8 @@ impl CsvRecorder {
     fn create(mut file: AtomicFile, every: u64) -> anyhow::Result<CsvRecorder> {
         let mut header = CHANNELS.map(|c| c.0).join(",");
         header.push('\n');
-        file.write_all(header.as_bytes()).map_err(|e| file.error(e))?;
+        file.write_all(header.as_bytes())
+            .map_err(|e| file.error(e))?;
         Ok(CsvRecorder {
             file,
             line: String::with_capacity(512),

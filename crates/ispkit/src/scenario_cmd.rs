@@ -48,12 +48,19 @@ pub fn run(cmd: &ScenarioCommand) -> anyhow::Result<()> {
         ScenarioCommand::Default { paper_platform } => {
             match paper_platform {
                 Some(dir) => {
-                    let path = ispkit_paper::platform::write_default_platform(dir)
-                        .map_err(crate::reproduce::procedure_error)?;
+                    use ispkit_paper::platform::{
+                        MODEL_FILE, MODEL_TOML, SCENARIO_FILE, SCENARIO_TOML,
+                    };
+                    // Whole, and never over files ispkit did not write.
+                    let names = [SCENARIO_FILE, MODEL_FILE].map(String::from);
+                    let out = crate::out_path::OutDir::open(dir, "scenario", None, &names)?;
+                    out.write(MODEL_FILE, MODEL_TOML)?;
+                    out.write(SCENARIO_FILE, SCENARIO_TOML)?;
+                    out.finish()?;
                     crate::status!(
                         "wrote {} and {}",
-                        path.display(),
-                        dir.join(ispkit_paper::platform::MODEL_FILE).display()
+                        dir.join(SCENARIO_FILE).display(),
+                        dir.join(MODEL_FILE).display()
                     );
                 }
                 None => crate::out!("{}", Scenario::default().to_toml()?)?,

@@ -25,7 +25,10 @@ fn short_scenario(dir: &Path) -> PathBuf {
             "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
         )
         + "\n[environment]\nfriction_scale_std = 0.1\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 3\nseed = 7\n";
-    assert!(text.contains("duration = 1.0"), "the scenario's duration moved");
+    assert!(
+        text.contains("duration = 1.0"),
+        "the scenario's duration moved"
+    );
     let p = dir.join("short.toml");
     std::fs::write(&p, text).unwrap();
     p
@@ -153,12 +156,26 @@ fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ok(&ispkit(&["run", s(&sc), "--experiments", "5", "--out", s(&out)]));
+    ok(&ispkit(&[
+        "run",
+        s(&sc),
+        "--experiments",
+        "5",
+        "--out",
+        s(&out),
+    ]));
     assert_eq!(listing(&out).len(), 7);
     // A report added to the folder is of the earlier run too.
     ok(&ispkit(&["report", s(&out)]));
     assert!(out.join("index.html").exists());
-    ok(&ispkit(&["run", s(&sc), "--experiments", "2", "--out", s(&out)]));
+    ok(&ispkit(&[
+        "run",
+        s(&sc),
+        "--experiments",
+        "2",
+        "--out",
+        s(&out),
+    ]));
     assert_eq!(
         listing(&out),
         [
@@ -195,9 +212,23 @@ fn run_refuses_to_overwrite_the_users_scenario_in_its_out_folder() {
     assert_eq!(listing(&my), ["scenario.toml"]);
     // Its own scenario.toml a run replaces.
     let out = dir.path().join("o");
-    ok(&ispkit(&["run", s(&mine), "--experiments", "1", "--out", s(&out)]));
+    ok(&ispkit(&[
+        "run",
+        s(&mine),
+        "--experiments",
+        "1",
+        "--out",
+        s(&out),
+    ]));
     let copy = out.join("scenario.toml");
-    ok(&ispkit(&["run", s(&copy), "--experiments", "1", "--out", s(&out)]));
+    ok(&ispkit(&[
+        "run",
+        s(&copy),
+        "--experiments",
+        "1",
+        "--out",
+        s(&out),
+    ]));
 }
 
 #[test]
@@ -205,7 +236,14 @@ fn single_file_outputs_replace_only_their_own_files() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ok(&ispkit(&["run", s(&sc), "--experiments", "1", "--out", s(&out)]));
+    ok(&ispkit(&[
+        "run",
+        s(&sc),
+        "--experiments",
+        "1",
+        "--out",
+        s(&out),
+    ]));
     let csv = out.join("experiment-0000.csv");
     let before = std::fs::read(&csv).unwrap();
     // Replay given its input as --out: refused, the log intact.
@@ -221,13 +259,19 @@ fn single_file_outputs_replace_only_their_own_files() {
     let o = plot(&theirs);
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains(s(&theirs)) && err.contains("not written by ispkit"), "{err}");
+    assert!(
+        err.contains(s(&theirs)) && err.contains("not written by ispkit"),
+        "{err}"
+    );
     assert_eq!(std::fs::read_to_string(&theirs).unwrap(), "theirs");
     // One that ispkit wrote is, as often as asked.
     let mine = dir.path().join("mine.svg");
     ok(&plot(&mine));
     ok(&plot(&mine));
     assert!(std::fs::read_to_string(&mine).unwrap().contains("<svg"));
+    // Another plot beside it leaves it: a single file removes nothing.
+    ok(&plot(&dir.path().join("other.png")));
+    assert!(mine.exists() && dir.path().join("other.png").exists());
     let manifest = std::fs::read_to_string(dir.path().join(".ispkit-outputs")).unwrap();
     assert!(manifest.lines().any(|l| l == "plot mine.svg"), "{manifest}");
     // A path that is not a plain file (a link to /dev/full) is refused.
@@ -322,7 +366,12 @@ fn a_full_disk_names_the_file_exits_1_and_leaves_no_partial_file() {
     std::fs::write(&big, text).unwrap();
     let svg = out.join("w.svg");
     let o = ispkit(&["plot", s(&big), "--x", "t", "--y", "w", "--out", s(&svg)]);
-    assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains(s(&svg)), "{err}");
     assert!(!svg.exists());
