@@ -90,6 +90,7 @@ fn campaign() -> impl Strategy<Value = CampaignResult> {
             experiments,
             fingerprint: Some("0123456789abcdef".to_owned()),
             partial: None,
+            recorded_every: None,
         })
 }
 
