@@ -104,12 +104,17 @@ impl Default for ControllerParams {
     }
 }
 
+/// Accepted `u_ref`, V.
+pub const U_REF_RANGE: crate::Range = crate::Range::FINITE;
+/// Accepted `mrac_divider` (a `u32`).
+pub const MRAC_DIVIDER_RANGE: crate::Range = crate::Range::integers(1.0, u32::MAX as f64);
+
 impl ControllerParams {
     /// Validates every part for velocity-loop period `ts` (s) and builds the
     /// controller at rest, with `model` as the compensator's friction model
     /// (the identified one, never the plant's truth).
     pub fn try_build<M: FrictionModel>(&self, ts: f64, model: M) -> Result<Controller<M>, Error> {
-        let u_ref = crate::error::finite("u_ref", self.u_ref)?;
+        let u_ref = U_REF_RANGE.check("u_ref", self.u_ref)?;
         let pi = Pi::new(self.pi.try_build(ts)?);
         let notch = match &self.notch {
             Some(n) => Some(Notch::new(n.try_build(ts)?)),
@@ -119,7 +124,7 @@ impl ControllerParams {
         let mrac = Mrac::new(self.mrac.try_build()?, self.law.try_build()?);
         let observer = Observer::new(self.observer.try_build(ts)?);
         let supervisor = Supervisor::new(self.supervisor.try_build(ts)?);
-        if self.mrac_divider == 0 {
+        if !MRAC_DIVIDER_RANGE.contains(f64::from(self.mrac_divider)) {
             return Err(Error::OutOfRange {
                 field: "mrac_divider",
                 value: 0.0,

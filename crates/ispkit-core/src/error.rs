@@ -43,11 +43,11 @@ impl fmt::Display for Error {
                 max,
                 inclusive,
             } => {
-                let (l, r) = if inclusive { ('[', ']') } else { ('(', ')') };
-                let (min, max) = (Bound(min), Bound(max));
+                let range = Range::of_error(min, max, inclusive);
                 write!(
                     f,
-                    "`{field}` = {value} is outside the accepted range {l}{min}, {max}{r}"
+                    "`{field}` = {} is outside the accepted range {range}",
+                    Num(value)
                 )
             }
             Error::Inconsistent { field, rule } => write!(f, "`{field}`: {rule}"),
@@ -57,19 +57,175 @@ impl fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
-/// A range's end in a message: `f64::MAX` (the largest finite value, "no
-/// bound") reads as `inf` instead of its 309 digits.
-struct Bound(f64);
+/// A number as a person reads it in a message: at most 24 characters
+/// (`{}` of `f64` writes `1e300` with its 301 digits and the smallest
+/// normal with 300), `f64::MAX` (the largest finite value, "no bound") as
+/// `inf`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Num(pub f64);
 
-impl fmt::Display for Bound {
+impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.0 >= f64::MAX {
+        let v = self.0;
+        if v >= f64::MAX {
             f.write_str("inf")
-        } else if self.0 <= -f64::MAX {
+        } else if v <= -f64::MAX {
             f.write_str("-inf")
+        } else if v != 0.0 && !(1e-4..1e16).contains(&if v < 0.0 { -v } else { v }) {
+            write!(f, "{v:e}")
         } else {
-            write!(f, "{}", self.0)
+            write!(f, "{v}")
         }
+    }
+}
+
+/// The accepted range of a numeric setting, as data: the validation checks
+/// a value with it (and words its error from it), and the scenario key
+/// reference prints it. `Copy` and built in `const` context, no allocation.
+///
+/// An end at infinity is always open (`[0, inf)`: every finite value from
+/// 0 up). An open end at 0 (`(0, 1]`, `(0, inf)`) accepts positive normal
+/// numbers: the subnormals below `f64::MIN_POSITIVE` (2.2e-308) are refused
+/// too, as no setting needs them and their reciprocals overflow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Range {
+    /// Lower end (`-inf` for none).
+    pub lo: f64,
+    /// Upper end (`inf` for none).
+    pub hi: f64,
+    /// Whether `lo` itself is refused.
+    pub lo_open: bool,
+    /// Whether `hi` itself is refused.
+    pub hi_open: bool,
+    /// Whether only whole numbers are accepted (an integer key).
+    pub integer: bool,
+}
+
+impl Range {
+    /// Every finite number.
+    pub const FINITE: Range = Range::closed(f64::NEG_INFINITY, f64::INFINITY);
+    /// `(0, inf)`: finite and greater than 0.
+    pub const POSITIVE: Range = Range::open(0.0, f64::INFINITY);
+    /// `[0, inf)`: finite and 0 or greater.
+    pub const NON_NEGATIVE: Range = Range::closed(0.0, f64::INFINITY);
+    /// `(0, 1]`: a factor such as a forgetting factor or a smoothing weight.
+    pub const UNIT: Range = Range::open_closed(0.0, 1.0);
+
+    /// `[lo, hi]` (an infinite end is open).
+    pub const fn closed(lo: f64, hi: f64) -> Range {
+        Range::new(lo, hi, false, false)
+    }
+
+    /// `(lo, hi)`.
+    pub const fn open(lo: f64, hi: f64) -> Range {
+        Range::new(lo, hi, true, true)
+    }
+
+    /// `(lo, hi]`.
+    pub const fn open_closed(lo: f64, hi: f64) -> Range {
+        Range::new(lo, hi, true, false)
+    }
+
+    /// Whole numbers in `[lo, hi]`.
+    pub const fn integers(lo: f64, hi: f64) -> Range {
+        Range {
+            integer: true,
+            ..Range::closed(lo, hi)
+        }
+    }
+
+    const fn new(lo: f64, hi: f64, lo_open: bool, hi_open: bool) -> Range {
+        Range {
+            lo,
+            hi,
+            lo_open: lo_open || lo == f64::NEG_INFINITY,
+            hi_open: hi_open || hi == f64::INFINITY,
+            integer: false,
+        }
+    }
+
+    /// Whether `value` is accepted (finite, within the ends, whole if
+    /// [`Range::integer`], and normal above an open 0).
+    pub fn contains(&self, value: f64) -> bool {
+        let above = if self.lo_open {
+            value > self.lo && !(self.lo == 0.0 && value < f64::MIN_POSITIVE)
+        } else {
+            value >= self.lo
+        };
+        let below = if self.hi_open {
+            value < self.hi
+        } else {
+            value <= self.hi
+        };
+        value.is_finite() && above && below && (!self.integer || (value as i64) as f64 == value)
+    }
+
+    /// `value` if accepted, else the error naming `field`.
+    pub fn check(&self, field: &'static str, value: f64) -> Result<f64, Error> {
+        if !value.is_finite() {
+            Err(Error::NonFinite(field))
+        } else if self.contains(value) {
+            Ok(value)
+        } else {
+            let (min, max, inclusive) = self.as_error_bounds();
+            Err(Error::OutOfRange {
+                field,
+                value,
+                min,
+                max,
+                inclusive,
+            })
+        }
+    }
+
+    /// The ends as [`Error::OutOfRange`] holds them: both open, or both
+    /// closed with an open 0 as the smallest normal and an open infinity as
+    /// the largest finite number.
+    fn as_error_bounds(&self) -> (f64, f64, bool) {
+        if self.lo_open == self.hi_open {
+            return (self.lo, self.hi, !self.lo_open);
+        }
+        let lo = match (self.lo_open, self.lo) {
+            (true, 0.0) => f64::MIN_POSITIVE,
+            (true, lo) => lo.next_up(),
+            (false, lo) => lo,
+        };
+        let hi = match (self.hi_open, self.hi) {
+            (true, f64::INFINITY) => f64::MAX,
+            (true, hi) => hi.next_down(),
+            (false, hi) => hi,
+        };
+        (lo, hi, true)
+    }
+
+    /// The range an [`Error::OutOfRange`] states (the inverse of the
+    /// bounds [`Range::check`] puts in it).
+    pub fn of_error(min: f64, max: f64, inclusive: bool) -> Range {
+        if !inclusive {
+            return Range::open(min, max);
+        }
+        let (lo, lo_open) = if min == f64::MIN_POSITIVE {
+            (0.0, true)
+        } else {
+            (min, false)
+        };
+        let hi = if max >= f64::MAX { f64::INFINITY } else { max };
+        Range::new(lo, hi, lo_open, false)
+    }
+}
+
+/// `[a, b]` closed, `(a, b)` open, as the key reference and the messages
+/// write it: `(0, 1]`, `[0, inf)`.
+impl fmt::Display for Range {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}{}, {}{}",
+            if self.lo_open { '(' } else { '[' },
+            Num(self.lo),
+            Num(self.hi),
+            if self.hi_open { ')' } else { ']' }
+        )
     }
 }
 
@@ -116,12 +272,7 @@ pub(crate) fn in_open(field: &'static str, value: f64, min: f64, max: f64) -> Re
 
 /// Checks that `value` is finite and strictly positive.
 pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, Error> {
-    in_open(field, value, 0.0, f64::INFINITY)
-}
-
-/// Checks that `value` is finite and not negative.
-pub(crate) fn non_negative(field: &'static str, value: f64) -> Result<f64, Error> {
-    in_closed(field, value, 0.0, f64::MAX)
+    Range::POSITIVE.check(field, value)
 }
 
 /// Checks a sample time in seconds.
@@ -150,9 +301,64 @@ mod tests {
             in_closed("coulomb", -0.5, 0.0, f64::MAX)
                 .unwrap_err()
                 .to_string(),
-            "`coulomb` = -0.5 is outside the accepted range [0, inf]"
+            "`coulomb` = -0.5 is outside the accepted range [0, inf)"
         );
         assert!(in_open("ts", 0.0, 0.0, 1.0).is_err());
         assert!(positive("ts", 1e-3).is_ok());
+    }
+
+    #[test]
+    fn ranges_read_as_a_person_writes_them() {
+        extern crate std;
+        use std::string::ToString;
+        assert_eq!(Range::UNIT.to_string(), "(0, 1]");
+        assert_eq!(Range::NON_NEGATIVE.to_string(), "[0, inf)");
+        assert_eq!(Range::POSITIVE.to_string(), "(0, inf)");
+        assert_eq!(Range::FINITE.to_string(), "(-inf, inf)");
+        assert_eq!(Range::integers(8.0, 24.0).to_string(), "[8, 24]");
+        // The messages of the forgetting factor and a gain: no 300 digits.
+        let e = Range::UNIT.check("lambda", 0.0).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`lambda` = 0 is outside the accepted range (0, 1]"
+        );
+        let e = Range::NON_NEGATIVE.check("kp", -1e300).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`kp` = -1e300 is outside the accepted range [0, inf)"
+        );
+        assert_eq!(
+            Num(f64::MIN_POSITIVE).to_string(),
+            "2.2250738585072014e-308"
+        );
+        assert_eq!(Num(4294967.295).to_string(), "4294967.295");
+        assert_eq!(Num(5e-324).to_string(), "5e-324");
+    }
+
+    #[test]
+    fn each_end_accepts_or_refuses_as_written() {
+        let r = Range::open_closed(0.0, 1.0);
+        assert!(!r.contains(0.0) && r.contains(1.0) && !r.contains(1.0 + f64::EPSILON));
+        // An open 0 takes the smallest normal, not the subnormals below it.
+        assert!(r.contains(f64::MIN_POSITIVE) && !r.contains(f64::MIN_POSITIVE / 2.0));
+        let c = Range::closed(0.1, 10.0);
+        assert!(c.contains(0.1) && c.contains(10.0));
+        assert!(!c.contains(0.1f64.next_down()) && !c.contains(10.0f64.next_up()));
+        let o = Range::open(-90.0, 90.0);
+        assert!(!o.contains(-90.0) && !o.contains(90.0) && o.contains(89.999));
+        assert!(!Range::NON_NEGATIVE.contains(f64::INFINITY));
+        assert!(Range::NON_NEGATIVE.contains(f64::MAX));
+        assert!(!Range::FINITE.contains(f64::NAN));
+        let i = Range::integers(1.0, 128.0);
+        assert!(i.contains(1.0) && i.contains(128.0) && !i.contains(1.5) && !i.contains(129.0));
+        // The bounds an error holds state the same range.
+        for r in [r, c, o, Range::NON_NEGATIVE, Range::POSITIVE, Range::UNIT] {
+            let (min, max, inclusive) = r.as_error_bounds();
+            let back = Range::of_error(min, max, inclusive);
+            assert_eq!(
+                (back.lo, back.hi, back.lo_open, back.hi_open),
+                (r.lo, r.hi, r.lo_open, r.hi_open)
+            );
+        }
     }
 }

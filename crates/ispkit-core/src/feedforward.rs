@@ -17,7 +17,7 @@
 //! `alpha = 0.2`, `Ke = 0.6` and CB-1's Stribeck curve this is exactly CB-1's
 //! feed-forward `ff += alpha (gamma Tf(w2m D2R)/Ke - ff)`.
 
-use crate::error::{Error, in_closed, positive};
+use crate::error::{Error, Range};
 use crate::filter::{SmoothingConfig, SmoothingParams};
 use crate::friction::FrictionModel;
 use crate::math::deg_to_rad;
@@ -52,13 +52,18 @@ impl Default for NffcsParams {
     }
 }
 
+/// Accepted attenuation `gamma`.
+pub const GAMMA_RANGE: Range = Range::UNIT;
+/// Accepted torque-to-voltage gain `ke`.
+pub const KE_RANGE: Range = Range::POSITIVE;
+
 impl NffcsParams {
     /// Validates the settings for sample time `ts` (s).
     pub fn try_build(&self, ts: f64) -> Result<NffcsConfig, Error> {
         let smoothing = self.smoothing.try_build(ts)?;
         Ok(NffcsConfig {
-            gamma: in_closed("gamma", self.gamma, f64::MIN_POSITIVE, 1.0)?,
-            ke: positive("ke", self.ke)?,
+            gamma: GAMMA_RANGE.check("gamma", self.gamma)?,
+            ke: KE_RANGE.check("ke", self.ke)?,
             smoothing,
         })
     }

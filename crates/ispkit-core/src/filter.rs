@@ -2,7 +2,7 @@
 //! filter against the first structural mode, and the first-order smoothing
 //! filter used on the friction compensation and on the observer's inputs.
 
-use crate::error::{Error, in_open, non_negative, positive, sample_time};
+use crate::error::{Error, Range, in_open, sample_time};
 use crate::math::{exp, powf, tan};
 use crate::status::Status;
 
@@ -37,12 +37,27 @@ pub struct NotchParams {
     pub depth_db: f64,
 }
 
+/// Accepted notch `center_hz`: above 0 and below the Nyquist frequency.
+pub const CENTER_HZ_RULE: &str = "(0, 0.5/ts): above 0, below the Nyquist frequency";
+/// Accepted notch `width_hz` (and at most twice `center_hz`).
+pub const WIDTH_HZ_RANGE: Range = Range::POSITIVE;
+/// What the notch `width_hz` must also satisfy.
+pub const WIDTH_HZ_RULE: &str = "(0, 2 center_hz]";
+/// Accepted notch `depth_db`.
+pub const DEPTH_DB_RANGE: Range = Range::closed(0.0, 120.0);
+/// Accepted smoothing weight `alpha`.
+pub const ALPHA_RANGE: Range = Range::UNIT;
+/// Accepted smoothing `cutoff_hz`.
+pub const CUTOFF_HZ_RANGE: Range = Range::POSITIVE;
+/// Accepted smoothing `time_constant`, s.
+pub const TIME_CONSTANT_RANGE: Range = Range::POSITIVE;
+
 impl NotchParams {
     /// Validates and discretizes for sample time `ts` (s).
     pub fn try_build(&self, ts: f64) -> Result<BiquadConfig, Error> {
         let ts = sample_time(ts)?;
         let f0 = in_open("center_hz", self.center_hz, 0.0, 0.5 / ts)?;
-        let width = positive("width_hz", self.width_hz)?;
+        let width = WIDTH_HZ_RANGE.check("width_hz", self.width_hz)?;
         if width > 2.0 * f0 {
             return Err(Error::OutOfRange {
                 field: "width_hz",
@@ -52,16 +67,7 @@ impl NotchParams {
                 inclusive: true,
             });
         }
-        let depth_db = non_negative("depth_db", self.depth_db)?;
-        if depth_db > 120.0 {
-            return Err(Error::OutOfRange {
-                field: "depth_db",
-                value: depth_db,
-                min: 0.0,
-                max: 120.0,
-                inclusive: true,
-            });
-        }
+        let depth_db = DEPTH_DB_RANGE.check("depth_db", self.depth_db)?;
         let zeta_p = width / (2.0 * f0);
         let zeta_z = zeta_p * powf(10.0, -depth_db / 20.0);
         // Pre-warped analog centre and bilinear constant.
@@ -225,11 +231,13 @@ impl SmoothingParams {
     pub fn try_build(&self, ts: f64) -> Result<SmoothingConfig, Error> {
         let ts = sample_time(ts)?;
         let alpha = match *self {
-            SmoothingParams::Alpha(a) => {
-                crate::error::in_closed("alpha", a, f64::MIN_POSITIVE, 1.0)?
+            SmoothingParams::Alpha(a) => ALPHA_RANGE.check("alpha", a)?,
+            SmoothingParams::CutoffHz(fc) => {
+                1.0 - exp(-TWO_PI * CUTOFF_HZ_RANGE.check("cutoff_hz", fc)? * ts)
             }
-            SmoothingParams::CutoffHz(fc) => 1.0 - exp(-TWO_PI * positive("cutoff_hz", fc)? * ts),
-            SmoothingParams::TimeConstant(tau) => 1.0 - exp(-ts / positive("time_constant", tau)?),
+            SmoothingParams::TimeConstant(tau) => {
+                1.0 - exp(-ts / TIME_CONSTANT_RANGE.check("time_constant", tau)?)
+            }
         };
         if alpha.is_nan() || alpha <= 0.0 {
             return Err(Error::Inconsistent {

@@ -14,7 +14,7 @@
 //! [`SlidingIsolation`] keeps Eq. (1) over the last `N` samples for online
 //! monitoring.
 
-use crate::error::{Error, finite, non_negative, sample_time};
+use crate::error::{Error, Range, finite, sample_time};
 use crate::math::sqrt;
 use crate::status::Status;
 
@@ -38,6 +38,11 @@ pub struct IsolationParams {
 /// Largest span accepted by [`IsolationParams::from_seconds`], samples (exact in f64).
 const MAX_SAMPLES: f64 = 9.007_199_254_740_992e15;
 
+/// Accepted start of the measurement `settle_s`, s.
+pub const SETTLE_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted measurement length `length_s`, s (absent: to the end).
+pub const LENGTH_RANGE: Range = Range::NON_NEGATIVE;
+
 impl IsolationParams {
     /// The window in seconds for sample time `ts` (s): with `t = k ts`,
     /// samples with `settle_s <= t < settle_s + length_s` are measured, each
@@ -45,10 +50,13 @@ impl IsolationParams {
     /// measures `t >= 6 s`, i.e. `settle = 6000`.
     pub fn from_seconds(settle_s: f64, length_s: Option<f64>, ts: f64) -> Result<Self, Error> {
         let ts = sample_time(ts)?;
-        let settle = samples("settle_s", non_negative("settle_s", settle_s)? / ts)?;
+        let settle = samples("settle_s", SETTLE_RANGE.check("settle_s", settle_s)? / ts)?;
         let length = match length_s {
             None => None,
-            Some(l) => Some(samples("length_s", non_negative("length_s", l)? / ts)?),
+            Some(l) => Some(samples(
+                "length_s",
+                LENGTH_RANGE.check("length_s", l)? / ts,
+            )?),
         };
         Ok(IsolationParams { settle, length })
     }

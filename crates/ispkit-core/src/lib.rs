@@ -25,5 +25,5 @@ pub mod controller;
 pub mod demo;
 pub mod supervisor;
 
-pub use error::Error;
+pub use error::{Error, Range};
 pub use status::Status;

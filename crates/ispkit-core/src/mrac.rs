@@ -38,7 +38,7 @@
 //! reproduced bit for bit.
 
 use crate::adaptive_law::AdaptiveLaw;
-use crate::error::{Error, finite, positive};
+use crate::error::{Error, finite};
 use crate::status::Status;
 
 /// Smallest accepted `|b0|`: the control law divides by `b0`.
@@ -88,6 +88,11 @@ impl Default for MracParams {
     }
 }
 
+/// What `b0` (finite) must satisfy.
+pub const B0_RULE: &str = "|b0| must be at least B0_MIN = 1e-6 (the control law divides by b0)";
+/// Accepted `u_bound` (infinity: no bound).
+pub const U_BOUND_RANGE: crate::Range = crate::Range::POSITIVE;
+
 impl MracParams {
     /// Validates the settings.
     pub fn try_build(&self) -> Result<MracConfig, Error> {
@@ -95,13 +100,13 @@ impl MracParams {
         if b0.abs() < B0_MIN {
             return Err(Error::Inconsistent {
                 field: "b0",
-                rule: "|b0| must be at least B0_MIN = 1e-6 (the control law divides by b0)",
+                rule: B0_RULE,
             });
         }
         let u_bound = match self.u_bound {
             None => f64::INFINITY,
             Some(b) if b == f64::INFINITY => b,
-            Some(b) => positive("u_bound", b)?,
+            Some(b) => U_BOUND_RANGE.check("u_bound", b)?,
         };
         Ok(MracConfig {
             b0,

@@ -13,7 +13,7 @@
 //! first-order smoothing filter ("some filters are designed for these measured
 //! values"); by default the filters are transparent.
 
-use crate::error::{Error, in_closed, positive, sample_time};
+use crate::error::{Error, Range, sample_time};
 use crate::filter::{SmoothingConfig, SmoothingParams};
 use crate::kinematics::azimuth_coupling;
 use crate::math::{clamp, deg_to_rad};
@@ -104,6 +104,11 @@ pub struct ObserverParams {
     pub output_bound: f64,
 }
 
+/// Accepted `min_denominator`.
+pub const MIN_DENOMINATOR_RANGE: Range = Range::UNIT;
+/// Accepted `output_bound`, deg/s.
+pub const OUTPUT_BOUND_RANGE: Range = Range::POSITIVE;
+
 impl ObserverParams {
     /// Eq. (18) as printed: no filters (the CLI's `--raw`), default safeguards.
     pub const RAW: ObserverParams = ObserverParams {
@@ -144,13 +149,9 @@ impl ObserverParams {
                 &filter_names!("theta_big_e_filter"),
             )?,
         ];
-        let min_denominator = in_closed(
-            "min_denominator",
-            self.min_denominator,
-            f64::MIN_POSITIVE,
-            1.0,
-        )?;
-        let output_bound = positive("output_bound", self.output_bound)?;
+        let min_denominator =
+            MIN_DENOMINATOR_RANGE.check("min_denominator", self.min_denominator)?;
+        let output_bound = OUTPUT_BOUND_RANGE.check("output_bound", self.output_bound)?;
         Ok(ObserverConfig {
             filters,
             min_denominator,

@@ -13,7 +13,7 @@
 //! the bound, so the bound limits the total voltage applied to the amplifier.
 //! With [`AntiWindup::None`] this is exactly the PI of the CB-1 benchmark.
 
-use crate::error::{Error, finite, non_negative, positive, sample_time};
+use crate::error::{Error, Range, finite, sample_time};
 use crate::math::clamp;
 use crate::status::Status;
 
@@ -74,27 +74,38 @@ impl Default for PiParams {
     }
 }
 
+/// Accepted `kp` (proportional gain).
+pub const KP_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted `ki` (integral gain).
+pub const KI_RANGE: Range = Range::NON_NEGATIVE;
+/// What `v_min` and `v_max` (each finite) must satisfy.
+pub const V_MAX_RULE: &str = "must be greater than v_min";
+/// Accepted back-calculation `tracking_time`, s.
+pub const TRACKING_TIME_RANGE: Range = Range::POSITIVE;
+/// What the back-calculation `tracking_time` must also satisfy.
+pub const TRACKING_TIME_RULE: &str = "must be at least one sample time";
+
 impl PiParams {
     /// Validates the settings and builds the configuration for sample time `ts` (s).
     pub fn try_build(&self, ts: f64) -> Result<PiConfig, Error> {
         let ts = sample_time(ts)?;
-        let kp = non_negative("kp", self.kp)?;
-        let ki = non_negative("ki", self.ki)?;
+        let kp = KP_RANGE.check("kp", self.kp)?;
+        let ki = KI_RANGE.check("ki", self.ki)?;
         let v_min = finite("v_min", self.v_min)?;
         let v_max = finite("v_max", self.v_max)?;
         if v_min >= v_max {
             return Err(Error::Inconsistent {
                 field: "v_max",
-                rule: "must be greater than v_min",
+                rule: V_MAX_RULE,
             });
         }
         let back_gain = match self.anti_windup {
             AntiWindup::BackCalculation { tracking_time } => {
-                let tt = positive("anti_windup.tracking_time", tracking_time)?;
+                let tt = TRACKING_TIME_RANGE.check("anti_windup.tracking_time", tracking_time)?;
                 if tt < ts {
                     return Err(Error::Inconsistent {
                         field: "anti_windup.tracking_time",
-                        rule: "must be at least one sample time",
+                        rule: TRACKING_TIME_RULE,
                     });
                 }
                 if ki > 0.0 { 1.0 / (ki * tt) } else { 0.0 }

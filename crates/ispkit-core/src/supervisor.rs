@@ -17,7 +17,7 @@
 //! was applied, so it is ready when it takes over again. The output is the weight
 //! `beta` of the fallback loop, `e = (1 - beta) e_mrac + beta e_fallback`.
 
-use crate::error::{Error, non_negative, positive};
+use crate::error::{Error, Range};
 use crate::status::Status;
 
 /// Settings of the supervisor, in seconds and deg/s.
@@ -69,8 +69,16 @@ pub struct SupervisorConfig {
     blend_step: f64,
 }
 
+/// Accepted `error_threshold`.
+pub const ERROR_THRESHOLD_RANGE: Range = Range::POSITIVE;
+/// Accepted durations (`error_time`, `bound_time`, `recovery_time`,
+/// `blend_time`), s; they must also count fewer than 2^32 periods.
+pub const TIME_RANGE: Range = Range::NON_NEGATIVE;
+/// What the durations must also satisfy.
+pub const TIME_RULE: &str = "[0, 4294967295 ts] s: at most 2^32 - 1 periods";
+
 fn periods(field: &'static str, seconds: f64, ts: f64) -> Result<u32, Error> {
-    let s = non_negative(field, seconds)?;
+    let s = TIME_RANGE.check(field, seconds)?;
     // Round to the nearest period (s >= 0; no `f64::round` without std).
     let n = s / ts + 0.5;
     if n >= f64::from(u32::MAX) {
@@ -89,7 +97,7 @@ impl SupervisorParams {
     /// Validates for the velocity-loop period `ts` (s).
     pub fn try_build(&self, ts: f64) -> Result<SupervisorConfig, Error> {
         let ts = crate::error::sample_time(ts)?;
-        let threshold = positive("error_threshold", self.error_threshold)?;
+        let threshold = ERROR_THRESHOLD_RANGE.check("error_threshold", self.error_threshold)?;
         let blend = periods("blend_time", self.blend_time, ts)?;
         Ok(SupervisorConfig {
             enabled: self.enabled,

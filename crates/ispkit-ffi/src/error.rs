@@ -5,7 +5,7 @@
 //! always NUL-terminated, cut short if it does not fit; `err` may be NULL).
 //! A core validation error reads exactly as the Rust validation's: the
 //! field's scenario path, then the core message with the accepted range,
-//! e.g. "`controller.pi.kp`: `kp` = -1 is outside the accepted range [0, inf]".
+//! e.g. "`controller.pi.kp`: `kp` = -1 is outside the accepted range [0, inf)".
 
 use core::ffi::c_char;
 use core::fmt::{self, Write};

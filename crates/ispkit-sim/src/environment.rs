@@ -40,7 +40,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
 use crate::carrier::Carrier;
-use crate::error::{SimError, in_range, non_negative};
+use ispkit_core::Range;
+
+use crate::error::{SimError, check};
 
 fn key(prefix: &str, field: &str) -> String {
     if prefix.is_empty() {
@@ -126,6 +128,15 @@ fn sane(std: f64) -> f64 {
     }
 }
 
+/// Accepted relative stds (`friction_scale_std`, `viscous_scale_std`,
+/// `ke_scale_std`, `inertia_scale_std`, `friction_drift_std`,
+/// `gyro_scale_std`, `turbulence_amplitude_std`).
+pub const RELATIVE_STD_RANGE: Range = Range::closed(0.0, 1.0);
+/// Accepted `gyro_bias_std`, deg/s.
+pub const GYRO_BIAS_STD_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted `initial_angle_std`, deg.
+pub const INITIAL_ANGLE_STD_RANGE: Range = Range::closed(0.0, 45.0);
+
 impl EnvironmentParams {
     /// Checks every std; `key_prefix` is the scenario path (for example
     /// `environment`).
@@ -139,14 +150,17 @@ impl EnvironmentParams {
             ("gyro_scale_std", self.gyro_scale_std),
             ("turbulence_amplitude_std", self.turbulence_amplitude_std),
         ] {
-            in_range(&key(key_prefix, field), value, 0.0, 1.0)?;
+            check(&key(key_prefix, field), value, RELATIVE_STD_RANGE)?;
         }
-        non_negative(&key(key_prefix, "gyro_bias_std"), self.gyro_bias_std)?;
-        in_range(
+        check(
+            &key(key_prefix, "gyro_bias_std"),
+            self.gyro_bias_std,
+            GYRO_BIAS_STD_RANGE,
+        )?;
+        check(
             &key(key_prefix, "initial_angle_std"),
             self.initial_angle_std,
-            0.0,
-            45.0,
+            INITIAL_ANGLE_STD_RANGE,
         )?;
         Ok(())
     }

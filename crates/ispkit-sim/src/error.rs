@@ -3,6 +3,9 @@
 
 use std::fmt::Display;
 
+use ispkit_core::Range;
+use ispkit_core::error::Num;
+
 use crate::table::TableError;
 
 /// Why a simulation could not be set up or run.
@@ -69,64 +72,50 @@ impl SimError {
     }
 }
 
+/// `value` if `range` accepts it, else the error at `key`, worded from the
+/// range: `must be a finite number, got NaN`, `-1 must be a finite number
+/// greater than 0`, `-1 must be a finite number, 0 or greater`, or `1.5 is
+/// outside the accepted range [0, 1]`.
+pub fn check(key: &str, value: f64, range: Range) -> Result<f64, SimError> {
+    if range.contains(value) {
+        return Ok(value);
+    }
+    let v = Num(value);
+    let message = if range == Range::FINITE {
+        format!("must be a finite number, got {v}")
+    } else if range == Range::POSITIVE {
+        format!("{v} must be a finite number greater than 0")
+    } else if range == Range::NON_NEGATIVE {
+        format!("{v} must be a finite number, 0 or greater")
+    } else {
+        format!("{v} is outside the accepted range {range}")
+    };
+    Err(SimError::invalid(key, message))
+}
+
 /// `Err(SimError::invalid(key, ...))` unless `value` is finite.
 pub fn finite(key: &str, value: f64) -> Result<f64, SimError> {
-    if value.is_finite() {
-        Ok(value)
-    } else {
-        Err(SimError::invalid(
-            key,
-            format!("must be a finite number, got {value}"),
-        ))
-    }
+    check(key, value, Range::FINITE)
 }
 
 /// `Err` unless `value` is finite and in `[min, max]`.
 pub fn in_range(key: &str, value: f64, min: f64, max: f64) -> Result<f64, SimError> {
-    if value.is_finite() && value >= min && value <= max {
-        Ok(value)
-    } else {
-        Err(SimError::invalid(
-            key,
-            format!("{value} is outside the accepted range [{min}, {max}]"),
-        ))
-    }
+    check(key, value, Range::closed(min, max))
 }
 
 /// `Err` unless `value` is finite and in `(min, max]`.
 pub fn in_half_open_range(key: &str, value: f64, min: f64, max: f64) -> Result<f64, SimError> {
-    if value.is_finite() && value > min && value <= max {
-        Ok(value)
-    } else {
-        Err(SimError::invalid(
-            key,
-            format!("{value} is outside the accepted range ({min}, {max}]"),
-        ))
-    }
+    check(key, value, Range::open_closed(min, max))
 }
 
-/// `Err` unless `value` is finite and strictly positive.
+/// `Err` unless `value` is finite and strictly positive (a normal number).
 pub fn positive(key: &str, value: f64) -> Result<f64, SimError> {
-    if value.is_finite() && value > 0.0 {
-        Ok(value)
-    } else {
-        Err(SimError::invalid(
-            key,
-            format!("{value} must be a finite number greater than 0"),
-        ))
-    }
+    check(key, value, Range::POSITIVE)
 }
 
 /// `Err` unless `value` is finite and not negative.
 pub fn non_negative(key: &str, value: f64) -> Result<f64, SimError> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(value)
-    } else {
-        Err(SimError::invalid(
-            key,
-            format!("{value} must be a finite number, 0 or greater"),
-        ))
-    }
+    check(key, value, Range::NON_NEGATIVE)
 }
 
 #[cfg(test)]
@@ -143,5 +132,14 @@ mod tests {
         assert!(in_range("a", 2.0, 0.0, 1.0).is_err());
         assert!(positive("b", 0.0).is_err());
         assert!(non_negative("c", 0.0).is_ok());
+        // A huge or tiny value reads in a few characters.
+        assert_eq!(
+            in_range("d", -1e300, 0.0, 1.0).unwrap_err().to_string(),
+            "`d`: -1e300 is outside the accepted range [0, 1]"
+        );
+        assert_eq!(
+            check("e", 0.0, Range::UNIT).unwrap_err().to_string(),
+            "`e`: 0 is outside the accepted range (0, 1]"
+        );
     }
 }

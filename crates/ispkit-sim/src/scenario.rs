@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::carrier::{CarrierParams, ElevationParams};
 use crate::environment::EnvironmentParams;
-use crate::error::{SimError, positive};
+use ispkit_core::Range;
+
+use crate::error::{SimError, check};
 use crate::plant::PlantParams;
 use crate::sensors::{GyroParams, RateEstimatorParams, ResolverParams};
 
@@ -207,6 +209,17 @@ impl Default for Scenario {
     }
 }
 
+/// Accepted `timing.ts`, s.
+pub const TS_RANGE: Range = Range::POSITIVE;
+/// Accepted `timing.duration`, s (and 1 to 1e10 periods).
+pub const DURATION_RANGE: Range = Range::POSITIVE;
+/// Accepted `timing.substeps`.
+pub const SUBSTEPS_RANGE: Range = Range::integers(1.0, 1000.0);
+/// Accepted `metric.settle`, s (and before the end of the run).
+pub const SETTLE_RANGE: Range = ispkit_core::isolation::SETTLE_RANGE;
+
+pub mod keys;
+
 impl Scenario {
     /// Parses TOML; `name` (the file) is used in messages.
     pub fn from_toml(text: &str, name: &Path) -> Result<Scenario, SimError> {
@@ -262,8 +275,8 @@ impl Scenario {
 
     /// Number of control periods of one run.
     pub fn periods(&self) -> Result<usize, SimError> {
-        let ts = positive("timing.ts", self.timing.ts)?;
-        let duration = positive("timing.duration", self.timing.duration)?;
+        let ts = check("timing.ts", self.timing.ts, TS_RANGE)?;
+        let duration = check("timing.duration", self.timing.duration, DURATION_RANGE)?;
         let n = (duration / ts).round();
         if !(1.0..=1e10).contains(&n) {
             return Err(SimError::invalid(
@@ -312,6 +325,58 @@ fn unknown_key_line(text: &str, e: &toml::de::Error) -> Option<String> {
         }
     }
     None
+}
+
+/// Where the key of an invalid setting (`SimError::Invalid`) is written in
+/// the scenario file `file`: its line and column (1-based), as for unknown
+/// keys. A key the file does not set (a default) is placed at the deepest
+/// table of its path the file writes; `None` if the file writes none of it
+/// or cannot be read again.
+pub fn place_in_file(file: &Path, e: &SimError) -> Option<(usize, usize)> {
+    let SimError::Invalid { key, .. } = e else {
+        return None;
+    };
+    let text = std::fs::read_to_string(file).ok()?;
+    key_place(&text, key)
+}
+
+/// The line and column (1-based) of the key path `key` (`controller.pi.kp`,
+/// `faults[1].start`) in the TOML `text`, or of the deepest part of it that
+/// the text holds.
+pub fn key_place(text: &str, key: &str) -> Option<(usize, usize)> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let mut table: &DeTable<'_> = root.get_ref();
+    let mut found: Option<usize> = None;
+    for part in key.split('.') {
+        let (name, index) = match part.split_once('[') {
+            Some((n, i)) => (n, i.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        let Some((k, v)) = table.iter().find(|(k, _)| k.get_ref().as_ref() == name) else {
+            break;
+        };
+        found = Some(k.span().start);
+        let v = match (v.get_ref(), index) {
+            (DeValue::Array(a), Some(i)) => match a.get(i) {
+                Some(item) => {
+                    found = Some(item.span().start);
+                    item
+                }
+                None => break,
+            },
+            _ => v,
+        };
+        match v.get_ref() {
+            DeValue::Table(t) => table = t,
+            _ => break,
+        }
+    }
+    let at = found?;
+    let before = text.get(..at)?;
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    Some((line, column))
 }
 
 /// Validates each block of a controller under its own scenario path (so a
@@ -453,7 +518,7 @@ fn set_number(node: &mut toml::Value, key: &str, value: f64) -> Result<(), SimEr
             if value.fract() != 0.0 || !value.is_finite() || value.abs() > 9.0e15 {
                 return Err(SimError::invalid(
                     key,
-                    format!("takes an integer, got {value}"),
+                    format!("takes an integer, got {}", ispkit_core::error::Num(value)),
                 ));
             }
             *i = value as i64;
@@ -505,6 +570,24 @@ mod tests {
         // A string that names no variant is refused by the types.
         let e = s.with_toml_value("controller.mode", toml::Value::String("fast".into()));
         assert!(e.is_err());
+    }
+
+    #[test]
+    fn an_invalid_value_is_placed_on_its_line() {
+        let text = "name = \"x\"\n\n[controller.pi]\nki = 1.0\nkp = -1\n\n[[faults]]\nkind = \"gyro_dropout\"\nstart = 1.0\n[[faults]]\nkind = \"gyro_dropout\"\nstart = -1.0\n";
+        assert_eq!(key_place(text, "controller.pi.kp"), Some((5, 1)));
+        assert_eq!(key_place(text, "faults[1].start"), Some((12, 1)));
+        // A default under a table the file writes: the table's place.
+        assert_eq!(key_place(text, "controller.pi.v_max").map(|p| p.0), Some(3));
+        assert_eq!(key_place(text, "plant.inertia"), None);
+        // An inline table: the key's own column.
+        let inline = "[plant]\nmotor = { torque_constant = 0.3, resistance = -4.5, supply_voltage = 28.0 }\n";
+        assert_eq!(key_place(inline, "plant.motor.resistance"), Some((2, 34)));
+        let s = Scenario::from_toml(text, Path::new("x.toml")).unwrap();
+        let e = crate::experiment::Experiment::new(&s, Path::new("."))
+            .err()
+            .unwrap();
+        assert!(e.to_string().starts_with("`controller.pi.kp`"), "{e}");
     }
 
     #[test]

@@ -48,8 +48,13 @@ pub fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Experiment> {
     if let Some(s) = seed {
         scenario.experiments.seed = s;
     }
-    Experiment::new(&scenario, base_of(path))
-        .map_err(|e| BadInput::new(format!("{}: {e}", path.display())).into())
+    Experiment::new(&scenario, base_of(path)).map_err(|e| {
+        // An invalid value names its line, as an unknown key does.
+        let at = ispkit_sim::scenario::place_in_file(path, &e)
+            .map(|(line, column)| format!(" line {line}, column {column}:"))
+            .unwrap_or_default();
+        BadInput::new(format!("{}:{at} {e}", path.display())).into()
+    })
 }
 
 /// Runs `ispkit run`.

@@ -1,17 +1,15 @@
 //! The reference of every scenario key, generated from the code: the key
-//! tree, types and descriptions from the JSON Schema that `schemars` derives
-//! from the scenario types (their doc comments), defaults from
-//! `Scenario::default()`, and accepted ranges from the validation itself
-//! (each numeric key is set to probe values and the error `Experiment::new`
-//! returns for it is read). `docs/scenario.md` is this module's output, and a
-//! test fails if the committed file differs.
+//! tree, types and descriptions (with their units) from the JSON Schema that
+//! `schemars` derives from the scenario types (their doc comments), defaults
+//! from `Scenario::default()`, and accepted ranges from the simulator's table
+//! of them ([`ispkit_sim::scenario::keys`]), the constants its validation
+//! checks with. `docs/scenario.md` is this module's output (written by
+//! [`render`]), and a test fails if the committed file differs.
 
-use std::fmt::Write as _;
-use std::path::Path;
+mod render;
 
-use ispkit_sim::SimError;
-use ispkit_sim::experiment::Experiment;
 use ispkit_sim::scenario::Scenario;
+use ispkit_sim::scenario::keys;
 use serde_json::{Map, Value};
 
 /// One key of a table.
@@ -23,7 +21,8 @@ pub struct Key {
     pub kind: String,
     /// Default in the default scenario, `required` or `absent`.
     pub default: String,
-    /// What validation accepts (from probing it), or `-` if not probed.
+    /// What validation accepts (from the simulator's table), or `-` for a
+    /// key that is not a number or a documentation text.
     pub accepted: String,
     /// The doc comment of the field (first paragraph), with its unit.
     pub description: String,
@@ -52,125 +51,9 @@ pub struct Reference {
     pub sections: Vec<Section>,
 }
 
-/// A scenario with every optional table set and the variants the default
-/// does not use (LuGre, RLS with safeguards, notch, current loop, motor,
-/// structural mode, tracking-loop and filtered-difference rates, a
-/// converter on a resolver, the sensors' documentation, back-calculation,
-/// time-constant smoothing), so that their keys can be probed. Its values
-/// only need to be valid.
-const EVERY_TABLE: &str = r#"
-[plant]
-current_loop = { bandwidth_hz = 2000.0 }
-motor = { torque_constant = 0.339, resistance = 4.5, supply_voltage = 28.0 }
-structural_mode = { frequency_hz = 180.0, damping = 0.02, payload_fraction = 0.6 }
-
-[plant.friction]
-kind = "lu_gre"
-bristles = { stiffness = 3540.0, damping = 0.02 }
-
-[plant.friction.curve]
-pos_left = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
-pos_right = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
-neg_left = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
-neg_right = { coulomb = 0.04, static = 0.06, stribeck_velocity = 0.01, exponent = 2.0, viscous = 0.02 }
-
-[sensors]
-gyro = { bandwidth_hz = 150.0, part_class = "rate gyro", source = "data sheet" }
-iag_resolver = { bits = 16, part_class = "resolver", source = "data sheet" }
-ieg_resolver = { converter = { speed_ratio = 64, bits = 16 } }
-iag_rate = { kind = "tracking_loop", bandwidth_hz = 50.0 }
-oag_rate = { kind = "filtered_difference", cutoff_hz = 50.0 }
-
-[controller]
-mode = "mrac"
-
-[controller.pi]
-anti_windup = { back_calculation = { tracking_time = 0.1 } }
-
-[controller.notch]
-center_hz = 150.0
-width_hz = 40.0
-depth_db = 20.0
-
-[controller.nffcs]
-smoothing = { time_constant = 0.01 }
-
-[controller.mrac]
-b0 = 1.0
-u_bound = 100.0
-
-[controller.law.rls]
-lambda = 0.95
-p0 = 1000.0
-s0_init = 0.0
-safeguards = { pure = false, p_max = 1e6, rho_min = 1e-3 }
-
-[controller.observer]
-w1_filter = { cutoff_hz = 50.0 }
-"#;
-
-/// The rates the tables of [`EVERY_TABLE`] leave out: the converters'
-/// velocity words (`kind = "converter"`), on IAG and OAG resolvers with
-/// converters.
-const CONVERTER_RATES: &str = r#"
-[sensors]
-iag_resolver = { converter = { speed_ratio = 64, bits = 16 } }
-oag_resolver = { converter = { speed_ratio = 64, bits = 16 } }
-iag_rate = { kind = "converter" }
-oag_rate = { kind = "converter" }
-"#;
-
-/// Scenarios in which keys are probed, in order; the first that holds a key
-/// is used: the default scenario, then [`EVERY_TABLE`] and
-/// [`CONVERTER_RATES`]. All are built into the program, so its output does
-/// not depend on the folder it runs in.
-fn probe_bases() -> Vec<Scenario> {
-    let mut bases = vec![Scenario::default()];
-    for (text, name) in [
-        (EVERY_TABLE, "every-table.toml"),
-        (CONVERTER_RATES, "converter-rates.toml"),
-    ] {
-        if let Ok(s) = Scenario::from_toml(text, Path::new(name)) {
-            bases.push(s);
-        }
-    }
-    bases
-}
-
-/// `base` with the text key `path` set to `text` (added if absent), or
-/// `None` when its table is not in `base` or the key holds something else.
-fn with_text(base: &Scenario, path: &str, text: &str) -> Option<Scenario> {
-    let mut root = toml::Value::try_from(base).ok()?;
-    let (parent, name) = path.rsplit_once('.').unwrap_or(("", path));
-    let mut node = &mut root;
-    if !parent.is_empty() {
-        for part in parent.split('.') {
-            node = node.get_mut(part)?;
-        }
-    }
-    let table = node.as_table_mut()?;
-    if !matches!(table.get(name), None | Some(toml::Value::String(_))) {
-        return None;
-    }
-    table.insert(name.to_owned(), toml::Value::String(text.to_owned()));
-    root.try_into().ok()
-}
-
-/// What validation made of a probe value.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Verdict {
-    /// The scenario builds.
-    Accepted,
-    /// Refused by the validation of this key.
-    Refused,
-    /// Refused for something else (a file, another key): says nothing.
-    Unclear,
-}
-
 struct Walker<'a> {
     defs: &'a Map<String, Value>,
     defaults: Value,
-    bases: Vec<Scenario>,
     sections: Vec<Section>,
 }
 
@@ -210,150 +93,6 @@ fn show(v: &Value) -> String {
     }
 }
 
-/// An accepted interval: bounds and whether each is included.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Interval {
-    lo: f64,
-    lo_closed: bool,
-    hi: f64,
-    hi_closed: bool,
-}
-
-impl Interval {
-    /// The first interval `[a, b]`, `(a, b)`, `[a, b)` or `(a, b]` of numbers
-    /// in a message.
-    fn find(message: &str) -> Option<Interval> {
-        for (i, open) in message
-            .char_indices()
-            .filter(|(_, c)| matches!(c, '[' | '('))
-        {
-            let rest = &message[i + 1..];
-            let Some(end) = rest.find([']', ')']) else {
-                continue;
-            };
-            let Some((lo, hi)) = rest[..end].split_once(',') else {
-                continue;
-            };
-            let (Ok(lo), Ok(hi)) = (lo.trim().parse::<f64>(), hi.trim().parse::<f64>()) else {
-                continue;
-            };
-            // The smallest positive number as a closed bound is the code's
-            // "above 0", and the largest one its "no upper bound".
-            let (lo, lo_closed) = if lo > 0.0 && lo < 1e-300 {
-                (0.0, false)
-            } else {
-                (lo, open == '[')
-            };
-            let (hi, hi_closed) = if hi >= 1e300 {
-                (f64::INFINITY, false)
-            } else {
-                (hi, rest[end..].starts_with(']'))
-            };
-            return Some(Interval {
-                lo,
-                lo_closed,
-                hi,
-                hi_closed,
-            });
-        }
-        None
-    }
-
-    /// Both constraints at once.
-    fn intersect(self, other: Interval) -> Interval {
-        let (lo, lo_closed) = if other.lo > self.lo {
-            (other.lo, other.lo_closed)
-        } else if other.lo < self.lo {
-            (self.lo, self.lo_closed)
-        } else {
-            (self.lo, self.lo_closed && other.lo_closed)
-        };
-        let (hi, hi_closed) = if other.hi < self.hi {
-            (other.hi, other.hi_closed)
-        } else if other.hi > self.hi {
-            (self.hi, self.hi_closed)
-        } else {
-            (self.hi, self.hi_closed && other.hi_closed)
-        };
-        Interval {
-            lo,
-            lo_closed,
-            hi,
-            hi_closed,
-        }
-    }
-}
-
-impl std::fmt::Display for Interval {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let num = |v: f64| {
-            if v.is_infinite() {
-                if v > 0.0 {
-                    "inf".to_owned()
-                } else {
-                    "-inf".to_owned()
-                }
-            } else if v != 0.0 && v.abs() < 1e-4 {
-                format!("{v:e}")
-            } else {
-                format!("{v}")
-            }
-        };
-        write!(
-            f,
-            "{}{}, {}{}",
-            if self.lo_closed { '[' } else { '(' },
-            num(self.lo),
-            num(self.hi),
-            if self.hi_closed { ']' } else { ')' }
-        )
-    }
-}
-
-/// What an error message says is accepted: an interval, or the rule.
-fn accepted_from(message: &str, probe: &str) -> Result<Interval, String> {
-    if let Some(range) = Interval::find(message) {
-        return Ok(range);
-    }
-    let above = |lo_closed| Interval {
-        lo: 0.0,
-        lo_closed,
-        hi: f64::INFINITY,
-        hi_closed: false,
-    };
-    if message.ends_with("must be a finite number greater than 0") {
-        return Ok(above(false));
-    }
-    if message.ends_with("must be a finite number, 0 or greater") {
-        return Ok(above(true));
-    }
-    // Other rules: the message without the key it starts with and without
-    // the probe value.
-    let rule = match message.strip_prefix('`').and_then(|m| m.split_once("`: ")) {
-        Some((_, rest)) => rest,
-        None => message,
-    };
-    let rule = if probe.len() > 3 {
-        rule.replace(probe, "x")
-    } else {
-        match rule.strip_prefix(probe) {
-            Some(rest) => format!("x{rest}"),
-            None => rule.to_owned(),
-        }
-    };
-    Err(match rule.strip_prefix("x is not accepted: ") {
-        Some(rest) => rest.to_owned(),
-        None => rule,
-    })
-}
-
-/// Whether a validation error at `key` is about the probed `path`: the same
-/// field name (a block's error names its own field, e.g.
-/// `controller.nffcs.alpha` for `controller.nffcs.smoothing.alpha`).
-fn same_key(key: &str, path: &str) -> bool {
-    key.rsplit('.').next() == path.rsplit('.').next()
-}
-
 impl Walker<'_> {
     fn resolve<'n>(&'n self, node: &'n Value) -> (Option<&'n str>, &'n Value) {
         match node.get("$ref").and_then(Value::as_str) {
@@ -374,128 +113,6 @@ impl Walker<'_> {
             node = node.get(part)?;
         }
         Some(node)
-    }
-
-    /// Sets the key to probe values in the first base scenario holding it and
-    /// reads what the validation says.
-    fn probe(&self, path: &str, integer: bool) -> String {
-        let probes: &[f64] = if integer {
-            &[0.0, 1e9]
-        } else {
-            &[-1e300, 0.0, 1e300]
-        };
-        for base in &self.bases {
-            if base.with_value(path, 0.0).is_err() && base.with_value(path, 1.0).is_err() {
-                continue;
-            }
-            let mut rules: Vec<String> = Vec::new();
-            let mut range: Option<Interval> = None;
-            let mut elsewhere: Vec<String> = Vec::new();
-            for p in probes {
-                let Ok(s) = base.with_value(path, *p) else {
-                    continue;
-                };
-                match Experiment::new(&s, Path::new(".")) {
-                    Ok(_) => {}
-                    Err(SimError::Invalid { key, message }) if same_key(&key, path) => {
-                        match accepted_from(&message, &format!("{p}")) {
-                            Ok(r) => range = Some(range.map_or(r, |q| q.intersect(r))),
-                            Err(rule) => {
-                                if !rules.contains(&rule) {
-                                    rules.push(rule);
-                                }
-                            }
-                        }
-                    }
-                    Err(SimError::Invalid { key, .. }) => {
-                        if !elsewhere.contains(&key) {
-                            elsewhere.push(key);
-                        }
-                    }
-                    Err(_) => {}
-                }
-            }
-            if let Some(r) = range {
-                return r.to_string();
-            }
-            return if rules.is_empty() && !elsewhere.is_empty() {
-                let keys: Vec<String> = elsewhere.iter().map(|k| format!("`{k}`")).collect();
-                format!("see {}", keys.join(", "))
-            } else if rules.is_empty() {
-                if integer {
-                    "any".to_owned()
-                } else {
-                    "any finite".to_owned()
-                }
-            } else {
-                rules.join("; ")
-            };
-        }
-        "-".to_owned()
-    }
-
-    /// What validation accepts for a text key: its length (the longest
-    /// accepted, found by bisection up to 2^20 characters), and whether an
-    /// empty or blank text and a line break are refused; `-` when no probe
-    /// is refused or one is refused for another key.
-    fn probe_text(&self, path: &str) -> String {
-        const LONGEST_PROBED: usize = 1 << 20;
-        for base in &self.bases {
-            let verdict = |text: &str| -> Option<Verdict> {
-                let s = with_text(base, path, text)?;
-                Some(match Experiment::new(&s, Path::new(".")) {
-                    Ok(_) => Verdict::Accepted,
-                    Err(SimError::Invalid { key, .. }) if same_key(&key, path) => Verdict::Refused,
-                    Err(_) => Verdict::Unclear,
-                })
-            };
-            let Some(word) = verdict("x") else {
-                continue;
-            };
-            if word != Verdict::Accepted {
-                return "-".to_owned();
-            }
-            let x = |n: usize| "x".repeat(n);
-            let longest = match verdict(&x(LONGEST_PROBED)) {
-                Some(Verdict::Accepted) => None,
-                Some(Verdict::Refused) => {
-                    // Accepted at lo, refused at hi.
-                    let (mut lo, mut hi) = (1, LONGEST_PROBED);
-                    while hi - lo > 1 {
-                        let mid = lo + (hi - lo) / 2;
-                        match verdict(&x(mid)) {
-                            Some(Verdict::Accepted) => lo = mid,
-                            Some(Verdict::Refused) => hi = mid,
-                            _ => return "-".to_owned(),
-                        }
-                    }
-                    Some(lo)
-                }
-                _ => return "-".to_owned(),
-            };
-            let refused = |text: &str| verdict(text) == Some(Verdict::Refused);
-            let empty = refused("");
-            let mut rules = vec![match (empty, longest) {
-                (true, Some(n)) => format!("1 to {n} characters"),
-                (false, Some(n)) => format!("0 to {n} characters"),
-                (true, None) => "not empty".to_owned(),
-                (false, None) => "any length".to_owned(),
-            }];
-            if empty && refused("   ") {
-                rules.push("not blank".to_owned());
-            }
-            if refused("two\nlines") {
-                rules.push("one line".to_owned());
-            }
-            // Nothing refused: the key may be free text or unused in this
-            // base (a file of a variant not chosen); say nothing.
-            return if rules == ["any length"] {
-                "-".to_owned()
-            } else {
-                rules.join(", ")
-            };
-        }
-        "-".to_owned()
     }
 
     fn section(
@@ -542,14 +159,7 @@ impl Walker<'_> {
                     None if required.contains(&name.as_str()) => "required".to_owned(),
                     None => prop.get("default").map_or("absent".to_owned(), show),
                 };
-                let numeric = kind.starts_with("number") || kind.starts_with("integer");
-                let accepted = if numeric {
-                    self.probe(&key_path, kind.starts_with("integer"))
-                } else if kind == "string" || kind == "string, optional" {
-                    self.probe_text(&key_path)
-                } else {
-                    "-".to_owned()
-                };
+                let accepted = accepted(&key_path, &kind);
                 let kind = if optional {
                     format!("{kind}, optional")
                 } else {
@@ -733,11 +343,7 @@ impl Walker<'_> {
                             let at = *shared.get_or_insert_with(|| {
                                 self.section(&owner, path, None, intro.clone())
                             });
-                            let accepted = if kind.starts_with("number") {
-                                self.probe(&sub, false)
-                            } else {
-                                "-".to_owned()
-                            };
+                            let accepted = accepted(&sub, &kind);
                             let default = self.default_at(&sub).map_or("absent".to_owned(), show);
                             self.sections[at].keys.push(Key {
                                 path: sub,
@@ -809,180 +415,31 @@ impl Reference {
         let mut w = Walker {
             defs,
             defaults,
-            bases: probe_bases(),
             sections: Vec::new(),
         };
         let at = w.section("Scenario", "", None, first_paragraph(&description(&schema)));
         w.properties(at, "", &schema, None);
-        let mut sections = w.sections;
-        // A key not present in any probed scenario takes what the same
-        // type's key accepts where it was probed.
-        let probed: Vec<(String, String, String)> = sections
-            .iter()
-            .flat_map(|s| {
-                s.keys.iter().filter(|k| k.accepted != "-").map(|k| {
-                    let name = k.path.rsplit('.').next().unwrap_or("").to_owned();
-                    (s.owner.clone(), name, k.accepted.clone())
-                })
-            })
-            .collect();
-        for s in &mut sections {
-            for k in &mut s.keys {
-                if k.accepted == "-" {
-                    let name = k.path.rsplit('.').next().unwrap_or("");
-                    if let Some((_, _, a)) =
-                        probed.iter().find(|(o, n, _)| *o == s.owner && n == name)
-                    {
-                        k.accepted = a.clone();
-                    }
-                }
-            }
-        }
-        Ok(Reference { sections })
+        Ok(Reference {
+            sections: w.sections,
+        })
     }
+}
 
-    /// Every key, one per line: `path  type  default  accepted  description`.
-    pub fn to_text(&self) -> String {
-        let mut out = String::new();
-        for s in &self.sections {
-            for k in &s.keys {
-                let when = s
-                    .variant
-                    .as_ref()
-                    .filter(|v| v.contains(" = \""))
-                    .map(|v| format!(" (with {v})"))
-                    .unwrap_or_default();
-                let _ = writeln!(
-                    out,
-                    "{}  [{}]  default {}  accepted {}  {}{when}",
-                    k.path, k.kind, k.default, k.accepted, k.description
-                );
-            }
-        }
-        out
-    }
-
-    /// The reference as Markdown (`docs/scenario.md`).
-    pub fn to_markdown(&self) -> String {
-        let cell = |t: &str| t.replace('|', "\\|");
-        let mut out = String::from(
-            "# Scenario files: every key\n\n\
-             <!-- Generated by `ispkit scenario keys --markdown` from the scenario types \
-             (their doc comments), the default scenario and the validation code. \
-             Do not edit: a test compares this file with the code's output. -->\n\n\
-             A scenario is a TOML file; every key is optional unless its default reads \
-             `required`, and unknown keys are rejected. *Default* is the value in \
-             `ispkit scenario default` (`absent`: the key is not set). *Accepted* is what \
-             validation accepts, read from the errors it gives (`[a, b]` closed, `(a, b)` \
-             open; `any finite`: only NaN and infinities are rejected; `-`: not a number, \
-             or not probed). A range that depends on other keys is the one at the \
-             probed scenario: `ts` = 1 ms, a notch at 150 Hz. Units are in the \
-             descriptions: SI for the plant, the paper's deg/s at the controller.\n\n\
-             Tables with variants list each variant; choose one (for example \
-             `kind = \"sine\"`) and set its keys.\n",
-        );
-        // Tables already written, to refer to instead of repeating the same keys.
-        let mut written: Vec<(Vec<[String; 5]>, &str, String)> = Vec::new();
-        for s in &self.sections {
-            if s.keys.is_empty() && s.variant.is_none() {
-                // A table that only holds tables.
-                if !s.path.is_empty() {
-                    let _ = write!(out, "\n## `[{}]`\n\n{}\n", s.path, s.description);
-                }
-                continue;
-            }
-            let title = if s.path.is_empty() {
-                "Top level".to_owned()
-            } else if let Some(array) = s.path.strip_prefix('[') {
-                format!("`[[{}]]`", array.trim_end_matches(']'))
-            } else {
-                format!("`[{}]`", s.path)
-            };
-            let title = match &s.variant {
-                Some(v) if v.starts_with('[') => format!("`{v}`"),
-                Some(v) if v.starts_with('"') => format!("{title} = `{v}`"),
-                Some(v) => format!("{title} with `{v}`"),
-                None => title,
-            };
-            let _ = write!(out, "\n## {title}\n\n");
-            if !s.description.is_empty() {
-                let _ = writeln!(out, "{}\n", s.description);
-            }
-            if s.keys.is_empty() {
-                continue;
-            }
-            let rows: Vec<[String; 5]> = s
-                .keys
-                .iter()
-                .map(|k| {
-                    [
-                        format!("`{}`", k.path.rsplit('.').next().unwrap_or(&k.path)),
-                        cell(&k.kind),
-                        format!("`{}`", cell(&k.default)),
-                        cell(&k.accepted),
-                        cell(&k.description),
-                    ]
-                })
-                .collect();
-            if let Some((_, _, first)) = written
-                .iter()
-                .find(|(r, owner, _)| *r == rows && *owner == s.owner)
-            {
-                let _ = writeln!(out, "The same keys, defaults and ranges as {first}.");
-                continue;
-            }
-            out.push_str("| key | type | default | accepted | description |\n");
-            out.push_str("|---|---|---|---|---|\n");
-            for r in &rows {
-                let _ = writeln!(out, "| {} |", r.join(" | "));
-            }
-            written.push((rows, &s.owner, title));
-        }
-        out
+/// What the key at `path` of type `kind` accepts, from the simulator's
+/// table (numbers and texts), or `-`.
+fn accepted(path: &str, kind: &str) -> String {
+    let listed = ["number", "integer", "string"]
+        .iter()
+        .any(|t| kind.starts_with(t) && !kind.starts_with("string \""));
+    match keys::accepted(path) {
+        Some(a) if listed => a.to_string(),
+        _ => "-".to_owned(),
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn ranges_are_read_from_validation_messages() {
-        let r = |m: &str| accepted_from(m, "-1e300").map(|i| i.to_string());
-        assert_eq!(
-            r("`lambda` = 1.5 is outside the accepted range [0.9, 0.999]").unwrap(),
-            "[0.9, 0.999]"
-        );
-        // The code's "above 0" and "no upper bound".
-        assert_eq!(
-            r("`alpha` = 0 is outside the accepted range [2.2250738585072014e-308, 1]").unwrap(),
-            "(0, 1]"
-        );
-        assert_eq!(
-            r("`kp` = -1 is outside the accepted range [0, 1.7976931348623157e308]").unwrap(),
-            "[0, inf)"
-        );
-        assert_eq!(
-            r("the angle reaches 95 deg; it must stay within (-90, 90) deg").unwrap(),
-            "(-90, 90)"
-        );
-        assert_eq!(
-            r("0 must be a finite number greater than 0").unwrap(),
-            "(0, inf)"
-        );
-        assert_eq!(
-            accepted_from("`v_max`: must be greater than v_min", "0"),
-            Err("must be greater than v_min".to_owned())
-        );
-        assert_eq!(
-            accepted_from("1000000000 is not accepted: 0 or 8 to 24", "1000000000"),
-            Err("0 or 8 to 24".to_owned())
-        );
-        // Two probes, two sides of one rule.
-        let low = Interval::find("[0, 1.7976931348623157e308]").unwrap();
-        let high = Interval::find("(-5, 120]").unwrap();
-        assert_eq!(low.intersect(high).to_string(), "[0, 120]");
-    }
 
     #[test]
     fn every_key_of_the_default_scenario_is_documented_with_its_default() {
@@ -1016,12 +473,22 @@ mod tests {
                 .unwrap_or_else(|| panic!("{path} = {shown} is not in the reference"));
             assert!(!key.description.is_empty(), "{path} has no description");
         }
-        // Ranges come from validation: spot checks against the paper's blocks.
+        // Ranges come from the validation's data: spot checks against the paper's blocks.
         let at = |p: &str| keys.iter().find(|k| k.path == p).unwrap().accepted.clone();
         assert_eq!(at("controller.law.projection.lambda"), "(0, 1]");
         assert_eq!(at("timing.ts"), "(0, inf)");
         assert_eq!(at("sensors.iag_rate.damping"), "[0.1, 5]");
         assert_eq!(at("controller.notch.depth_db"), "[0, 120]");
+        assert_eq!(at("controller.pi.kp"), "[0, inf)");
+        assert_eq!(at("controller.observer.min_denominator"), "(0, 1]");
+        assert_eq!(at("environment.initial_angle_std"), "[0, 45]");
+        assert_eq!(at("carrier.yaw.components.frequency_hz"), "[0, inf)");
+        // Every numeric key has what it accepts.
+        for k in &keys {
+            if k.kind.starts_with("number") || k.kind.starts_with("integer") {
+                assert_ne!(k.accepted, "-", "{}: nothing accepted", k.path);
+            }
+        }
         // Every sensor key, the converter's and the documentation's
         // included, with what validation accepts.
         assert_eq!(

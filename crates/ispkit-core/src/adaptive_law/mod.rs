@@ -137,9 +137,11 @@ mod projection;
 mod rls;
 mod safeguards;
 
-pub use projection::{Projection, ProjectionConfig, ProjectionParams, ProjectionState};
-pub use rls::{Rls, RlsConfig, RlsParams, RlsState};
-pub use safeguards::Safeguards;
+pub use projection::{Projection, ProjectionConfig, ProjectionParams, ProjectionState, RHO0_RANGE};
+pub use rls::{P0_RANGE, Rls, RlsConfig, RlsParams, RlsState};
+pub use safeguards::{
+    DEAD_ZONE_RANGE, LAMBDA_RANGE, P_MAX_RANGE, RHO_MIN_RANGE, S0_INIT_RULE, Safeguards,
+};
 use safeguards::{Resolved, forgetting_factor};
 
 /// Settings of either law, for scenarios that choose the law at run time

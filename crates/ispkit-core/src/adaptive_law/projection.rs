@@ -1,7 +1,7 @@
 //! The improved projection algorithm, Eqs. (10)-(11).
 
 use super::{Resolved, Safeguards, forgetting_factor};
-use crate::error::{Error, positive};
+use crate::error::Error;
 use crate::status::Status;
 
 /// Settings of the improved projection algorithm, Eqs. (10)-(11).
@@ -38,6 +38,9 @@ impl Default for ProjectionParams {
     }
 }
 
+/// Accepted `rho0`.
+pub const RHO0_RANGE: crate::Range = crate::Range::POSITIVE;
+
 impl ProjectionParams {
     /// The CB-1 law: the paper's settings in pure mode.
     pub const fn cb1() -> Self {
@@ -52,7 +55,7 @@ impl ProjectionParams {
     /// Validates the settings.
     pub fn try_build(&self) -> Result<ProjectionConfig, Error> {
         let lambda = forgetting_factor(self.lambda)?;
-        let rho0 = positive("rho0", self.rho0)?;
+        let rho0 = RHO0_RANGE.check("rho0", self.rho0)?;
         let guards = self.safeguards.resolve()?;
         let s0_init = guards.check_s0_init(self.s0_init)?;
         if !guards.pure && rho0 < guards.rho_min {

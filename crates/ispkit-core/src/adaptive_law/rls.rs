@@ -1,7 +1,7 @@
 //! The fading-memory recursive least squares, Eq. (13).
 
 use super::{Resolved, Safeguards, forgetting_factor};
-use crate::error::{Error, positive};
+use crate::error::Error;
 use crate::status::Status;
 
 /// Settings of the fading-memory recursive least squares, Eq. (13).
@@ -37,6 +37,9 @@ impl Default for RlsParams {
     }
 }
 
+/// Accepted `p0`.
+pub const P0_RANGE: crate::Range = crate::Range::POSITIVE;
+
 impl RlsParams {
     /// The CB-1 law: the paper's settings in pure mode.
     pub const fn cb1() -> Self {
@@ -51,7 +54,7 @@ impl RlsParams {
     /// Validates the settings.
     pub fn try_build(&self) -> Result<RlsConfig, Error> {
         let lambda = forgetting_factor(self.lambda)?;
-        let p0 = positive("p0", self.p0)?;
+        let p0 = P0_RANGE.check("p0", self.p0)?;
         let guards = self.safeguards.resolve()?;
         let s0_init = guards.check_s0_init(self.s0_init)?;
         if !guards.pure && p0 > guards.p_max {

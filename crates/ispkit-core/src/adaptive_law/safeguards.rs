@@ -1,7 +1,7 @@
 //! The safeguards of both laws (Section III.C and the deployment settings):
 //! what each prevents is documented on its field of [`Safeguards`].
 
-use crate::error::{Error, finite, non_negative, positive};
+use crate::error::{Error, finite};
 use crate::status::Status;
 
 /// Protections against the known failure modes of the adaptive laws.
@@ -114,13 +114,13 @@ impl Safeguards {
         let p_max = match self.p_max {
             None => f64::INFINITY,
             Some(p) if p == f64::INFINITY => p,
-            Some(p) => positive("safeguards.p_max", p)?,
+            Some(p) => P_MAX_RANGE.check("safeguards.p_max", p)?,
         };
         let rho_min = match self.rho_min {
             None => 0.0,
-            Some(r) => non_negative("safeguards.rho_min", r)?,
+            Some(r) => RHO_MIN_RANGE.check("safeguards.rho_min", r)?,
         };
-        let dead_zone = non_negative("safeguards.dead_zone", self.dead_zone)?;
+        let dead_zone = DEAD_ZONE_RANGE.check("safeguards.dead_zone", self.dead_zone)?;
         Ok(Resolved {
             pure: self.pure,
             s0_min,
@@ -185,10 +185,21 @@ impl Resolved {
     }
 }
 
+/// Accepted forgetting factor `lambda` (projection and RLS).
+pub const LAMBDA_RANGE: crate::Range = crate::Range::UNIT;
+/// Accepted `safeguards.p_max` (infinity: no bound).
+pub const P_MAX_RANGE: crate::Range = crate::Range::POSITIVE;
+/// Accepted `safeguards.rho_min`.
+pub const RHO_MIN_RANGE: crate::Range = crate::Range::NON_NEGATIVE;
+/// Accepted `safeguards.dead_zone`.
+pub const DEAD_ZONE_RANGE: crate::Range = crate::Range::NON_NEGATIVE;
+/// What `s0_init` (finite) must satisfy.
+pub const S0_INIT_RULE: &str = "finite; within safeguards.s0_bounds unless pure";
+
 /// Checks a forgetting factor: `(0, 1]`.
 pub(super) fn forgetting_factor(lambda: f64) -> Result<f64, Error> {
     finite("lambda", lambda)?;
-    if lambda > 0.0 && lambda <= 1.0 {
+    if LAMBDA_RANGE.contains(lambda) {
         Ok(lambda)
     } else {
         Err(Error::OutOfRange {

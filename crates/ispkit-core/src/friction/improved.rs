@@ -5,7 +5,7 @@
 use super::{
     FrictionModel, StribeckConfig, StribeckParams, VelocityLoopModel, positive_direction, saturate,
 };
-use crate::error::{Error, finite};
+use crate::error::Error;
 
 /// Half-plane of the gimbal position (Section IV.C): `theta <= 0` is the left
 /// half-plane, `theta > 0` the right one. A NaN position counts as left.
@@ -201,11 +201,14 @@ impl ImprovedStribeckParams {
             pos_right: build(SubMovement::PosRight)?,
             neg_left: build(SubMovement::NegLeft)?,
             neg_right: build(SubMovement::NegRight)?,
-            bias_left: finite("bias_left", self.bias_left)?,
-            bias_right: finite("bias_right", self.bias_right)?,
+            bias_left: BIAS_RANGE.check("bias_left", self.bias_left)?,
+            bias_right: BIAS_RANGE.check("bias_right", self.bias_right)?,
         })
     }
 }
+
+/// Accepted torque biases `bias_left` and `bias_right`, N m.
+pub const BIAS_RANGE: crate::Range = crate::Range::FINITE;
 
 /// A validated improved Stribeck model; see [`ImprovedStribeckParams`].
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

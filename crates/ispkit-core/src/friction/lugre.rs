@@ -2,7 +2,7 @@
 //! well-posed friction near zero velocity (DESIGN.md §2a).
 
 use super::{HalfPlane, ImprovedStribeckConfig, StribeckConfig, SubMovement, positive_direction};
-use crate::error::{Error, non_negative, positive};
+use crate::error::{Error, Range};
 use crate::math::{exp, signum0};
 use crate::status::Status;
 
@@ -80,23 +80,19 @@ impl Default for LuGreParams {
     }
 }
 
+/// Accepted bristle `stiffness`.
+pub const STIFFNESS_RANGE: Range = Range::POSITIVE;
+/// Accepted bristle `damping`.
+pub const DAMPING_RANGE: Range = Range::NON_NEGATIVE;
+
 impl LuGreParams {
     /// Validates the settings.
     pub fn try_build(&self) -> Result<LuGreConfig, Error> {
-        let sigma0 = positive("stiffness", self.stiffness)?;
-        if sigma0 < f64::MIN_POSITIVE {
-            // Subnormal: 1/sigma0 would overflow.
-            return Err(Error::OutOfRange {
-                field: "stiffness",
-                value: sigma0,
-                min: f64::MIN_POSITIVE,
-                max: f64::MAX,
-                inclusive: true,
-            });
-        }
+        // An open 0 refuses subnormals too: 1/sigma0 would overflow.
+        let sigma0 = STIFFNESS_RANGE.check("stiffness", self.stiffness)?;
         Ok(LuGreConfig {
             sigma0,
-            sigma1: non_negative("damping", self.damping)?,
+            sigma1: DAMPING_RANGE.check("damping", self.damping)?,
             inv_sigma0: 1.0 / sigma0,
         })
     }

@@ -52,9 +52,14 @@ mod lugre;
 mod stribeck;
 mod velocity_loop;
 
-pub use improved::{HalfPlane, ImprovedStribeckConfig, ImprovedStribeckParams, SubMovement};
-pub use lugre::{LuGre, LuGreConfig, LuGreParams, StribeckCurve};
-pub use stribeck::{StribeckConfig, StribeckParams};
+pub use improved::{
+    BIAS_RANGE, HalfPlane, ImprovedStribeckConfig, ImprovedStribeckParams, SubMovement,
+};
+pub use lugre::{DAMPING_RANGE, LuGre, LuGreConfig, LuGreParams, STIFFNESS_RANGE, StribeckCurve};
+pub use stribeck::{
+    COULOMB_RANGE, EXPONENT_RANGE, STATIC_RANGE, STRIBECK_VELOCITY_RANGE, StribeckConfig,
+    StribeckParams, VISCOUS_RANGE,
+};
 pub use velocity_loop::{VelocityLoopModel, VelocityLoopParams};
 
 /// Curves and input strategies the tests of every family share.

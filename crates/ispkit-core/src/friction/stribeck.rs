@@ -2,7 +2,7 @@
 //! friction with the Stribeck dip between them; the CB-1 benchmark's curve.
 
 use super::{FrictionModel, saturate};
-use crate::error::{Error, in_closed, non_negative, positive};
+use crate::error::{Error, Range};
 use crate::math::{exp, powf, signum0};
 
 /// Field names of a plain [`StribeckParams`], as spelled in scenario files.
@@ -59,6 +59,17 @@ impl Default for StribeckParams {
     }
 }
 
+/// Accepted Coulomb level `coulomb`, N m.
+pub const COULOMB_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted static level `static`, N m.
+pub const STATIC_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted Stribeck velocity `stribeck_velocity`.
+pub const STRIBECK_VELOCITY_RANGE: Range = Range::POSITIVE;
+/// Accepted shape exponent `exponent`.
+pub const EXPONENT_RANGE: Range = Range::closed(0.1, 10.0);
+/// Accepted viscous coefficient `viscous`.
+pub const VISCOUS_RANGE: Range = Range::NON_NEGATIVE;
+
 impl StribeckParams {
     /// Validates the settings.
     pub fn try_build(&self) -> Result<StribeckConfig, Error> {
@@ -69,21 +80,12 @@ impl StribeckParams {
     /// `neg_right.exponent` instead of `exponent`).
     pub(super) fn build_named(&self, names: &[&'static str; 5]) -> Result<StribeckConfig, Error> {
         let [n_tc, n_ts, n_ws, n_delta, n_b] = *names;
-        let coulomb = non_negative(n_tc, self.coulomb)?;
-        let static_friction = non_negative(n_ts, self.static_friction)?;
-        let ws = positive(n_ws, self.stribeck_velocity)?;
-        if ws < f64::MIN_POSITIVE {
-            // Subnormal: 1/ws would overflow.
-            return Err(Error::OutOfRange {
-                field: n_ws,
-                value: ws,
-                min: f64::MIN_POSITIVE,
-                max: f64::MAX,
-                inclusive: true,
-            });
-        }
-        let exponent = in_closed(n_delta, self.exponent, 0.1, 10.0)?;
-        let viscous = non_negative(n_b, self.viscous)?;
+        let coulomb = COULOMB_RANGE.check(n_tc, self.coulomb)?;
+        let static_friction = STATIC_RANGE.check(n_ts, self.static_friction)?;
+        // An open 0 refuses subnormals too: 1/ws would overflow.
+        let ws = STRIBECK_VELOCITY_RANGE.check(n_ws, self.stribeck_velocity)?;
+        let exponent = EXPONENT_RANGE.check(n_delta, self.exponent)?;
+        let viscous = VISCOUS_RANGE.check(n_b, self.viscous)?;
         let shape = if exponent.to_bits() == 2.0f64.to_bits() {
             Shape::Square
         } else if exponent.to_bits() == 1.0f64.to_bits() {

@@ -4,8 +4,8 @@ use std::f64::consts::{FRAC_PI_2, PI};
 
 use ispkit_core::math::{cos, deg_to_rad, sin};
 
-use super::key;
-use crate::error::{SimError, finite, non_negative};
+use super::{ANGLE_DEG_RANGE, FREQUENCY_HZ_RANGE, SINE_FINITE_RANGE, key};
+use crate::error::{SimError, check, finite};
 
 /// A gimbal angle over time, as set in a scenario (deg, Hz).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -58,7 +58,10 @@ impl AngleProfileParams {
         match *self {
             AngleProfileParams::Fixed { angle_deg } => {
                 let a = finite(&key(key_prefix, "angle_deg"), angle_deg)?;
-                within("angle_deg", a.abs())?;
+                // The fixed angle's range is ANGLE_DEG_RANGE, worded as `within`.
+                if !ANGLE_DEG_RANGE.contains(a) {
+                    within("angle_deg", a.abs())?;
+                }
                 Ok(AngleProfile {
                     mean: deg_to_rad(a),
                     amplitude: 0.0,
@@ -72,10 +75,18 @@ impl AngleProfileParams {
                 frequency_hz,
                 phase_deg,
             } => {
-                let m = finite(&key(key_prefix, "mean_deg"), mean_deg)?;
-                let a = finite(&key(key_prefix, "amplitude_deg"), amplitude_deg)?;
-                let f = non_negative(&key(key_prefix, "frequency_hz"), frequency_hz)?;
-                let p = finite(&key(key_prefix, "phase_deg"), phase_deg)?;
+                let m = check(&key(key_prefix, "mean_deg"), mean_deg, SINE_FINITE_RANGE)?;
+                let a = check(
+                    &key(key_prefix, "amplitude_deg"),
+                    amplitude_deg,
+                    SINE_FINITE_RANGE,
+                )?;
+                let f = check(
+                    &key(key_prefix, "frequency_hz"),
+                    frequency_hz,
+                    FREQUENCY_HZ_RANGE,
+                )?;
+                let p = check(&key(key_prefix, "phase_deg"), phase_deg, SINE_FINITE_RANGE)?;
                 within("amplitude_deg", m.abs() + a.abs())?;
                 Ok(AngleProfile {
                     mean: deg_to_rad(m),

@@ -38,6 +38,8 @@
 use std::f64::consts::PI;
 use std::path::Path;
 
+use ispkit_core::Range;
+
 use crate::error::SimError;
 
 /// Amplitude of the CB-1 (and paper) turbulence rate, deg/s: `3° · 2π/6 s = π deg/s`.
@@ -52,6 +54,19 @@ fn key(prefix: &str, field: &str) -> String {
         format!("{prefix}.{field}")
     }
 }
+
+/// Accepted sine `amplitude` (deg/s) and `phase_deg`, and an elevation
+/// sine's `mean_deg`, `amplitude_deg` and `phase_deg`.
+pub const SINE_FINITE_RANGE: Range = Range::FINITE;
+/// Accepted sine `frequency_hz` (carrier, reference and elevation).
+pub const FREQUENCY_HZ_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted recorded-rate `scale`.
+pub const SCALE_RANGE: Range = Range::FINITE;
+/// Accepted elevation angles: the angle stays within (-90, 90) deg.
+pub const ELEVATION_RULE: &str =
+    "(-90, 90) deg, reached at |mean_deg| + |amplitude_deg| for a sine";
+/// Accepted fixed elevation `angle_deg`.
+pub const ANGLE_DEG_RANGE: Range = Range::open(-90.0, 90.0);
 
 mod elevation;
 mod lanes;

@@ -6,8 +6,11 @@ use std::path::{Path, PathBuf};
 
 use ispkit_core::math::deg_to_rad;
 
-use super::{CB1_AMPLITUDE, CB1_FREQUENCY_HZ, Recorded, Sine, key};
-use crate::error::{SimError, finite, non_negative};
+use super::{
+    CB1_AMPLITUDE, CB1_FREQUENCY_HZ, FREQUENCY_HZ_RANGE, Recorded, SCALE_RANGE, SINE_FINITE_RANGE,
+    Sine, key,
+};
+use crate::error::{SimError, check};
 use crate::table::Table;
 
 fn cb1_amplitude() -> f64 {
@@ -52,9 +55,13 @@ impl Default for SineComponent {
 
 impl SineComponent {
     fn try_build(&self, prefix: &str) -> Result<Sine, SimError> {
-        let amplitude = finite(&key(prefix, "amplitude"), self.amplitude)?;
-        let f = non_negative(&key(prefix, "frequency_hz"), self.frequency_hz)?;
-        let phase = finite(&key(prefix, "phase_deg"), self.phase_deg)?;
+        let amplitude = check(&key(prefix, "amplitude"), self.amplitude, SINE_FINITE_RANGE)?;
+        let f = check(
+            &key(prefix, "frequency_hz"),
+            self.frequency_hz,
+            FREQUENCY_HZ_RANGE,
+        )?;
+        let phase = check(&key(prefix, "phase_deg"), self.phase_deg, SINE_FINITE_RANGE)?;
         // `2.0 * PI * f` first, so that `omega * t` is CB-1's `2 pi f t` bit for bit.
         Ok(Sine::new(
             deg_to_rad(amplitude),
@@ -245,7 +252,7 @@ impl Profile {
         repeat: bool,
         key_prefix: &str,
     ) -> Result<Self, SimError> {
-        let scale = finite(&key(key_prefix, "scale"), scale)?;
+        let scale = check(&key(key_prefix, "scale"), scale, SCALE_RANGE)?;
         let times = table.column(time_column)?;
         let rates = table.column(rate_column)?;
         let file = file.display();

@@ -64,7 +64,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::{SimError, in_range, non_negative, positive};
+use ispkit_core::Range;
+
+use crate::error::{SimError, check, positive};
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
@@ -177,6 +179,23 @@ fn bandwidth_ratio(zeta: f64) -> f64 {
     (a + (a * a + 1.0).sqrt()).sqrt()
 }
 
+/// Accepted `speed_ratio`.
+pub const SPEED_RATIO_RANGE: Range = Range::integers(1.0, 128.0);
+/// Accepted `bits`.
+pub const BITS_RANGE: Range = Range::integers(8.0, 24.0);
+/// Accepted `bandwidth_hz`.
+pub const BANDWIDTH_HZ_RANGE: Range = Range::POSITIVE;
+/// Accepted `damping`.
+pub const DAMPING_RANGE: Range = Range::closed(0.3, 5.0);
+/// Accepted `velocity_lsb`.
+pub const VELOCITY_LSB_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted `max_rate`.
+pub const MAX_RATE_RANGE: Range = Range::POSITIVE;
+/// Accepted `noise_lsb`.
+pub const NOISE_LSB_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted `update_hz` (it must also step the loop stably).
+pub const UPDATE_HZ_RANGE: Range = Range::POSITIVE;
+
 impl ConverterParams {
     /// Validates the settings for integration substeps of `h` (s); errors
     /// name `prefix.field`.
@@ -184,25 +203,15 @@ impl ConverterParams {
         let key = |f: &str| join(prefix, f);
         let h = positive(&key("h"), h)?;
         let n = self.speed_ratio;
-        if !(1..=128).contains(&n) {
-            return Err(SimError::invalid(
-                key("speed_ratio"),
-                format!("{n} is outside the accepted range [1, 128]"),
-            ));
-        }
+        check(&key("speed_ratio"), f64::from(n), SPEED_RATIO_RANGE)?;
         let bits = self.bits;
-        if !(8..=24).contains(&bits) {
-            return Err(SimError::invalid(
-                key("bits"),
-                format!("{bits} is outside the accepted range [8, 24]"),
-            ));
-        }
-        let bw = positive(&key("bandwidth_hz"), self.bandwidth_hz)?;
-        let zeta = in_range(&key("damping"), self.damping, 0.3, 5.0)?;
-        let velocity_lsb = non_negative(&key("velocity_lsb"), self.velocity_lsb)?;
-        let max_rate = positive(&key("max_rate"), self.max_rate)?;
-        let noise_lsb = non_negative(&key("noise_lsb"), self.noise_lsb)?;
-        let update_hz = positive(&key("update_hz"), self.update_hz)?;
+        check(&key("bits"), f64::from(bits), BITS_RANGE)?;
+        let bw = check(&key("bandwidth_hz"), self.bandwidth_hz, BANDWIDTH_HZ_RANGE)?;
+        let zeta = check(&key("damping"), self.damping, DAMPING_RANGE)?;
+        let velocity_lsb = check(&key("velocity_lsb"), self.velocity_lsb, VELOCITY_LSB_RANGE)?;
+        let max_rate = check(&key("max_rate"), self.max_rate, MAX_RATE_RANGE)?;
+        let noise_lsb = check(&key("noise_lsb"), self.noise_lsb, NOISE_LSB_RANGE)?;
+        let update_hz = check(&key("update_hz"), self.update_hz, UPDATE_HZ_RANGE)?;
         let wn = TWO_PI * bw / bandwidth_ratio(zeta);
         let steps = (h * update_hz).ceil().max(1.0);
         if steps > MAX_STEPS_PER_SUBSTEP {

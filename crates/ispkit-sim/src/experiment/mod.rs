@@ -247,7 +247,19 @@ impl Experiment {
             .controller
             .try_build(ts, compensator)
             .map_err(|e| SimError::core("controller", e))?;
-        let settle = crate::error::non_negative("metric.settle", s.metric.settle)?;
+        s.environment.validate("environment")?;
+        if let Some(length) = s.metric.length {
+            crate::error::check(
+                "metric.length",
+                length,
+                ispkit_core::isolation::LENGTH_RANGE,
+            )?;
+        }
+        let settle = crate::error::check(
+            "metric.settle",
+            s.metric.settle,
+            crate::scenario::SETTLE_RANGE,
+        )?;
         let isolation = IsolationParams::from_seconds(settle, s.metric.length, ts)
             .and_then(|p| p.try_build())
             .map_err(|e| SimError::core("metric", e))?;

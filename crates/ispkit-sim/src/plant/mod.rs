@@ -241,6 +241,11 @@ mod tests;
 mod validation;
 
 pub use constants::PlantLaneConstants;
+pub use validation::{
+    CABLE_STIFFNESS_RANGE, CURRENT_LOOP_BANDWIDTH_HZ_RANGE, FOLLOW_UP_HZ_RANGE,
+    IMBALANCE_PHASE_DEG_RANGE, IMBALANCE_TORQUE_RANGE, INERTIA_RANGE, INITIAL_ANGLE_DEG_RANGE,
+    KE_RANGE, MODE_DAMPING_RANGE, MODE_FREQUENCY_HZ_RANGE, MOTOR_RANGE, PAYLOAD_FRACTION_RANGE,
+};
 
 /// What the sensors that run inside the integration see of one substep,
 /// every lane, handed over once the substep is integrated: the gyro the

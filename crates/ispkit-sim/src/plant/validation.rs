@@ -3,7 +3,34 @@
 use ispkit_core::friction::HalfPlane;
 
 use super::{Friction, FrictionTruthParams, PlantConfig, PlantParams, SUB_MOVEMENTS};
-use crate::error::{SimError, finite, in_range, non_negative, positive};
+use ispkit_core::Range;
+
+use crate::error::{SimError, check};
+
+/// Accepted `inertia`, kg m^2.
+pub const INERTIA_RANGE: Range = Range::POSITIVE;
+/// Accepted `ke`.
+pub const KE_RANGE: Range = Range::POSITIVE;
+/// Accepted `cable_stiffness`.
+pub const CABLE_STIFFNESS_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted `imbalance_torque`.
+pub const IMBALANCE_TORQUE_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted `imbalance_phase_deg`.
+pub const IMBALANCE_PHASE_DEG_RANGE: Range = Range::FINITE;
+/// Accepted `structural_mode.frequency_hz` (and below the substeps' limit).
+pub const MODE_FREQUENCY_HZ_RANGE: Range = Range::POSITIVE;
+/// Accepted `structural_mode.damping`.
+pub const MODE_DAMPING_RANGE: Range = Range::closed(0.0, 1.0);
+/// Accepted `structural_mode.payload_fraction`.
+pub const PAYLOAD_FRACTION_RANGE: Range = Range::open(0.0, 1.0);
+/// Accepted `current_loop.bandwidth_hz`.
+pub const CURRENT_LOOP_BANDWIDTH_HZ_RANGE: Range = Range::POSITIVE;
+/// Accepted `motor.torque_constant`, `motor.resistance`, `motor.supply_voltage`.
+pub const MOTOR_RANGE: Range = Range::POSITIVE;
+/// Accepted `follow_up_hz` (and `2 pi f ts <= 0.5`).
+pub const FOLLOW_UP_HZ_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted `initial_angle_deg`.
+pub const INITIAL_ANGLE_DEG_RANGE: Range = Range::closed(-180.0, 180.0);
 
 impl PlantParams {
     /// Validates the settings for control period `ts` (s) and `substeps`
@@ -11,16 +38,15 @@ impl PlantParams {
     pub fn try_build(&self, prefix: &str, ts: f64, substeps: u32) -> Result<PlantConfig, SimError> {
         let key = |f: &str| format!("{prefix}.{f}");
         // The period and its substeps are the scenario's `[timing]`.
-        let ts = positive("timing.ts", ts)?;
-        if substeps == 0 || substeps > 1000 {
-            return Err(SimError::invalid(
-                "timing.substeps",
-                format!("{substeps} is outside the accepted range [1, 1000]"),
-            ));
-        }
+        let ts = check("timing.ts", ts, crate::scenario::TS_RANGE)?;
+        check(
+            "timing.substeps",
+            f64::from(substeps),
+            crate::scenario::SUBSTEPS_RANGE,
+        )?;
         let h = ts / f64::from(substeps);
-        let inertia = positive(&key("inertia"), self.inertia)?;
-        let ke = positive(&key("ke"), self.ke)?;
+        let inertia = check(&key("inertia"), self.inertia, INERTIA_RANGE)?;
+        let ke = check(&key("ke"), self.ke, KE_RANGE)?;
         let friction = match &self.friction {
             FrictionTruthParams::Static { curve } => Friction::Static(
                 curve
@@ -36,14 +62,30 @@ impl PlantParams {
                     .map_err(|e| SimError::core(&key("friction.bristles"), e))?,
             ),
         };
-        let cable = non_negative(&key("cable_stiffness"), self.cable_stiffness)?;
-        let imbalance = non_negative(&key("imbalance_torque"), self.imbalance_torque)?;
-        let imbalance_phase =
-            finite(&key("imbalance_phase_deg"), self.imbalance_phase_deg)?.to_radians();
+        let cable = check(
+            &key("cable_stiffness"),
+            self.cable_stiffness,
+            CABLE_STIFFNESS_RANGE,
+        )?;
+        let imbalance = check(
+            &key("imbalance_torque"),
+            self.imbalance_torque,
+            IMBALANCE_TORQUE_RANGE,
+        )?;
+        let imbalance_phase = check(
+            &key("imbalance_phase_deg"),
+            self.imbalance_phase_deg,
+            IMBALANCE_PHASE_DEG_RANGE,
+        )?
+        .to_radians();
         let two_mass = match &self.structural_mode {
             None => None,
             Some(m) => {
-                let f = positive(&key("structural_mode.frequency_hz"), m.frequency_hz)?;
+                let f = check(
+                    &key("structural_mode.frequency_hz"),
+                    m.frequency_hz,
+                    MODE_FREQUENCY_HZ_RANGE,
+                )?;
                 if f * ts >= 0.5 * f64::from(substeps) / 4.0 {
                     return Err(SimError::invalid(
                         key("structural_mode.frequency_hz"),
@@ -53,14 +95,16 @@ impl PlantParams {
                         ),
                     ));
                 }
-                let zeta = in_range(&key("structural_mode.damping"), m.damping, 0.0, 1.0)?;
-                let frac = m.payload_fraction;
-                if !(frac.is_finite() && frac > 0.0 && frac < 1.0) {
-                    return Err(SimError::invalid(
-                        key("structural_mode.payload_fraction"),
-                        format!("{frac} is outside the accepted range (0, 1)"),
-                    ));
-                }
+                let zeta = check(
+                    &key("structural_mode.damping"),
+                    m.damping,
+                    MODE_DAMPING_RANGE,
+                )?;
+                let frac = check(
+                    &key("structural_mode.payload_fraction"),
+                    m.payload_fraction,
+                    PAYLOAD_FRACTION_RANGE,
+                )?;
                 let (jl, jm) = (inertia * frac, inertia * (1.0 - frac));
                 // Free-free mode of two inertias on a shaft: w^2 = k (1/Jm + 1/Jl).
                 let wn = 2.0 * std::f64::consts::PI * f;
@@ -74,30 +118,38 @@ impl PlantParams {
             None => None,
             Some(c) => Some(
                 2.0 * std::f64::consts::PI
-                    * positive(&key("current_loop.bandwidth_hz"), c.bandwidth_hz)?,
+                    * check(
+                        &key("current_loop.bandwidth_hz"),
+                        c.bandwidth_hz,
+                        CURRENT_LOOP_BANDWIDTH_HZ_RANGE,
+                    )?,
             ),
         };
         let motor = match &self.motor {
             None => None,
             Some(m) => Some([
-                positive(&key("motor.torque_constant"), m.torque_constant)?,
-                positive(&key("motor.resistance"), m.resistance)?,
-                positive(&key("motor.supply_voltage"), m.supply_voltage)?,
+                check(
+                    &key("motor.torque_constant"),
+                    m.torque_constant,
+                    MOTOR_RANGE,
+                )?,
+                check(&key("motor.resistance"), m.resistance, MOTOR_RANGE)?,
+                check(&key("motor.supply_voltage"), m.supply_voltage, MOTOR_RANGE)?,
             ]),
         };
-        let follow_up =
-            2.0 * std::f64::consts::PI * non_negative(&key("follow_up_hz"), self.follow_up_hz)?;
+        let follow_up = 2.0
+            * std::f64::consts::PI
+            * check(&key("follow_up_hz"), self.follow_up_hz, FOLLOW_UP_HZ_RANGE)?;
         if follow_up * ts > 0.5 {
             return Err(SimError::invalid(
                 key("follow_up_hz"),
                 "must be far below the control rate (2 pi f ts <= 0.5)",
             ));
         }
-        let initial_angle = in_range(
+        let initial_angle = check(
             &key("initial_angle_deg"),
             self.initial_angle_deg,
-            -180.0,
-            180.0,
+            INITIAL_ANGLE_DEG_RANGE,
         )?
         .to_radians();
         let curve = match &friction {

@@ -5,7 +5,7 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::{TWO_PI, deg_from_rad, documentation, join, normal, validate_timing};
-use crate::error::{SimError, finite, non_negative, positive};
+use crate::error::{SimError, check};
 
 /// Settings of the rate gyro on the IAG, which measures its inertial rate `w1`.
 ///
@@ -87,7 +87,11 @@ impl GyroParams {
         let filter = match self.bandwidth_hz {
             None => None,
             Some(f) => {
-                let f = positive(&join(prefix, "bandwidth_hz"), f)?;
+                let f = check(
+                    &join(prefix, "bandwidth_hz"),
+                    f,
+                    super::GYRO_BANDWIDTH_HZ_RANGE,
+                )?;
                 // Exact step response of 1 / (s / (2 pi f) + 1) over h.
                 let c = -(-TWO_PI * f * h).exp_m1();
                 if c.is_nan() || c <= 0.0 || c > 1.0 {
@@ -99,10 +103,22 @@ impl GyroParams {
                 Some(c)
             }
         };
-        let density = non_negative(&join(prefix, "noise_density"), self.noise_density)?;
-        let bias = finite(&join(prefix, "bias"), self.bias)?;
-        let walk = non_negative(&join(prefix, "bias_walk"), self.bias_walk)?;
-        let quantization = non_negative(&join(prefix, "quantization"), self.quantization)?;
+        let density = check(
+            &join(prefix, "noise_density"),
+            self.noise_density,
+            super::GYRO_NOISE_RANGE,
+        )?;
+        let bias = check(&join(prefix, "bias"), self.bias, super::GYRO_BIAS_RANGE)?;
+        let walk = check(
+            &join(prefix, "bias_walk"),
+            self.bias_walk,
+            super::GYRO_NOISE_RANGE,
+        )?;
+        let quantization = check(
+            &join(prefix, "quantization"),
+            self.quantization,
+            super::GYRO_NOISE_RANGE,
+        )?;
         let noise_std = density * (0.5 / ts).sqrt();
         let walk_std = walk * ts.sqrt();
         Ok(GyroConfig {

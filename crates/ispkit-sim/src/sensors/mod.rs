@@ -52,7 +52,9 @@ pub(crate) use crate::angle::wrap_deg;
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use crate::error::{SimError, positive};
+use ispkit_core::Range;
+
+use crate::error::{SimError, check};
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
 
@@ -77,14 +79,35 @@ fn normal<R: Rng + ?Sized>(rng: &mut R) -> f64 {
     <StandardNormal as Distribution<f64>>::sample(&StandardNormal, rng)
 }
 
+/// Accepted gyro `bandwidth_hz` (absent: no filter).
+pub const GYRO_BANDWIDTH_HZ_RANGE: Range = Range::POSITIVE;
+/// Accepted gyro `noise_density`, `bias_walk` and `quantization`.
+pub const GYRO_NOISE_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted gyro `bias`, deg/s.
+pub const GYRO_BIAS_RANGE: Range = Range::FINITE;
+/// Accepted resolver `bits`.
+pub const RESOLVER_BITS_RULE: &str = "0 (not quantized) or 8 to 32";
+/// Accepted resolver `noise_deg`.
+pub const RESOLVER_NOISE_DEG_RANGE: Range = Range::NON_NEGATIVE;
+/// Accepted resolver `offset_deg`.
+pub const RESOLVER_OFFSET_DEG_RANGE: Range = Range::closed(-180.0, 180.0);
+/// Accepted tracking-loop rate `bandwidth_hz` (the loop must also be stable
+/// at the control period).
+pub const RATE_BANDWIDTH_HZ_RANGE: Range = Range::POSITIVE;
+/// Accepted tracking-loop rate `damping`.
+pub const RATE_DAMPING_RANGE: Range = Range::closed(0.1, 5.0);
+/// Accepted filtered-difference `cutoff_hz`.
+pub const RATE_CUTOFF_HZ_RULE: &str = "(0, 0.5/ts]: above 0, at most the Nyquist frequency";
+/// Accepted `part_class` and `source`.
+pub const DOCUMENTATION_RULE: &str = "1 to 1000 characters, not blank, one line";
+
 fn validate_timing(prefix: &str, ts: f64, substeps: u32) -> Result<f64, SimError> {
-    let ts = positive(&join(prefix, "ts"), ts)?;
-    if substeps == 0 || substeps > 1000 {
-        return Err(SimError::invalid(
-            join(prefix, "substeps"),
-            format!("{substeps} is outside the accepted range [1, 1000]"),
-        ));
-    }
+    let ts = check(&join(prefix, "ts"), ts, crate::scenario::TS_RANGE)?;
+    check(
+        &join(prefix, "substeps"),
+        f64::from(substeps),
+        crate::scenario::SUBSTEPS_RANGE,
+    )?;
     Ok(ts)
 }
 

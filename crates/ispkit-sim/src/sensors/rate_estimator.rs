@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::{TWO_PI, join, wrap_deg};
-use crate::error::{SimError, in_half_open_range, in_range, positive};
+use crate::error::{SimError, check, in_half_open_range};
 
 fn default_tracking_bandwidth() -> f64 {
     50.0
@@ -110,7 +110,7 @@ impl RateEstimatorParams {
     /// Validates the settings for control period `ts` (s); errors name
     /// `prefix.field`.
     pub fn try_build(&self, prefix: &str, ts: f64) -> Result<RateEstimatorConfig, SimError> {
-        let ts = positive(&join(prefix, "ts"), ts)?;
+        let ts = check(&join(prefix, "ts"), ts, crate::scenario::TS_RANGE)?;
         let form = match *self {
             RateEstimatorParams::Ideal => Form::Ideal,
             RateEstimatorParams::TrackingLoop {
@@ -118,8 +118,12 @@ impl RateEstimatorParams {
                 damping,
                 output,
             } => {
-                let bw = positive(&join(prefix, "bandwidth_hz"), bandwidth_hz)?;
-                let zeta = in_range(&join(prefix, "damping"), damping, 0.1, 5.0)?;
+                let bw = check(
+                    &join(prefix, "bandwidth_hz"),
+                    bandwidth_hz,
+                    super::RATE_BANDWIDTH_HZ_RANGE,
+                )?;
+                let zeta = check(&join(prefix, "damping"), damping, super::RATE_DAMPING_RANGE)?;
                 let ratio = bandwidth_ratio(zeta, output);
                 let wn = TWO_PI * bw / ratio;
                 let limit = stability_limit(zeta);

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use super::{deg_from_rad, documentation, join, normal, wrap_deg};
 use crate::converter::{ConverterConfig, ConverterParams};
-use crate::error::{SimError, in_range, non_negative};
+use crate::error::{SimError, check};
 
 /// Settings of a gimbal's angle sensor: a resolver with its
 /// resolver-to-digital converter, or an absolute optical encoder.
@@ -125,13 +125,25 @@ impl ResolverParams {
                 ),
             ));
         }
-        let extra = non_negative(&join(prefix, "noise_deg"), self.noise_deg)?;
-        let offset = in_range(&join(prefix, "offset_deg"), self.offset_deg, -180.0, 180.0)?;
+        let extra = check(
+            &join(prefix, "noise_deg"),
+            self.noise_deg,
+            super::RESOLVER_NOISE_DEG_RANGE,
+        )?;
+        let offset = check(
+            &join(prefix, "offset_deg"),
+            self.offset_deg,
+            super::RESOLVER_OFFSET_DEG_RANGE,
+        )?;
         let c = if extra > 0.0 {
             // The resolver's own noise, mechanical deg, in electrical LSB.
             let lsb = 360.0 / f64::from(1u32 << conv.bits.clamp(8, 24));
             let own = f64::from(conv.speed_ratio) * extra / lsb;
-            let noise_lsb = non_negative(&join(prefix, "converter.noise_lsb"), conv.noise_lsb)?;
+            let noise_lsb = check(
+                &join(prefix, "converter.noise_lsb"),
+                conv.noise_lsb,
+                crate::converter::NOISE_LSB_RANGE,
+            )?;
             ConverterParams {
                 noise_lsb: noise_lsb.hypot(own),
                 ..conv.clone()
@@ -167,12 +179,20 @@ impl ResolverParams {
             b => {
                 return Err(SimError::invalid(
                     join(prefix, "bits"),
-                    format!("{b} is not accepted: 0 (not quantized) or 8 to 32"),
+                    format!("{b} is not accepted: {}", super::RESOLVER_BITS_RULE),
                 ));
             }
         };
-        let noise_std = non_negative(&join(prefix, "noise_deg"), self.noise_deg)?;
-        let offset = in_range(&join(prefix, "offset_deg"), self.offset_deg, -180.0, 180.0)?;
+        let noise_std = check(
+            &join(prefix, "noise_deg"),
+            self.noise_deg,
+            super::RESOLVER_NOISE_DEG_RANGE,
+        )?;
+        let offset = check(
+            &join(prefix, "offset_deg"),
+            self.offset_deg,
+            super::RESOLVER_OFFSET_DEG_RANGE,
+        )?;
         Ok(ResolverConfig {
             lsb,
             half_counts: if self.bits == 0 {
