@@ -146,6 +146,7 @@ impl Range {
 
     /// Whether `value` is accepted (finite, within the ends, whole if
     /// [`Range::integer`], and normal above an open 0).
+    #[allow(clippy::float_cmp)] // a whole number is exactly its truncation
     pub fn contains(&self, value: f64) -> bool {
         let above = if self.lo_open {
             value > self.lo && !(self.lo == 0.0 && value < f64::MIN_POSITIVE)
@@ -200,6 +201,7 @@ impl Range {
 
     /// The range an [`Error::OutOfRange`] states (the inverse of the
     /// bounds [`Range::check`] puts in it).
+    #[allow(clippy::float_cmp)] // the smallest normal stands for an open 0, exactly
     pub fn of_error(min: f64, max: f64, inclusive: bool) -> Range {
         if !inclusive {
             return Range::open(min, max);

@@ -106,5 +106,5 @@ fn the_reference_reads_ranges_from_data_and_parses_no_error_text() {
     assert!(line("controller.pi.kp").contains("accepted [0, inf) "));
     assert!(line("sensors.oag_resolver.converter.speed_ratio").contains("accepted [1, 128] "));
     assert!(line("environment.gyro_scale_std").contains("accepted [0, 1] "));
-    assert!(longest_number(&keys.replace(|c: char| c == '"', " ")) <= 30);
+    assert!(longest_number(&keys.replace('"', " ")) <= 30);
 }
