@@ -57,34 +57,38 @@ pub struct CalibrateArgs {
 }
 
 /// Runs `ispkit calibrate`.
-pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
-    let base = Scenario::read(&a.scenario).map_err(BadInput::new)?;
-    crate::verbose!("read {}", a.scenario.display());
-    let dir = a.scenario.parent().unwrap_or(Path::new(".")).to_path_buf();
-    if a.write {
+pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
+    let base = Scenario::read(&args.scenario).map_err(BadInput::new)?;
+    crate::verbose!("read {}", args.scenario.display());
+    let dir = args
+        .scenario
+        .parent()
+        .unwrap_or(Path::new("."))
+        .to_path_buf();
+    if args.write {
         // The files --write replaces, checked before the calibration.
-        crate::out_path::check_file(&a.scenario)?;
+        crate::out_path::check_file(&args.scenario)?;
         if let CompensatorParams::File(file) = &base.compensator {
             crate::out_path::check_file(&dir.join(file))?;
         }
     }
     let settings = CalibrationSettings {
-        targets: [a.pi, a.pi_nffcs],
-        tolerance: a.tolerance,
-        max_evaluations: a.max_evaluations,
+        targets: [args.pi, args.pi_nffcs],
+        tolerance: args.tolerance,
+        max_evaluations: args.max_evaluations,
     };
-    let mut progress = crate::reproduce::Terminal::new(a.json);
+    let mut progress = crate::reproduce::Terminal::new(args.json);
     let (result, model) = calibrate(&base, &dir, &settings, &mut progress)
         .map_err(crate::reproduce::procedure_error)?;
     let last = &result.result;
     let say = |m: &str| {
-        if !crate::progress::quiet() && !a.json {
+        if !crate::progress::quiet() && !args.json {
             crate::progress::diagnostic(format_args!("{m}"));
         }
     };
-    if a.write {
+    if args.write {
         write_scenario(
-            &a.scenario,
+            &args.scenario,
             &base,
             last.kp,
             result.ki_ratio,
@@ -95,9 +99,9 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
             crate::out_path::write_model(&path, &model)?;
             say(&format!("wrote {}", path.display()));
         }
-        say(&format!("wrote {}", a.scenario.display()));
+        say(&format!("wrote {}", args.scenario.display()));
     }
-    if a.json {
+    if args.json {
         crate::outln!("{}", serde_json::to_string_pretty(&result)?)?;
     } else {
         crate::outln!(
@@ -126,7 +130,7 @@ pub fn run(a: &CalibrateArgs) -> anyhow::Result<()> {
     } else {
         Err(anyhow::anyhow!(
             "calibration did not converge within {} evaluations ({:?})",
-            a.max_evaluations,
+            args.max_evaluations,
             result.termination
         ))
     }

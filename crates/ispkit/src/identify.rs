@@ -235,13 +235,13 @@ fn parse_bounds(spec: &str) -> Result<Vec<(String, f64, f64)>, BadInput> {
 
 /// The sample period: `--ts`, or the spacing of the log's `t` column (which
 /// must be increasing and even); both given, they must agree within 1 %.
-fn sample_time(a: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
-    let bad = |m: String| BadInput::new(format!("{}: {m}", a.data.display()));
+fn sample_time(args: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
+    let bad = |m: String| BadInput::new(format!("{}: {m}", args.data.display()));
     let from_column = match table.column("t") {
         Ok(t) => Some(ispkit_ident::error::sample_time_of("t", t).map_err(|e| bad(e.to_string()))?),
         Err(_) => None,
     };
-    match (a.ts, from_column) {
+    match (args.ts, from_column) {
         (Some(ts), _) if !(ts.is_finite() && ts > 0.0) => Err(BadInput::new(format!(
             "--ts {ts}: the sample period must be a positive number of seconds"
         ))
@@ -253,7 +253,7 @@ fn sample_time(a: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
         (Some(ts), _) => Ok(ts),
         (None, Some(tc)) => Ok(tc),
         // Eq. (19) is a model per period: the period only labels the plots.
-        (None, None) if a.model == ModelArg::FirstOrderPm => Ok(1e-3),
+        (None, None) if args.model == ModelArg::FirstOrderPm => Ok(1e-3),
         (None, None) => Err(bad(
             "the log has no `t` column: give the sample period with --ts SECONDS".to_owned(),
         )
@@ -262,9 +262,9 @@ fn sample_time(a: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
 }
 
 /// Runs `ispkit identify`.
-pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
+pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
     // Its files are checked, and its folder made, before the fit.
-    let out = match &a.out {
+    let out = match &args.out {
         Some(dir) => Some(crate::out_path::OutDir::open(
             dir,
             "identify",
@@ -273,22 +273,22 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         )?),
         None => None,
     };
-    if a.model != ModelArg::RigidBody
-        && (a.offset || a.validate.is_some() || a.method == MethodArg::IdimLs)
+    if args.model != ModelArg::RigidBody
+        && (args.offset || args.validate.is_some() || args.method == MethodArg::IdimLs)
     {
         return Err(BadInput::new(
             "--offset, --method idim-ls and --validate are for --model rigid-body",
         )
         .into());
     }
-    check_idim_options(a)?;
+    check_idim_options(args)?;
     let started = Instant::now();
     // The fit holds the whole record: say how much before it is read.
     let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
-    if let Some(bound) = Table::memory_bound(&a.data) {
+    if let Some(bound) = Table::memory_bound(&args.data) {
         let note = format!(
             "reading {} whole: its numbers take at most {:.1} MiB (8 bytes each)",
-            a.data.display(),
+            args.data.display(),
             mib(bound)
         );
         if bound >= 1 << 30 {
@@ -297,22 +297,23 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             crate::verbose!("{note}");
         }
     }
-    let table = Table::read_any(&a.data)?;
+    let table = Table::read_any(&args.data)?;
     crate::verbose!(
         "read {}: {} rows, columns {} ({:.1} MiB of numbers)",
-        a.data.display(),
+        args.data.display(),
         table.rows(),
         table.names().join(", "),
         mib(table.bytes())
     );
-    let ts = sample_time(a, &table)?;
+    let ts = sample_time(args, &table)?;
     crate::verbose!("sample period {ts} s");
-    let input = table.column(&a.input)?;
-    let output = table.column(&a.output)?;
+    let input = table.column(&args.input)?;
+    let output = table.column(&args.output)?;
     let mut extra_svgs: Vec<(&'static str, String)> = Vec::new();
-    let (report, svg, model_toml) = match a.model {
+    let (report, svg, model_toml) = match args.model {
         ModelArg::VelocityLoop => {
-            let (report, model, svgs) = velocity_loop::velocity_loop(a, ts, &table, input, output)?;
+            let (report, model, svgs) =
+                velocity_loop::velocity_loop(args, ts, &table, input, output)?;
             if let Some(out) = &out {
                 for (name, svg) in &svgs {
                     out.write(name, svg)?;
@@ -322,11 +323,11 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         }
         ModelArg::FirstOrderPm => {
             use ispkit_ident::first_order::{FirstOrderData, Split, fit_least_squares};
-            let u: Vec<f64> = input.iter().map(|v| v * a.input_gain).collect();
+            let u: Vec<f64> = input.iter().map(|v| v * args.input_gain).collect();
             let data = FirstOrderData::new(output.to_vec(), u, None)
-                .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
+                .map_err(|e| BadInput::new(format!("{}: {e}", args.data.display())))?;
             let fit = fit_least_squares(&data, Split::Direction)
-                .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
+                .map_err(|e| BadInput::new(format!("{}: {e}", args.data.display())))?;
             (
                 IdentifyReport::Fit(FitOutcome {
                     report: fit.report,
@@ -336,33 +337,33 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 None,
             )
         }
-        ModelArg::RigidBody if a.method == MethodArg::IdimLs => {
-            let (report, model) = rigid_body_idim(a, ts, input, output)?;
+        ModelArg::RigidBody if args.method == MethodArg::IdimLs => {
+            let (report, model) = rigid_body_idim(args, ts, input, output)?;
             (report, None, Some(model))
         }
         ModelArg::RigidBody => {
-            let kind = output_kind(a);
-            let data = RigidBodyData::from_columns(input, a.input_gain, output, kind, ts, 20.0)
-                .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
-            let friction = friction_of(a);
+            let kind = output_kind(args);
+            let data = RigidBodyData::from_columns(input, args.input_gain, output, kind, ts, 20.0)
+                .map_err(|e| BadInput::new(format!("{}: {e}", args.data.display())))?;
+            let friction = friction_of(args);
             let form = ModelForm {
                 friction,
-                offset: a.offset,
+                offset: args.offset,
             };
-            let given = match &a.bounds {
+            let given = match &args.bounds {
                 Some(spec) => parse_bounds(spec)?,
                 None => Vec::new(),
             };
             let bounds = ispkit_ident::identify::rigid_body_bounds(&data, form, &given).map_err(
                 |e| match e {
                     BoundsError::Defaults(e) => {
-                        anyhow::Error::from(BadInput::new(format!("{}: {e}", a.data.display())))
+                        anyhow::Error::from(BadInput::new(format!("{}: {e}", args.data.display())))
                     }
                     BoundsError::Unknown { .. } => BadInput::new(format!("--bounds: {e}")).into(),
                     BoundsError::Invalid(e) => BadInput::new(e).into(),
                 },
             )?;
-            let objective = match a.objective {
+            let objective = match args.objective {
                 ObjectiveArg::ClosedLoop => {
                     return Err(BadInput::new(
                         "--objective closed-loop is for --model velocity-loop (a rigid-body log has no controller)",
@@ -371,11 +372,11 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                 }
                 ObjectiveArg::OneStep => Objective::OneStep,
                 ObjectiveArg::Segmented => Objective::Segmented {
-                    length: a.segment,
+                    length: args.segment,
                     start_at_rest: true,
                 },
             };
-            let optimizer = match a.optimizer {
+            let optimizer = match args.optimizer {
                 OptimizerArg::Local => Optimizer::Local,
                 OptimizerArg::De => Optimizer::DifferentialEvolution,
                 OptimizerArg::Ga => Optimizer::Genetic,
@@ -383,15 +384,15 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             let settings = ispkit_ident::identify::rigid_body_settings(
                 objective,
                 optimizer,
-                a.seed,
-                a.intervals.into(),
+                args.seed,
+                args.intervals.into(),
             );
             let settings = rigid_body::FitSettings {
-                start: start_of(a, friction),
+                start: start_of(args, friction),
                 ..settings
             };
             let fit = rigid_body::fit(&data, form, &bounds, &settings)
-                .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
+                .map_err(|e| BadInput::new(format!("{}: {e}", args.data.display())))?;
             let p = fit.params;
             let ws: Vec<f64> = {
                 let top = data
@@ -420,8 +421,8 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             });
             let chart = Chart {
                 title: "Identified friction curve with its 95 % band".into(),
-                x_label: format!("{} (deg/s)", a.output),
-                y_label: friction_label(a),
+                x_label: format!("{} (deg/s)", args.output),
+                y_label: friction_label(args),
                 series: vec![
                     Series::line("fit", &ws, &tf),
                     Series::line("95 % low", &ws, &lo),
@@ -441,7 +442,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
                         settings.objective.label()
                     ),
                     x_label: "t (s)".into(),
-                    y_label: format!("{} (deg/s)", a.output),
+                    y_label: format!("{} (deg/s)", args.output),
                     series: vec![
                         Series::line("measured", &t, &measured[..t.len().min(measured.len())]),
                         Series::line("model", &t, &model_rate),
@@ -461,7 +462,7 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
             ));
             let model = ispkit_paper::rigid_body::model_file(&p, friction, fit.report.rmse);
             let report = IdentifyReport::Fit(FitOutcome {
-                validation: validation(a, &p, form, objective, settings.substeps, ts)?,
+                validation: validation(args, &p, form, objective, settings.substeps, ts)?,
                 report: fit.report,
             });
             (report, Some(chart.to_svg(900, 420)?), Some(model))
@@ -483,27 +484,30 @@ pub fn run(a: &IdentifyArgs) -> anyhow::Result<()> {
         out.write("report.json", &serde_json::to_string_pretty(&report)?)?;
         out.finish()?;
     }
-    if a.json {
+    if args.json {
         crate::outln!("{}", serde_json::to_string_pretty(&report)?)?;
     } else {
-        print_report(&report, &a.data)?;
+        print_report(&report, &args.data)?;
     }
     Ok(())
 }
 
 /// The friction axis of a rigid-body fit: a torque in the units of the
 /// input column, times `--input-gain` when one is given.
-fn friction_label(a: &IdentifyArgs) -> String {
-    if a.input_gain.to_bits() == 1f64.to_bits() {
-        format!("friction torque (units of {})", a.input)
+fn friction_label(args: &IdentifyArgs) -> String {
+    if args.input_gain.to_bits() == 1f64.to_bits() {
+        format!("friction torque (units of {})", args.input)
     } else {
-        format!("friction torque (units of {} x {})", a.input, a.input_gain)
+        format!(
+            "friction torque (units of {} x {})",
+            args.input, args.input_gain
+        )
     }
 }
 
 /// The friction law of `--friction` and `--asymmetric`.
-fn friction_of(a: &IdentifyArgs) -> Friction {
-    match (a.friction, a.asymmetric) {
+fn friction_of(args: &IdentifyArgs) -> Friction {
+    match (args.friction, args.asymmetric) {
         (FrictionArg::Coulomb, false) => Friction::Coulomb,
         (FrictionArg::Coulomb, true) => Friction::AsymmetricCoulomb,
         (FrictionArg::Stribeck, false) => Friction::Stribeck,
@@ -512,10 +516,10 @@ fn friction_of(a: &IdentifyArgs) -> Friction {
 }
 
 /// The settings of idim-ls from `--cutoff` and `--decimate`.
-fn idim_settings(a: &IdentifyArgs) -> rigid_body::IdimSettings {
+fn idim_settings(args: &IdentifyArgs) -> rigid_body::IdimSettings {
     rigid_body::IdimSettings {
-        cutoff_hz: a.cutoff,
-        decimate: a.decimate,
+        cutoff_hz: args.cutoff,
+        decimate: args.decimate,
         deadband: None,
     }
 }
@@ -523,18 +527,21 @@ fn idim_settings(a: &IdentifyArgs) -> rigid_body::IdimSettings {
 /// Refuses `--start` where no simulation-error fit runs, and `--cutoff` or
 /// `--decimate` where no idim-ls runs (as the method, or as the start of a
 /// simulation-error fit), instead of ignoring them.
-fn check_idim_options(a: &IdentifyArgs) -> Result<(), BadInput> {
-    let rigid_body = a.model == ModelArg::RigidBody;
-    let simulation_error = rigid_body && a.method == MethodArg::SimulationError;
-    if a.start.is_some() && !simulation_error {
+fn check_idim_options(args: &IdentifyArgs) -> Result<(), BadInput> {
+    let rigid_body = args.model == ModelArg::RigidBody;
+    let simulation_error = rigid_body && args.method == MethodArg::SimulationError;
+    if args.start.is_some() && !simulation_error {
         return Err(BadInput::new(
             "--start is the start of a simulation-error fit: it applies to --model rigid-body with --method simulation-error",
         ));
     }
     let runs_idim = rigid_body
-        && (a.method == MethodArg::IdimLs
-            || matches!(start_of(a, friction_of(a)), rigid_body::Start::Idim(_)));
-    if (a.cutoff.is_some() || a.decimate.is_some()) && !runs_idim {
+        && (args.method == MethodArg::IdimLs
+            || matches!(
+                start_of(args, friction_of(args)),
+                rigid_body::Start::Idim(_)
+            ));
+    if (args.cutoff.is_some() || args.decimate.is_some()) && !runs_idim {
         return Err(BadInput::new(
             "--cutoff and --decimate set the idim-ls filter: they apply to --model rigid-body with --method idim-ls, or to a simulation-error fit that starts from it (--start idim-ls, or auto with --friction coulomb)",
         ));
@@ -543,18 +550,18 @@ fn check_idim_options(a: &IdentifyArgs) -> Result<(), BadInput> {
 }
 
 /// The start of a simulation-error fit (`--start`, default auto).
-fn start_of(a: &IdentifyArgs, friction: Friction) -> rigid_body::Start {
-    match (a.start.unwrap_or(StartArg::Auto), friction) {
+fn start_of(args: &IdentifyArgs, friction: Friction) -> rigid_body::Start {
+    match (args.start.unwrap_or(StartArg::Auto), friction) {
         (StartArg::EquationError, _)
         | (StartArg::Auto, Friction::Stribeck | Friction::AsymmetricStribeck) => {
             rigid_body::Start::EquationError
         }
-        _ => rigid_body::Start::Idim(idim_settings(a)),
+        _ => rigid_body::Start::Idim(idim_settings(args)),
     }
 }
 
-fn output_kind(a: &IdentifyArgs) -> OutputKind {
-    match a.output_kind {
+fn output_kind(args: &IdentifyArgs) -> OutputKind {
+    match args.output_kind {
         OutputKindArg::Velocity => OutputKind::Velocity,
         OutputKindArg::Position => OutputKind::Position,
     }
@@ -565,22 +572,22 @@ fn output_kind(a: &IdentifyArgs) -> OutputKind {
 /// the compensator's model file of the fit, as a simulation-error fit
 /// writes it.
 fn rigid_body_idim(
-    a: &IdentifyArgs,
+    args: &IdentifyArgs,
     ts: f64,
     input: &[f64],
     output: &[f64],
 ) -> anyhow::Result<(IdentifyReport, ispkit_sim::model::ModelFile)> {
     let form = ModelForm {
-        friction: friction_of(a),
-        offset: a.offset,
+        friction: friction_of(args),
+        offset: args.offset,
     };
-    let kind = output_kind(a);
-    let torque: Vec<f64> = input.iter().map(|v| v * a.input_gain).collect();
-    let fit = rigid_body::fit_idim(&torque, output, kind, ts, form, &idim_settings(a))
-        .map_err(|e| BadInput::new(format!("{}: {e}", a.data.display())))?;
-    let validation = match &a.validate {
+    let kind = output_kind(args);
+    let torque: Vec<f64> = input.iter().map(|v| v * args.input_gain).collect();
+    let fit = rigid_body::fit_idim(&torque, output, kind, ts, form, &idim_settings(args))
+        .map_err(|e| BadInput::new(format!("{}: {e}", args.data.display())))?;
+    let validation = match &args.validate {
         Some(path) => {
-            let (vu, vy, vts) = validation_record(a, path, ts)?;
+            let (vu, vy, vts) = validation_record(args, path, ts)?;
             let e = rigid_body::idim_relative_error(
                 &fit.params,
                 form,
@@ -622,7 +629,7 @@ fn rigid_body_idim(
 /// The record of `--validate`: torque (input x gain), output and sample
 /// period (its `t` column, else the estimation record's, which it must match).
 fn validation_record(
-    a: &IdentifyArgs,
+    args: &IdentifyArgs,
     path: &Path,
     ts: f64,
 ) -> anyhow::Result<(Vec<f64>, Vec<f64>, f64)> {
@@ -639,29 +646,29 @@ fn validation_record(
         .into());
     }
     let u = table
-        .column(&a.input)?
+        .column(&args.input)?
         .iter()
-        .map(|v| v * a.input_gain)
+        .map(|v| v * args.input_gain)
         .collect();
-    Ok((u, table.column(&a.output)?.to_vec(), vts))
+    Ok((u, table.column(&args.output)?.to_vec(), vts))
 }
 
 /// `--validate`'s figures of a simulation-error fit: the objective's RMSE
 /// on the second record and, for a Coulomb law, the inverse model's
 /// relative torque error.
 fn validation(
-    a: &IdentifyArgs,
+    args: &IdentifyArgs,
     p: &rigid_body::RigidBodyParams,
     form: ModelForm,
     objective: Objective,
     substeps: usize,
     ts: f64,
 ) -> anyhow::Result<Option<Validation>> {
-    let Some(path) = &a.validate else {
+    let Some(path) = &args.validate else {
         return Ok(None);
     };
-    let (u, y, vts) = validation_record(a, path, ts)?;
-    let kind = output_kind(a);
+    let (u, y, vts) = validation_record(args, path, ts)?;
+    let kind = output_kind(args);
     let bad =
         |e: ispkit_ident::error::IdentError| BadInput::new(format!("{}: {e}", path.display()));
     let data = RigidBodyData::from_columns(&u, 1.0, &y, kind, vts, 20.0).map_err(bad)?;
@@ -672,7 +679,7 @@ fn validation(
     let relative = if form.has_stribeck() {
         None
     } else {
-        let s = idim_settings(a);
+        let s = idim_settings(args);
         Some(rigid_body::idim_relative_error(p, form, &s, &u, &y, kind, vts).map_err(bad)?)
     };
     Ok(Some(Validation {

@@ -56,9 +56,9 @@ fn classify(p: &Path) -> Part {
 }
 
 /// Runs `ispkit merge`.
-pub fn run(a: &MergeArgs) -> anyhow::Result<()> {
+pub fn run(args: &MergeArgs) -> anyhow::Result<()> {
     let (mut campaigns, mut sweeps, mut unfinished) = (Vec::new(), Vec::new(), Vec::new());
-    for p in &a.parts {
+    for p in &args.parts {
         match classify(p) {
             Part::Campaign(f) => campaigns.push(f),
             Part::Sweep(f) => sweeps.push(f),
@@ -72,8 +72,8 @@ pub fn run(a: &MergeArgs) -> anyhow::Result<()> {
             s.display()
         ))
         .into()),
-        (None, Some(_)) => crate::sweep::merge(&sweeps, &unfinished, a.out.as_deref(), a.partial),
-        _ => merge_campaign(&campaigns, &unfinished, a),
+        (None, Some(_)) => crate::sweep::merge(&sweeps, &unfinished, args.out.as_deref(), args.partial),
+        _ => merge_campaign(&campaigns, &unfinished, args),
     }
 }
 
@@ -117,8 +117,12 @@ fn check_part(
 }
 
 /// Merges the `summary.json` files `files` of a campaign.
-fn merge_campaign(files: &[PathBuf], unfinished: &[PathBuf], a: &MergeArgs) -> anyhow::Result<()> {
-    if let Some(p) = &a.out {
+fn merge_campaign(
+    files: &[PathBuf],
+    unfinished: &[PathBuf],
+    args: &MergeArgs,
+) -> anyhow::Result<()> {
+    if let Some(p) = &args.out {
         crate::out_path::check_file(p)?;
     }
     let mut parts = Vec::new();
@@ -161,10 +165,10 @@ fn merge_campaign(files: &[PathBuf], unfinished: &[PathBuf], a: &MergeArgs) -> a
         "experiments",
         unfinished,
         "summary.json",
-        a.partial,
+        args.partial,
     )?;
     let text = serde_json::to_string_pretty(&merged)?;
-    match &a.out {
+    match &args.out {
         Some(p) => crate::out_path::write_whole(p, &text)?,
         None => crate::outln!("{text}")?,
     }

@@ -716,12 +716,12 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 /// Runs `ispkit plot`.
-pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
+pub fn run(args: &PlotArgs) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
-    let out = a
+    let out = args
         .out
         .clone()
-        .unwrap_or_else(|| a.file.with_extension("svg"));
+        .unwrap_or_else(|| args.file.with_extension("svg"));
     let png = match out
         .extension()
         .and_then(|e| e.to_str())
@@ -739,20 +739,20 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
         }
     };
     // The default lies beside FILE: a missing FILE is reported as such.
-    if a.out.is_some() || a.file.exists() {
-        crate::out_path::not_the_input(&out, &a.file)?;
+    if args.out.is_some() || args.file.exists() {
+        crate::out_path::not_the_input(&out, &args.file)?;
         crate::out_path::check_single(&out, "plot")?;
     }
-    let table = Table::read_any(&a.file)?;
+    let table = Table::read_any(&args.file)?;
     crate::verbose!(
         "read {}: {} row(s), columns {}",
-        a.file.display(),
+        args.file.display(),
         table.rows(),
         table.names().join(",")
     );
-    let x = table.column(&a.x)?;
+    let x = table.column(&args.x)?;
     let mut panels = Vec::new();
-    for group in &a.y {
+    for group in &args.y {
         let columns: Vec<&str> = group
             .split(',')
             .map(str::trim)
@@ -766,21 +766,21 @@ pub fn run(a: &PlotArgs) -> anyhow::Result<()> {
             series.push(Series::line(name, x, table.column(name)?));
         }
         panels.push(Panel {
-            y_label: axis_label(&columns, &a.units),
+            y_label: axis_label(&columns, &args.units),
             series,
         });
     }
     let chart = Figure {
-        title: a.title.clone().unwrap_or_else(|| {
-            a.file
+        title: args.title.clone().unwrap_or_else(|| {
+            args.file
                 .file_name()
                 .map_or_else(String::new, |n| n.to_string_lossy().into_owned())
         }),
-        x_label: axis_label(&[a.x.as_str()], &a.units),
+        x_label: axis_label(&[args.x.as_str()], &args.units),
         panels,
         integer_x: false,
     };
-    let (width, height) = a.size;
+    let (width, height) = args.size;
     if png {
         crate::out_path::write_single_by_path(&out, "plot", |p| chart.write_png(p, width, height))?;
     } else {

@@ -135,12 +135,12 @@ pub fn run(cmd: ReplayCommand) -> anyhow::Result<()> {
     }
 }
 
-fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
+fn controller(args: &ControllerArgs) -> anyhow::Result<()> {
     use ispkit_sim::replay::{ControllerError, is_run_log, replay};
     use ispkit_sim::scenario::{CompensatorParams, Scenario};
-    crate::verbose!("reading scenario {}", a.scenario.display());
-    let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
-    let base = a.scenario.parent().unwrap_or(Path::new("."));
+    crate::verbose!("reading scenario {}", args.scenario.display());
+    let scenario = Scenario::read(&args.scenario).map_err(BadInput::new)?;
+    let base = args.scenario.parent().unwrap_or(Path::new("."));
     let ts = scenario.timing.ts;
     crate::verbose!(
         "controller: mode {:?}, ts {ts} s, compensator {}",
@@ -152,37 +152,37 @@ fn controller(a: &ControllerArgs) -> anyhow::Result<()> {
     );
     let mut c = ispkit_sim::replay::controller(&scenario, base).map_err(|e| match e {
         ControllerError::Scenario(e) => BadInput::new(e),
-        ControllerError::Build(e) => BadInput::new(format!("{}: {e}", a.scenario.display())),
+        ControllerError::Build(e) => BadInput::new(format!("{}: {e}", args.scenario.display())),
     })?;
-    let log = read_log(&a.log)?;
+    let log = read_log(&args.log)?;
     if is_run_log(&log) {
         crate::status!(
             "{}: a run's recorded signals: w1_gyro, w2_hat, w2a_hat and w_obs are the controller's inputs",
-            a.log.display()
+            args.log.display()
         );
     }
     let out = replay(&mut c, scenario.controller.mode, &log)?;
-    write_table(&out, a.out.as_deref())
+    write_table(&out, args.out.as_deref())
 }
 
-fn adaptive_law(a: &AdaptiveLawArgs) -> anyhow::Result<()> {
-    let table = read_log(&a.input)?;
+fn adaptive_law(args: &AdaptiveLawArgs) -> anyhow::Result<()> {
+    let table = read_log(&args.input)?;
     let w2 = table.column("w2")?;
     let u = table.column("u")?;
-    if !a.b0.is_finite() || a.b0 == 0.0 {
-        return Err(BadInput::new(format!("--b0 {} must be finite and non-zero", a.b0)).into());
+    if !args.b0.is_finite() || args.b0 == 0.0 {
+        return Err(BadInput::new(format!("--b0 {} must be finite and non-zero", args.b0)).into());
     }
-    let safeguards = if a.pure {
+    let safeguards = if args.pure {
         Safeguards::pure()
     } else {
         Safeguards::default()
     };
-    let (mut law, gain_name): (Box<dyn AdaptiveLaw>, &str) = match a.law {
+    let (mut law, gain_name): (Box<dyn AdaptiveLaw>, &str) = match args.law {
         LawKind::Pa => {
             let params = ProjectionParams {
-                lambda: a.lambda,
-                rho0: a.rho0,
-                s0_init: a.s0,
+                lambda: args.lambda,
+                rho0: args.rho0,
+                s0_init: args.s0,
                 safeguards,
             };
             let config = params.try_build().map_err(flag_error)?;
@@ -190,17 +190,17 @@ fn adaptive_law(a: &AdaptiveLawArgs) -> anyhow::Result<()> {
         }
         LawKind::Rls => {
             let params = RlsParams {
-                lambda: a.lambda,
-                p0: a.p0,
-                s0_init: a.s0,
+                lambda: args.lambda,
+                p0: args.p0,
+                s0_init: args.s0,
                 safeguards,
             };
             let config = params.try_build().map_err(flag_error)?;
             (Box::new(Rls::new(config)), "p")
         }
     };
-    let out = replay_adaptive_law(law.as_mut(), a.b0, w2, u, gain_name);
-    write_table(&out, a.out.as_deref())
+    let out = replay_adaptive_law(law.as_mut(), args.b0, w2, u, gain_name);
+    write_table(&out, args.out.as_deref())
 }
 
 /// The replay itself: row 0 the initial values, then one update per sample.
@@ -222,20 +222,20 @@ pub fn replay_adaptive_law(
     out
 }
 
-fn observer(a: &ObserverArgs) -> anyhow::Result<()> {
-    let table = read_log(&a.input)?;
+fn observer(args: &ObserverArgs) -> anyhow::Result<()> {
+    let table = read_log(&args.input)?;
     let cols = ["w1", "w2", "theta_e", "theta_E", "w2A"];
     let mut data = Vec::with_capacity(cols.len());
     for c in cols {
         data.push(table.column(c)?);
     }
-    let params = if a.raw {
+    let params = if args.raw {
         ObserverParams::RAW
     } else {
-        ObserverParams::uniform(SmoothingParams::CutoffHz(a.cutoff_hz))
+        ObserverParams::uniform(SmoothingParams::CutoffHz(args.cutoff_hz))
     };
     let config = params
-        .try_build(a.ts)
+        .try_build(args.ts)
         .map_err(|e| BadInput::new(format!("observer settings (--ts, --cutoff-hz): {e}")))?;
     let mut obs = Observer::new(config);
     let mut out = Table::with_columns(&["k", "w_obs"]);
@@ -255,7 +255,7 @@ fn observer(a: &ObserverArgs) -> anyhow::Result<()> {
         };
         out.push_row(&[k as f64, obs.update(&input)]);
     }
-    write_table(&out, a.out.as_deref())
+    write_table(&out, args.out.as_deref())
 }
 
 /// A core parameter error, phrased in terms of the command's flags.

@@ -192,8 +192,8 @@ pub struct ReportArgs {
 }
 
 /// Runs `ispkit report`: `DIR/index.html` from the outputs found in `DIR`.
-pub fn run(a: &ReportArgs) -> anyhow::Result<()> {
-    let dir = &a.dir;
+pub fn run(args: &ReportArgs) -> anyhow::Result<()> {
+    let dir = &args.dir;
     crate::verbose!("report: reading {}", dir.display());
     if !dir.is_dir() {
         let what = if dir.exists() {

@@ -357,18 +357,18 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
 }
 
 /// Runs `ispkit reproduce`.
-pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
+pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     let planned = ["index.html", "reproduce.json", "identified-model.toml"].map(String::from);
-    crate::out_path::OutDir::preflight(&a.out, "reproduce", None, &planned)?;
-    let (platform, base) = platform(a.scenario.as_deref())?;
-    let mut plan = if a.quick {
+    crate::out_path::OutDir::preflight(&args.out, "reproduce", None, &planned)?;
+    let (platform, base) = platform(args.scenario.as_deref())?;
+    let mut plan = if args.quick {
         Plan::quick()
     } else {
         Plan::full(&platform)
     };
-    plan.threads = a.threads;
-    let out = crate::out_path::OutDir::open(&a.out, "reproduce", None, &planned)?;
-    let mut progress = Terminal::new(a.json);
+    plan.threads = args.threads;
+    let out = crate::out_path::OutDir::open(&args.out, "reproduce", None, &planned)?;
+    let mut progress = Terminal::new(args.json);
     let (reproduction, runs) = ispkit_paper::reproduce(
         &platform,
         &base,
@@ -380,11 +380,11 @@ pub fn run(a: &ReproduceArgs) -> anyhow::Result<()> {
     out.write_model("identified-model.toml", &runs.model)?;
     crate::reproduce_report::write(&out, &reproduction, &runs)?;
     out.finish()?;
-    if a.json {
+    if args.json {
         crate::outln!("{}", serde_json::to_string_pretty(&reproduction)?)?;
     } else {
         print_tables(&reproduction)?;
-        crate::outln!("report: {}", a.out.join("index.html").display())?;
+        crate::outln!("report: {}", args.out.join("index.html").display())?;
     }
     Ok(())
 }

@@ -68,30 +68,30 @@ pub fn load(path: &Path, seed: Option<u64>) -> anyhow::Result<Experiment> {
 }
 
 /// Runs `ispkit run`.
-pub fn run(a: &RunArgs) -> anyhow::Result<()> {
-    if let Some(dir) = &a.out {
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &args.out {
         crate::out_path::check_dir(dir)?;
     }
-    if a.record_every == 0 {
+    if args.record_every == 0 {
         return Err(BadInput::new("--record-every must be at least 1").into());
     }
-    if a.record_every > 1 && a.out.is_none() {
+    if args.record_every > 1 && args.out.is_none() {
         return Err(BadInput::new("--record-every is for --out (the recorded signals)").into());
     }
-    let experiment = load(&a.scenario, a.seed)?;
-    let n = a
+    let experiment = load(&args.scenario, args.seed)?;
+    let n = args
         .experiments
         .unwrap_or(u64::from(experiment.scenario().experiments.count));
     if n == 0 {
         return Err(BadInput::new("--experiments must be at least 1").into());
     }
-    let shard = match &a.shard {
+    let shard = match &args.shard {
         Some(s) => Shard::parse(s).map_err(BadInput::new)?,
         None => Shard::WHOLE,
     };
     let count = shard.len(n);
     // Every file this run writes, checked before any work.
-    let out = match &a.out {
+    let out = match &args.out {
         Some(dir) => {
             let mut planned: Vec<String> = (0..count)
                 .map(|p| experiment_csv(shard.experiment(p)))
@@ -115,15 +115,15 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
     crate::verbose!(
         "running {count} of {n} experiment(s), base seed {}, threads {}",
         s.experiments.seed,
-        a.threads
+        args.threads
             .map_or_else(|| "one per core".to_owned(), |t| t.to_string())
     );
     let started = std::time::Instant::now();
-    let bar = crate::progress::bar(count, "experiments", a.json);
+    let bar = crate::progress::bar(count, "experiments", args.json);
     let progress = |_| bar.inc(1);
     let result = match &out {
         Some(out) => {
-            let every = a.record_every;
+            let every = args.record_every;
             let open = |k: u64| -> anyhow::Result<CsvRecorder> {
                 CsvRecorder::create(out.create(&experiment_csv(k))?, every)
             };
@@ -132,12 +132,19 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
                 crate::verbose!("wrote {}", path.display());
                 Ok(())
             };
-            let mut result =
-                run_campaign_recorded(&experiment, n, shard, a.threads, &open, &close, &progress)?;
+            let mut result = run_campaign_recorded(
+                &experiment,
+                n,
+                shard,
+                args.threads,
+                &open,
+                &close,
+                &progress,
+            )?;
             result.recorded_every = (every > 1).then_some(every);
             result
         }
-        None => run_campaign(&experiment, n, shard, a.threads, false, &progress)?,
+        None => run_campaign(&experiment, n, shard, args.threads, false, &progress)?,
     };
     bar.finish_and_clear();
     crate::verbose!("simulated in {:.3} s", started.elapsed().as_secs_f64());
@@ -145,14 +152,14 @@ pub fn run(a: &RunArgs) -> anyhow::Result<()> {
         // Its files made absolute, so that the copy runs from the output folder.
         let saved = experiment
             .scenario()
-            .with_absolute_files(base_of(&a.scenario));
+            .with_absolute_files(base_of(&args.scenario));
         out.write("scenario.toml", &saved.to_toml()?)?;
         // Written last: a `summary.json` is there only if its shard
         // finished (`merge` names a folder without one).
         out.write("summary.json", &serde_json::to_string_pretty(&result)?)?;
         out.finish()?;
     }
-    if a.json {
+    if args.json {
         crate::outln!("{}", serde_json::to_string_pretty(&result)?)?;
     } else {
         print_table(&result)?;

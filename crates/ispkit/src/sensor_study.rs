@@ -47,15 +47,15 @@ pub struct SensorStudyArgs {
 }
 
 /// Runs `ispkit sensor-study`.
-pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
+pub fn run(args: &SensorStudyArgs) -> anyhow::Result<()> {
     let planned = ["sensor-study.json", "sensor-study.md"].map(String::from);
     let summary = Some(crate::out_path::Summary::SensorStudy);
-    crate::out_path::OutDir::preflight(&a.out, "sensor-study", summary, &planned)?;
-    let (platform, base) = crate::reproduce::platform(a.scenario.as_deref())?;
-    let list: Vec<Chain> = if a.chains.is_empty() {
+    crate::out_path::OutDir::preflight(&args.out, "sensor-study", summary, &planned)?;
+    let (platform, base) = crate::reproduce::platform(args.scenario.as_deref())?;
+    let list: Vec<Chain> = if args.chains.is_empty() {
         chains().map_err(crate::reproduce::procedure_error)?
     } else {
-        a.chains
+        args.chains
             .iter()
             .map(|p| {
                 let text = ispkit_sim::file::read_text(p, ispkit_sim::file::TEXT_LIMIT)
@@ -68,42 +68,45 @@ pub fn run(a: &SensorStudyArgs) -> anyhow::Result<()> {
     };
     let settings = CalibrationSettings {
         targets: [paper::PI, paper::PI_NFFCS],
-        tolerance: a.tolerance,
-        max_evaluations: a.max_evaluations,
+        tolerance: args.tolerance,
+        max_evaluations: args.max_evaluations,
     };
-    let mut progress = crate::reproduce::Terminal::new(a.json);
+    let mut progress = crate::reproduce::Terminal::new(args.json);
     let study = sensor_study(
         &platform,
         &base,
         &list,
-        &a.mrac_dividers,
+        &args.mrac_dividers,
         &settings,
         &mut progress,
     )
     .map_err(crate::reproduce::procedure_error)?;
-    let out = crate::out_path::OutDir::open(&a.out, "sensor-study", summary, &planned)?;
+    let out = crate::out_path::OutDir::open(&args.out, "sensor-study", summary, &planned)?;
     let json = serde_json::to_string_pretty(&study)?;
-    let files: Vec<String> = if a.chains.is_empty() {
+    let files: Vec<String> = if args.chains.is_empty() {
         CHAIN_FILES
             .iter()
             .map(|(f, _)| format!("scenarios/chains/{f}"))
             .collect()
     } else {
-        a.chains.iter().map(|p| p.display().to_string()).collect()
+        args.chains
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect()
     };
-    out.write("sensor-study.md", &markdown(&study, &files, a))?;
+    out.write("sensor-study.md", &markdown(&study, &files, args))?;
     // The summary last: it names the folder's files as the study's.
     out.write("sensor-study.json", &json)?;
     out.finish()?;
-    if a.json {
+    if args.json {
         crate::outln!("{json}")?;
     } else {
         crate::out!("{}", table(&study, false))?;
         if !crate::progress::quiet() {
             crate::progress::diagnostic(format_args!(
                 "wrote {} and {}",
-                a.out.join("sensor-study.md").display(),
-                a.out.join("sensor-study.json").display()
+                args.out.join("sensor-study.md").display(),
+                args.out.join("sensor-study.json").display()
             ));
         }
     }
@@ -240,7 +243,7 @@ fn answer(s: &SensorStudy) -> String {
     m
 }
 
-fn markdown(s: &SensorStudy, files: &[String], a: &SensorStudyArgs) -> String {
+fn markdown(s: &SensorStudy, files: &[String], args: &SensorStudyArgs) -> String {
     let mut m = String::new();
     let _ = writeln!(
         m,
@@ -256,7 +259,7 @@ tolerance {} points), the NFFCS is the calibration's own velocity-loop fit, and 
 MRAC period, Table I is re-identified at that period and the four rows are run on the same \
 sensors, filters and environment draws. Nothing is tuned on an MRAC row: they are predictions \
 of the model, beside the paper's.\n",
-        a.out.display(),
+        args.out.display(),
         env!("CARGO_PKG_VERSION"),
         s.experiments,
         s.seconds,
@@ -267,7 +270,7 @@ of the model, beside the paper's.\n",
             .join(", "),
         paper::printed::PI,
         paper::printed::PI_NFFCS,
-        a.tolerance
+        args.tolerance
     );
     m.push_str(&answer(s));
     let _ = writeln!(

@@ -194,49 +194,49 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 }
 
 /// Runs `ispkit sweep`.
-pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
-    if let Some(dir) = &a.out {
-        preflight(dir, a.shard.is_some())?;
+pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &args.out {
+        preflight(dir, args.shard.is_some())?;
     }
-    if a.key.len() != a.values.len() {
+    if args.key.len() != args.values.len() {
         return Err(BadInput::new(format!(
             "{} --key but {} --values: give one --values per --key",
-            a.key.len(),
-            a.values.len()
+            args.key.len(),
+            args.values.len()
         ))
         .into());
     }
-    let axes: Vec<Vec<f64>> = a
+    let axes: Vec<Vec<f64>> = args
         .values
         .iter()
         .map(|s| parse_values(s))
         .collect::<Result<_, _>>()?;
     // Counted before anything is read or run: a grid too large is refused.
     let grid = Grid::new(&axes).map_err(BadInput::new)?;
-    if a.experiments == Some(0) {
+    if args.experiments == Some(0) {
         return Err(BadInput::new("--experiments 0: a point needs at least 1 experiment").into());
     }
-    crate::verbose!("reading scenario {}", a.scenario.display());
-    let scenario = Scenario::read(&a.scenario).map_err(BadInput::new)?;
-    let base = a.scenario.parent().unwrap_or(Path::new("."));
-    let shard = match &a.shard {
+    crate::verbose!("reading scenario {}", args.scenario.display());
+    let scenario = Scenario::read(&args.scenario).map_err(BadInput::new)?;
+    let base = args.scenario.parent().unwrap_or(Path::new("."));
+    let shard = match &args.shard {
         Some(s) => Shard::parse(s).map_err(BadInput::new)?,
         None => Shard::WHOLE,
     };
     let total_points = grid.len();
     // The points of this shard: grid indices `g` with `g % count == index`.
     let mine = shard.len(total_points);
-    let n = a
+    let n = args
         .experiments
         .unwrap_or(u64::from(scenario.experiments.count));
     if n == 0 {
         return Err(BadInput::new(format!(
             "{}: experiments.count = 0: a point needs at least 1 experiment (give --experiments)",
-            a.scenario.display()
+            args.scenario.display()
         ))
         .into());
     }
-    for (key, axis) in a.key.iter().zip(&axes) {
+    for (key, axis) in args.key.iter().zip(&axes) {
         crate::verbose!("{key}: {} value(s): {}", axis.len(), readable(axis));
     }
     crate::verbose!(
@@ -246,18 +246,18 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
     );
     let fingerprint = ispkit_sim::campaign::fingerprint(&scenario)?;
     let started = std::time::Instant::now();
-    let bar = crate::progress::bar(mine, "points", a.json);
+    let bar = crate::progress::bar(mine, "points", args.json);
     let plan = SweepPlan {
-        keys: &a.key,
+        keys: &args.key,
         axes: &axes,
         experiments: n,
         shard,
-        threads: a.threads,
+        threads: args.threads,
     };
     let mut point_started = std::time::Instant::now();
     let mut diverged_at = std::collections::BTreeMap::<u64, Vec<String>>::new();
     let swept = sweep_shard(&scenario, base, &plan, &mut |index, point, r| {
-        let at = describe(&a.key, &point.values);
+        let at = describe(&args.key, &point.values);
         let lines: Vec<String> = crate::run::divergences(r)
             .into_iter()
             .map(|line| format!("at {at}: {line}"))
@@ -294,7 +294,7 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         scenario: scenario.name.clone(),
         fingerprint,
         base_seed: scenario.experiments.seed,
-        keys: a.key.clone(),
+        keys: args.key.clone(),
         axes,
         experiments: n,
         total_points,
@@ -302,14 +302,14 @@ pub fn run(a: &SweepArgs) -> anyhow::Result<()> {
         points,
         partial: None,
     };
-    let write_part = a.shard.is_some();
-    write_outputs(&part, a.out.as_deref(), a.json, write_part)?;
+    let write_part = args.shard.is_some();
+    write_outputs(&part, args.out.as_deref(), args.json, write_part)?;
     let diverged = part.diverged();
     if !diverged.is_empty() {
         let which = format!(
             "{} experiment(s) of the sweep of {}",
             diverged.len(),
-            a.scenario.display()
+            args.scenario.display()
         );
         return Err(crate::run::diverged_error(&which, &diverged).into());
     }

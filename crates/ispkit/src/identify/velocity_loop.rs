@@ -20,7 +20,7 @@ pub(super) type VelocityLoopOutput = (
 
 /// The velocity-loop fit: its JSON report, the model file and the SVG plots.
 pub(super) fn velocity_loop(
-    a: &IdentifyArgs,
+    args: &IdentifyArgs,
     ts: f64,
     table: &Table,
     input: &[f64],
@@ -31,25 +31,26 @@ pub(super) fn velocity_loop(
         self as vl, SimulationObjective, SimulationSettings, VelocityLoopData, VelocityLoopSettings,
     };
     let started = Instant::now();
-    let bad = |m: String| BadInput::new(format!("{}: {m}", a.data.display()));
-    let theta_col = a.theta.as_deref().ok_or_else(|| {
+    let bad = |m: String| BadInput::new(format!("{}: {m}", args.data.display()));
+    let theta_col = args.theta.as_deref().ok_or_else(|| {
         BadInput::new("--model velocity-loop needs --theta COL (the gimbal angle, deg)")
     })?;
-    let ke =
-        a.ke.ok_or_else(|| BadInput::new("--model velocity-loop needs --ke (the known N m/V)"))?;
+    let ke = args
+        .ke
+        .ok_or_else(|| BadInput::new("--model velocity-loop needs --ke (the known N m/V)"))?;
     let data = VelocityLoopData {
-        v: input.iter().map(|v| v * a.input_gain).collect(),
+        v: input.iter().map(|v| v * args.input_gain).collect(),
         w: output.to_vec(),
         theta: table.column(theta_col)?.to_vec(),
         ke,
         ts,
     };
-    let known = match a.objective {
+    let known = match args.objective {
         ObjectiveArg::ClosedLoop => {
-            let r = a.reference.as_deref().ok_or_else(|| {
+            let r = args.reference.as_deref().ok_or_else(|| {
                 BadInput::new("--objective closed-loop needs --reference COL (the velocity loop's reference, deg/s)")
             })?;
-            let path = a.controller.as_deref().ok_or_else(|| {
+            let path = args.controller.as_deref().ok_or_else(|| {
                 BadInput::new("--objective closed-loop needs --controller SCENARIO.toml (the PI and notch the record was taken with)")
             })?;
             let s = ispkit_sim::scenario::Scenario::read(path).map_err(BadInput::new)?;
@@ -64,7 +65,7 @@ pub(super) fn velocity_loop(
         }
         _ => None,
     };
-    let (fit, rmse, delay, objective, method, warnings) = match a.objective {
+    let (fit, rmse, delay, objective, method, warnings) = match args.objective {
         ObjectiveArg::OneStep => {
             let f =
                 vl::fit(&data, &VelocityLoopSettings::default()).map_err(|e| bad(e.to_string()))?;
@@ -82,16 +83,18 @@ pub(super) fn velocity_loop(
             let objective = if known.is_some() {
                 SimulationObjective::ClosedLoop
             } else {
-                SimulationObjective::Segmented { length: a.segment }
+                SimulationObjective::Segmented {
+                    length: args.segment,
+                }
             };
             let settings = SimulationSettings {
                 objective,
-                delay: a.delay,
-                seed: a.seed,
-                evaluations: a.evaluations,
+                delay: args.delay,
+                seed: args.seed,
+                evaluations: args.evaluations,
                 ..SimulationSettings::default()
             };
-            let bar = crate::progress::bar(1000, "fit", a.json);
+            let bar = crate::progress::bar(1000, "fit", args.json);
             let f =
                 vl::fit_simulation_observed(&data, known.as_ref(), None, &settings, &mut |done| {
                     bar.set_position((done * 1000.0) as u64)
@@ -126,7 +129,7 @@ pub(super) fn velocity_loop(
         warnings,
     });
     let mut svgs = Vec::new();
-    if a.out.is_some() {
+    if args.out.is_some() {
         let t: Vec<f64> = (0..data.w.len()).map(|k| k as f64 * ts).collect();
         let simulated = match &known {
             Some(k) => vl::closed_loop_response(model, k, &data.w, ts, delay),
