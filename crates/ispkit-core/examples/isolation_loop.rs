@@ -65,6 +65,6 @@ fn isolation(with_nffcs: bool) -> Result<f64, ispkit_core::Error> {
 fn main() -> Result<(), ispkit_core::Error> {
     let pi = isolation(false)?;
     let nffcs = isolation(true)?;
-    println!("isolation (Eq. 1): PI {pi:.3} %, PI + NFFCS {nffcs:.3} %");
+    println!("isolation (Eq. (1)): PI {pi:.3} %, PI + NFFCS {nffcs:.3} %");
     Ok(())
 }

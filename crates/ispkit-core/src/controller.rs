@@ -4,9 +4,9 @@
 //! ```text
 //!   Pi       (Fig. 1):  e = u_ref - w1
 //!   PiNffcs  (Fig. 1):  e = u_ref - w1,       ff = NFFCS(w2_hat, theta2_hat)
-//!   Mrac     (Fig. 5):  w_obs = observer(...)                      (Eq. 18)
+//!   Mrac     (Fig. 5):  w_obs = observer(...)                      (Eq. (18))
 //!                       w2c = w2_hat + w2a_hat
-//!                       u = MRAC(w2c, u_ref - w_obs)               (Eq. 21)
+//!                       u = MRAC(w2c, u_ref - w_obs)               (Eq. (21))
 //!                       e = u - w2c,          ff = NFFCS(w2_hat, theta2_hat)
 //!   all:                v = clamp(kp n + ki I + ff),  n = notch(e),  I += ts n
 //! ```
@@ -14,7 +14,7 @@
 //! In the MRAC configuration the velocity loop is closed on the rate relative
 //! to the carrier, `w2c`: the IAG resolver's rate `w2_hat` (relative to the
 //! outer gimbal, whose bearing friction the NFFCS compensates) plus the OAG
-//! resolver's `w2a_hat` (exact for a level platform, Eq. 17), because that is the process `u -> w2` that
+//! resolver's `w2a_hat` (exact for a level platform, Eq. (17)), because that is the process `u -> w2` that
 //! Eq. (19) identifies and the MRAC is designed for (DESIGN §2; on a still
 //! carrier `w1 = w2`). With `b0 = 1`, `s0 = 0` and an ideal observer the
 //! MRAC loop reduces to the PI + NFFCS loop. The MRAC may run at a multiple
@@ -237,7 +237,7 @@ impl<M: FrictionModel, L: AdaptiveLaw> Controller<M, L> {
                 self.out.w_obs = w_obs;
                 // The process of Eq. (19) is u -> the IAG's rate relative to
                 // the carrier: the resolver's rate relative to the outer
-                // gimbal plus the outer gimbal's own (Eq. 17 at a level
+                // gimbal plus the outer gimbal's own (Eq. (17) at a level
                 // platform), which on a still carrier is w1.
                 let w2c = m.w2 + m.w2a;
                 if self.tick == 0 {
@@ -287,7 +287,7 @@ impl<M: FrictionModel, L: AdaptiveLaw> Controller<M, L> {
     }
 
     /// Changes the velocity-loop reference `u_ref` (deg/s) from this period
-    /// on, e.g. to apply an identification signal (Eq. 20); a non-finite value
+    /// on, e.g. to apply an identification signal (Eq. (20)); a non-finite value
     /// is ignored.
     pub fn set_reference(&mut self, u_ref: f64) {
         if u_ref.is_finite() {

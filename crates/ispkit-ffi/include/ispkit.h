@@ -507,8 +507,8 @@ void ispkit_controller_reset(struct ispkit_controller *c);
 
 // One velocity-loop period (`ispkit_core::controller::Controller::update`):
 // PI on `e = u_ref - w1` (Fig. 1), with NFFCS; or, in MRAC mode, the observer
-// (Eq. 18, bypassed when `in->flags & ISPKIT_INPUT_W_OBS`), the MRAC on
-// `w2c = w2 + w2a` with reference `u_ref - w_obs` (Eq. 21) and the velocity
+// (Eq. (18), bypassed when `in->flags & ISPKIT_INPUT_W_OBS`), the MRAC on
+// `w2c = w2 + w2a` with reference `u_ref - w_obs` (Eq. (21)) and the velocity
 // loop on `e = u - w2c` (Fig. 5); the notch on `e`, then the bounded PI.
 //
 // Never fails: non-finite inputs are held by the blocks and flagged. A NULL
@@ -612,7 +612,7 @@ void ispkit_mrac_reset(struct ispkit_mrac *b);
 
 // One MRAC period, Eq. (7)/(21): the command `u(k)` (deg/s) from the
 // measured rate `w2(k)` and the reference `r(k)` (deg/s): `r = -w` when
-// tracking (Eq. 7), `r = u_ref - w_obs` in the isolation system (Eq. 21).
+// tracking (Eq. (7)), `r = u_ref - w_obs` in the isolation system (Eq. (21)).
 // `*status` (if not NULL) receives the flags, the law's included; a NULL or
 // uninitialized `b` returns 0 with `ISPKIT_STATUS_NOT_RUN`.
 //

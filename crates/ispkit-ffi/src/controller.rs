@@ -185,8 +185,8 @@ pub unsafe extern "C" fn ispkit_controller_reset(c: *mut ispkit_controller) {
 
 /// One velocity-loop period (`ispkit_core::controller::Controller::update`):
 /// PI on `e = u_ref - w1` (Fig. 1), with NFFCS; or, in MRAC mode, the observer
-/// (Eq. 18, bypassed when `in->flags & ISPKIT_INPUT_W_OBS`), the MRAC on
-/// `w2c = w2 + w2a` with reference `u_ref - w_obs` (Eq. 21) and the velocity
+/// (Eq. (18), bypassed when `in->flags & ISPKIT_INPUT_W_OBS`), the MRAC on
+/// `w2c = w2 + w2a` with reference `u_ref - w_obs` (Eq. (21)) and the velocity
 /// loop on `e = u - w2c` (Fig. 5); the notch on `e`, then the bounded PI.
 ///
 /// Never fails: non-finite inputs are held by the blocks and flagged. A NULL

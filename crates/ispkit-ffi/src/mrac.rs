@@ -1,6 +1,6 @@
-//! The discrete-time direct MRAC with either adaptive law (Eqs. 7-13, 21):
+//! The discrete-time direct MRAC with either adaptive law (Eqs. (7)-(13), 21):
 //! `u(k) = -(1/b0) [s0(k) w2(k) - r(k)]`, `s0` adapted by the improved
-//! projection algorithm (Eqs. 10-11) or the fading-memory RLS (Eq. 13) on
+//! projection algorithm (Eqs. (10)-(11)) or the fading-memory RLS (Eq. (13)) on
 //! the prediction error `w2(k) - b0 u(k-1) - w2(k-1) s0(k-1)`.
 
 use core::ffi::c_char;
@@ -107,7 +107,7 @@ pub unsafe extern "C" fn ispkit_mrac_reset(b: *mut ispkit_mrac) {
 
 /// One MRAC period, Eq. (7)/(21): the command `u(k)` (deg/s) from the
 /// measured rate `w2(k)` and the reference `r(k)` (deg/s): `r = -w` when
-/// tracking (Eq. 7), `r = u_ref - w_obs` in the isolation system (Eq. 21).
+/// tracking (Eq. (7)), `r = u_ref - w_obs` in the isolation system (Eq. (21)).
 /// `*status` (if not NULL) receives the flags, the law's included; a NULL or
 /// uninitialized `b` returns 0 with `ISPKIT_STATUS_NOT_RUN`.
 ///

@@ -1,5 +1,5 @@
 //! The first-order model of the general controlled process, split by the
-//! direction of motion (Section IV.C, eq. (19), Table I):
+//! direction of motion (Section IV.C, Eq. (19), Table I):
 //!
 //! ```text
 //! w2(k) = a± w2(k-1) + b± u(k-1)                                  (19)
@@ -10,7 +10,7 @@
 //! sub-movements), `-` otherwise; optionally also split by the half-plane of
 //! the gimbal angle (`theta(k-1) <= 0` left). `u` and `w2` in deg/s.
 //!
-//! The MRAC's settings follow from it (eqs. (5)-(6): `S = s0 = -a1`,
+//! The MRAC's settings follow from it (Eqs. (5)-(6): `S = s0 = -a1`,
 //! `R = r0 = b0` for `B/A = b0/(z + a1)`, and (19) has `a1 = -a`):
 //!
 //! ```text
@@ -201,7 +201,7 @@ impl FirstOrderData {
         self.w2.is_empty()
     }
 
-    /// Checks that the record can identify eq. (19) (see
+    /// Checks that the record can identify Eq. (19) (see
     /// [`crate::excitation::check_first_order`]): enough rows for the
     /// pooled fit, `u` and `w2` varying, `w2(k-1)` and `u(k-1)` not nearly
     /// proportional. Every fit of this module runs it first.
@@ -286,7 +286,7 @@ pub struct FirstOrderFit {
     pub pooled: ClassFit,
     /// One-step prediction RMSE over all rows, each predicted by its class, deg/s.
     pub rmse: f64,
-    /// `b0` for the MRAC (eq. (6)).
+    /// `b0` for the MRAC (Eq. (6)).
     pub b0: f64,
     /// How `b0` was obtained.
     pub b0_from: Combination,
@@ -356,7 +356,7 @@ fn geometric_mean(v: &[f64], strict: bool) -> Option<f64> {
     Some(if all_pos { g } else { -g })
 }
 
-/// The closed-form (per-class linear least squares) fit of eq. (19).
+/// The closed-form (per-class linear least squares) fit of Eq. (19).
 ///
 /// Errors: a class without samples ([`IdentError::Unidentifiable`], naming
 /// the missing direction), a class with fewer than

@@ -1,6 +1,6 @@
 //! IDENT-1, the identification benchmark (`docs/benchmarks/IDENT1.md`): the CB-1
 //! plant in closed loop with the CB-1 PI on a still carrier, tracking the
-//! command of eq. (20) for 12 s; six unknowns of the friction integrator
+//! command of Eq. (20) for 12 s; six unknowns of the friction integrator
 //! fitted by the segmented simulation error with `M = 50`.
 //!
 //! The record ships with the crate (`data/ident1.csv`, embedded):
@@ -143,7 +143,7 @@ pub fn record() -> Result<RigidBodyData, IdentError> {
 /// The record regenerated: the CB-1 plant (`J ω' = Ke v - Tf(ω)`, rad/s,
 /// classic RK4 with 10 substeps, `v` held) with parameters `plant_si`, in
 /// closed loop with the CB-1 PI (`e = r - w1m`, `I += e Ts`,
-/// `v = clamp(0.5 e + 20 I, ±10 V)`, `r` = eq. (20)) on a still carrier; the
+/// `v = clamp(0.5 e + 20 I, ±10 V)`, `r` = Eq. (20)) on a still carrier; the
 /// logged rate is the true rate at the start of each period plus Gaussian
 /// noise of std `noise_std` deg/s from the ChaCha8 stream of `noise_seed`
 /// (not fed back). Returns `(v, w)`.

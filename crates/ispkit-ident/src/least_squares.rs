@@ -1,4 +1,4 @@
-//! Linear least squares: the closed-form fits (eq. 19 per direction of
+//! Linear least squares: the closed-form fits (Eq. (19) per direction of
 //! motion, the linear-in-parameters friction model) and the small symmetric
 //! systems of Levenberg–Marquardt and of the covariance of a fit.
 //!

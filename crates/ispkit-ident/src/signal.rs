@@ -1,9 +1,9 @@
-//! Identification signals: the paper's multisine of eq. (20), and a general
+//! Identification signals: the paper's multisine of Eq. (20), and a general
 //! generator (multisine, chirp, PRBS) with amplitude, band and seed.
 //!
 //! The signals are the command of the velocity loop (deg/s), applied on a
 //! still carrier (Section IV.C). They are functions of time in seconds: the
-//! paper writes eq. (20) with the sample index `k`, but its frequencies
+//! paper writes Eq. (20) with the sample index `k`, but its frequencies
 //! (1/6, 1/3, 1/2) are in Hz, matched to the carrier turbulence at 1/6 Hz.
 
 use std::f64::consts::{PI, TAU};
@@ -48,7 +48,7 @@ pub struct Multisine {
 }
 
 impl Multisine {
-    /// The three tones of eq. (20).
+    /// The three tones of Eq. (20).
     pub fn eq20() -> Self {
         let tone = |amplitude, frequency_hz| Tone {
             amplitude,

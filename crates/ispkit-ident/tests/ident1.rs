@@ -27,7 +27,7 @@ fn ident1_segmented_rmse_at_the_truth_is_0_017388() {
 
 #[test]
 fn ident1_voltage_is_the_cb1_pi_loop_bit_for_bit() {
-    // The record is the CB-1 plant under the CB-1 PI tracking eq. (20): the
+    // The record is the CB-1 plant under the CB-1 PI tracking Eq. (20): the
     // regenerated voltage equals the shipped one exactly (the noise, from
     // another generator, is not fed back), and the shipped rate is the true
     // rate plus noise of std 0.01 deg/s.

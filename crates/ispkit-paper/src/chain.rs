@@ -35,7 +35,7 @@ pub struct Chain {
     pub description: String,
     /// The `[sensors]` table it puts on the platform.
     pub sensors: SensorParams,
-    /// The observer's filters designed for these sensors (Eq. 18 subtracts
+    /// The observer's filters designed for these sensors (Eq. (18) subtracts
     /// the relative rates from the gyro rate, so the filters match their
     /// lags); absent: the platform's.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -6,7 +6,7 @@
 //! one-step or simulated; the procedure fits the simulated (output) error,
 //! and shows the one-step least-squares fit of the same record beside it.
 //!
-//! `b0 = sqrt(b+ b-)` and `s0(0) = sqrt(a+ a-)` (eqs. 5-6). When the two
+//! `b0 = sqrt(b+ b-)` and `s0(0) = sqrt(a+ a-)` (Eqs. (5)-(6)). When the two
 //! directions' estimates disagree in sign (`a+ a- < 0`, possible for the
 //! one-step fit, whose `a` is unbounded) no geometric mean describes both:
 //! the pooled fit's value (one model of all samples) is used, and the

@@ -198,7 +198,7 @@ mod tests {
     #[test]
     fn eq20_is_the_papers_three_cosines() {
         // u(t) = pi/2 cos(2 pi t/6) + pi/3 cos(2 pi t/3) + pi/6 cos(2 pi t/2)
-        // (Eq. 20; a sine at phase 90 deg is a cosine).
+        // (Eq. (20); a sine at phase 90 deg is a cosine).
         let p = eq20_profile()
             .try_build("reference", Path::new("."))
             .unwrap();

@@ -6,7 +6,7 @@
 //! with the observer of Eq. (18), NFFCS with the identified compensator
 //! (`paper-platform-model.toml`), notch, supervisor.
 //!
-//! Reports the isolation (Eq. 1) over the first and the last simulated hour,
+//! Reports the isolation (Eq. (1)) over the first and the last simulated hour,
 //! the number of periods with a non-finite controller output, the
 //! supervisor's fallbacks, the throughput, and the peak resident memory
 //! (`VmHWM`) after setup, after the first hour and at the end: a run's memory

@@ -58,7 +58,7 @@ impl Default for TimingParams {
     }
 }
 
-/// The window over which isolation (Eq. 1) is measured.
+/// The window over which isolation (Eq. (1)) is measured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 #[serde(deny_unknown_fields, default)]
@@ -159,7 +159,7 @@ pub struct Scenario {
     /// The carrier's motion (the turntable).
     pub carrier: CarrierParams,
     /// A time-varying velocity-loop reference added to `controller.u_ref`,
-    /// deg/s (e.g. the identification signal of Eq. 20); absent: constant.
+    /// deg/s (e.g. the identification signal of Eq. (20)); absent: constant.
     pub reference: Option<crate::carrier::ProfileParams>,
     /// The elevation gimbals' angles.
     pub elevation: ElevationParams,

@@ -1,6 +1,6 @@
 //! Writing and reading back `f64` fields that may be NaN or infinite.
 //!
-//! A run on a still carrier has no isolation (Eq. 1 divides by the
+//! A run on a still carrier has no isolation (Eq. (1) divides by the
 //! turbulence), and its summary holds NaN there; a zero mean of `s0` makes
 //! its normalized standard deviation infinite. JSON has neither: NaN is
 //! written as `null`, and the infinities as the strings `"inf"` and `"-inf"`

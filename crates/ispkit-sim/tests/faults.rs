@@ -5,7 +5,7 @@
 //! - *safeguarded*: the adaptive law's deployment safeguards (`s0` projected
 //!   onto `[-1, 1]`, `P <= 1e4` or `rho >= 1`), the supervisor, conditional
 //!   anti-windup. Asserted: every controller output finite at every period,
-//!   `s0` in its projection set, and the isolation (Eq. 1) over one
+//!   `s0` in its projection set, and the isolation (Eq. (1)) over one
 //!   turbulence period (6 s) starting 2 s after the fault clears within 10 %
 //!   of the isolation over the period before the fault.
 //! - *pure*: the paper's laws exactly (`Safeguards::pure()`), no supervisor,
@@ -400,7 +400,7 @@ fn observer_near_its_singularity() {
 #[test]
 fn projection_law_under_the_same_faults() {
     // The PA's failure mode without excitation: rho decays by lambda a
-    // period, the step gain x / rho tends to 1 / x (Eq. 9's tremble), and
+    // period, the step gain x / rho tends to 1 / x (Eq. (9)'s tremble), and
     // when the turbulence returns s0 bursts (beyond 1e6).
     let quiet = FaultParams::LossOfExcitation {
         start: ONSET,

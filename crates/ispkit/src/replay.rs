@@ -16,7 +16,7 @@ use crate::exit::BadInput;
 /// What to replay.
 #[derive(Debug, Subcommand)]
 pub enum ReplayCommand {
-    /// Replay `w2` and `u` through an adaptive law (Eqs. 10-11 or 13).
+    /// Replay `w2` and `u` through an adaptive law (Eqs. (10)-(11) or 13).
     ///
     /// For k >= 1 the law is updated with x = w2(k-1), y = w2(k) - b0 u(k-1);
     /// row 0 of the output holds the initial values.
@@ -35,7 +35,7 @@ pub enum ReplayCommand {
     ///
     /// Example: ispkit replay controller scenarios/cb1-pa.toml flight.csv --out commands.csv
     Controller(ControllerArgs),
-    /// Replay the measured values through the turbulence observer (Eq. 18).
+    /// Replay the measured values through the turbulence observer (Eq. (18)).
     ///
     /// Example: ispkit replay observer --ts 0.001 --cutoff-hz 50 log.csv --out w_obs.csv
     Observer(ObserverArgs),

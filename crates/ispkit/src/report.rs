@@ -264,7 +264,7 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         .is_some_and(|g| g.iter().any(|v| *v != 0.0));
     r.about(&format!(
         "What this page shows: ispkit run of the scenario {:?}, {} experiment(s) of the closed loop (experiments numbered from 0, as the files experiment-NNNN.csv), each with its own seed and environment draw. \
-         The table and the first figure answer how well the platform isolates the payload from the carrier's turbulence (Eq. 1: 100 % x max|w1| / max|w| in the window; smaller is better) and how much that varies from experiment to experiment. {} \
+         The table and the first figure answer how well the platform isolates the payload from the carrier's turbulence (Eq. (1): 100 % x max|w1| / max|w| in the window; smaller is better) and how much that varies from experiment to experiment. {} \
          The scenario that ran is folded at the end.",
         result.scenario,
         result.experiments.len(),
@@ -293,13 +293,13 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     let still = result.isolation_percent.is_nan();
     if still {
         r.paragraph(&format!(
-            "{} experiment(s), base seed {}, on a still carrier: no turbulence, so no isolation (Eq. 1).",
+            "{} experiment(s), base seed {}, on a still carrier: no turbulence, so no isolation (Eq. (1)).",
             result.experiments.len(),
             result.base_seed,
         ));
     } else {
         r.paragraph(&format!(
-            "{} experiment(s), base seed {}: mean isolation (Eq. 1) {} % (std {}), mean RMS ratio {} %.",
+            "{} experiment(s), base seed {}: mean isolation (Eq. (1)) {} % (std {}), mean RMS ratio {} %.",
             result.experiments.len(),
             result.base_seed,
             readable(result.isolation_percent),
@@ -348,7 +348,7 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     if !still {
         r.figure(
             &chart.with_integer_x().to_svg(800, 360)?,
-            "Isolation (Eq. 1) of each experiment, numbered from 0 as in the table and the file names.",
+            "Isolation (Eq. (1)) of each experiment, numbered from 0 as in the table and the file names.",
             None,
         );
     }
@@ -373,7 +373,7 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
                     integer_x: false,
                 },
                 format!(
-                    "Rates of experiment {}: the carrier's turbulence w (top) and the payload's residual inertial rate w1 (bottom, on its own scale; Eq. 1 compares their maxima after t = {} s).",
+                    "Rates of experiment {}: the carrier's turbulence w (top) and the payload's residual inertial rate w1 (bottom, on its own scale; Eq. (1) compares their maxima after t = {} s).",
                     e.index, e.settle_s
                 ),
             ),
@@ -436,7 +436,7 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     let mut r = Report::new(&format!("ispkit sweep: {}", keys.join(" x ")));
     r.about(&format!(
         "What this page shows: ispkit sweep, a campaign of the same scenario at each point of a grid of {}. \
-         The figure answers how the isolation (Eq. 1: 100 % x max|w1| / max|w|, the mean over each point's experiments; smaller is better) changes with {}; \
+         The figure answers how the isolation (Eq. (1): 100 % x max|w1| / max|w|, the mean over each point's experiments; smaller is better) changes with {}; \
          the table below it lists every point to four significant digits (sweep.csv has every digit).",
         keys.join(" x "),
         keys.first().copied().unwrap_or("the swept key")
@@ -454,7 +454,7 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         ));
     }
     r.paragraph(&format!(
-        "{} point(s) over {}; isolation (Eq. 1) is the mean over each point's experiments.",
+        "{} point(s) over {}; isolation (Eq. (1)) is the mean over each point's experiments.",
         table.rows(),
         keys.join(", ")
     ));

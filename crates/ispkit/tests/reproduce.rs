@@ -71,7 +71,7 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     ] {
         assert!(t[k].as_f64().unwrap().is_finite(), "table1.{k}");
     }
-    // b0 = sqrt(b+ b-) (Eq. 6 with Table I's split).
+    // b0 = sqrt(b+ b-) (Eq. (6) with Table I's split).
     let b0 = (t["b_pos"].as_f64().unwrap() * t["b_neg"].as_f64().unwrap()).sqrt();
     assert!((b0 - t["b0"].as_f64().unwrap()).abs() < 1e-12);
     // The MRAC runs at the velocity loop's period (n_k = 1, Section III.A):

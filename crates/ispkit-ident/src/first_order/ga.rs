@@ -1,10 +1,10 @@
-//! The paper's GA fits of eq. (19): on the one-step RMSE ([`fit_ga`]) and
+//! The paper's GA fits of Eq. (19): on the one-step RMSE ([`fit_ga`]) and
 //! on the RMSE of the model's own simulated output ([`fit_ga_simulation`],
 //! the output error), with the simulation itself ([`simulate`]).
 
 use super::*;
 
-/// The one-step RMSE of eq. (19) over the class parameters `[a_1, b_1, a_2, b_2, ...]`.
+/// The one-step RMSE of Eq. (19) over the class parameters `[a_1, b_1, a_2, b_2, ...]`.
 struct GaProblem<'a> {
     data: &'a FirstOrderData,
     split: Split,
@@ -26,7 +26,7 @@ impl Problem for GaProblem<'_> {
     }
 }
 
-/// The paper's way: eq. (19) fitted by the GA minimizing the one-step RMSE
+/// The paper's way: Eq. (19) fitted by the GA minimizing the one-step RMSE
 /// (Section IV.C: "the GA toolbox of MATLAB is also employed"), with `a` in
 /// `a_bounds` and `b` in `b_bounds` for every class. The intervals, `b0` and
 /// `s0` are computed as for [`fit_least_squares`] at the GA's parameters
@@ -104,7 +104,7 @@ fn rms(r: &[f64]) -> f64 {
     if v.is_finite() { v } else { f64::INFINITY }
 }
 
-/// The output-error RMSE of eq. (19) over `[a_1, b_1, ...]`.
+/// The output-error RMSE of Eq. (19) over `[a_1, b_1, ...]`.
 struct SimulationProblem<'a> {
     data: &'a FirstOrderData,
     split: Split,
@@ -305,7 +305,7 @@ pub fn fit_ga_simulation(
         parameters.push((name.clone(), best[i]));
         ci95.push((name.clone(), interval(i)));
     }
-    // b0 and s0: geometric means over the classes (eq. (6) with Table I's
+    // b0 and s0: geometric means over the classes (Eq. (6) with Table I's
     // split), the delta method over the full covariance.
     let a: Vec<f64> = classes.iter().map(|f| f.a).collect();
     let bs: Vec<f64> = classes.iter().map(|f| f.b).collect();

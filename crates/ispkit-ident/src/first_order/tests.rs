@@ -1,6 +1,6 @@
 use super::*;
 
-/// Noise-free data from a split model driven by eq. (20) plus a small
+/// Noise-free data from a split model driven by Eq. (20) plus a small
 /// second tone, so that both directions are excited.
 fn synthetic(ap: f64, bp: f64, an: f64, bn: f64, noise: f64) -> FirstOrderData {
     let n = 6000;
@@ -38,7 +38,7 @@ fn eq19_least_squares_recovers_a_split_model_exactly() {
         "{m:?}"
     );
     assert!(f.rmse < 1e-12);
-    // b0 = sqrt(b+ b-), s0 = sqrt(a+ a-) (eqs. 5-6 as in Section IV.C).
+    // b0 = sqrt(b+ b-), s0 = sqrt(a+ a-) (Eqs. (5)-(6) as in Section IV.C).
     assert!((f.b0 - (0.69f64 * 0.74).sqrt()).abs() < 1e-12);
     assert!((f.s0 - (0.3f64 * 0.25).sqrt()).abs() < 1e-12);
     assert_eq!(
@@ -153,8 +153,8 @@ fn half_plane_split_gives_four_classes() {
 
 #[test]
 fn the_papers_ga_agrees_with_least_squares() {
-    // A PRBS on top of eq. (20) keeps w2(k-1) and u(k-1) apart, so that
-    // a and b are separately well determined (with eq. (20) alone at
+    // A PRBS on top of Eq. (20) keeps w2(k-1) and u(k-1) apart, so that
+    // a and b are separately well determined (with Eq. (20) alone at
     // 1 kHz they are nearly collinear and only a + b is sharp).
     let prbs = crate::signal::Excitation::Prbs {
         amplitude: 1.0,
@@ -199,7 +199,7 @@ fn the_papers_ga_agrees_with_least_squares() {
 
 #[test]
 fn eq19_simulated_output_error_fit_recovers_a_split_model() {
-    // A PRBS on eq. (20) excites the pole; noise-free, the output error
+    // A PRBS on Eq. (20) excites the pole; noise-free, the output error
     // is zero at the truth, so the GA + polish must land on it.
     let prbs = crate::signal::Excitation::Prbs {
         amplitude: 1.0,
@@ -246,7 +246,7 @@ fn eq19_simulation_replays_the_recursion_by_hand() {
 #[test]
 fn eq19_output_error_on_a_slow_record_flags_the_bound_and_keeps_the_static_gain() {
     // The situation of Table I: a loop with a pole of 0.9 per period and
-    // unit static gain, driven by eq. (20) alone, with measurement noise.
+    // unit static gain, driven by Eq. (20) alone, with measurement noise.
     // The output error only sees the static gain b / (1 - a): whatever
     // pole it picks, the gain is kept, and a pole that ends on its lower
     // bound is named.
