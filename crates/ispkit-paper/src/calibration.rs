@@ -127,9 +127,9 @@ pub fn nffcs_row(
         .as_ref()
         .ok_or_else(|| PaperError::Failed("the velocity-loop fit gave no model".into()))?;
     let file = model_file(model, report.rmse_deg_s);
-    let mut nffcs_s = with_mode(s, "pi-nffcs", Mode::PiNffcs);
-    nffcs_s.compensator = CompensatorParams::Curve(file.friction);
-    let nffcs = campaign(&nffcs_s, dir, plan.experiments, plan.threads, false)?;
+    let mut nffcs_scenario = with_mode(s, "pi-nffcs", Mode::PiNffcs);
+    nffcs_scenario.compensator = CompensatorParams::Curve(file.friction);
+    let nffcs = campaign(&nffcs_scenario, dir, plan.experiments, plan.threads, false)?;
     Ok((nffcs.isolation_percent, report.rmse_deg_s, file))
 }
 

@@ -562,8 +562,11 @@ pub fn reproduce(
     let (table1, fits, fo_run) = identify_general_process(&platform, base, plan, progress)?;
     // 4. Section III.D.
     progress.step(3, steps, "tracking simulation (Section III.D)");
-    let rows_s = controller_scenarios(&platform, plan, table1.b0, table1.s0);
-    let track = [tracking_scenario(&rows_s[2]), tracking_scenario(&rows_s[3])];
+    let row_scenarios = controller_scenarios(&platform, plan, table1.b0, table1.s0);
+    let track = [
+        tracking_scenario(&row_scenarios[2]),
+        tracking_scenario(&row_scenarios[3]),
+    ];
     let mut platform_tr = [f64::NAN; 2];
     let mut model_tr = Vec::new();
     for (i, t) in track.iter().enumerate() {
@@ -597,7 +600,7 @@ pub fn reproduce(
     );
     let mut results = Vec::new();
     let mut row_peaks = Vec::new();
-    for s in &rows_s {
+    for s in &row_scenarios {
         let t = std::time::Instant::now();
         let (c, p) = row_campaign(s, base, plan)?;
         progress.detail(&format!(
@@ -630,7 +633,7 @@ pub fn reproduce(
     }];
     {
         let f = &table1.one_step;
-        let mut other = rows_s.clone();
+        let mut other = row_scenarios.clone();
         let laws = mrac_laws(f.s0);
         let mut iso = [f64::NAN; 2];
         let mut peak = 0.0f64;
@@ -659,8 +662,8 @@ pub fn reproduce(
             .min_by(|x, y| x.isolation_percent.total_cmp(&y.isolation_percent))
             .map_or(0, |e| e.index)
     };
-    let fig9 = Experiment::new(&rows_s[2], base)?.run(best(&pa), true);
-    let fig10 = Experiment::new(&rows_s[3], base)?.run(best(&rls), true);
+    let fig9 = Experiment::new(&row_scenarios[2], base)?.run(best(&pa), true);
+    let fig10 = Experiment::new(&row_scenarios[3], base)?.run(best(&rls), true);
     // What-ifs, each on every row.
     progress.step(6, steps, "what-ifs, each on all four rows");
     let mut what_ifs = Vec::new();
@@ -687,7 +690,7 @@ pub fn reproduce(
         what_if: what_ifs,
         seconds: started.elapsed().as_secs_f64(),
     };
-    let [tr_pa, tr_rls]: [Table; 2] = model_tr
+    let [tracking_pa, tracking_rls]: [Table; 2] = model_tr
         .into_iter()
         .map(|(_, t)| t)
         .collect::<Vec<_>>()
@@ -699,7 +702,7 @@ pub fn reproduce(
             identification: id_run,
             general_process: fo_run,
             first_order: fits,
-            tracking: [tr_pa, tr_rls],
+            tracking: [tracking_pa, tracking_rls],
             fig9,
             fig10,
             campaigns: [pi, nffcs, pa, rls],

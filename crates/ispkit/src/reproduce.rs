@@ -117,19 +117,19 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
         let signal = e.signal.split(':').next().unwrap_or(&e.signal);
         crate::outln!("  {signal:<8} {}", e.part_class)?;
     }
-    let vl = &r.velocity_loop;
+    let velocity_fit = &r.velocity_loop;
     crate::outln!("\nSection II.A  velocity-loop model (24 parameters)   paper      ispkit")?;
     crate::outln!(
         "  RMSE, deg/s                                 {:>10} {:>10.4}",
         paper::printed::VELOCITY_LOOP_RMSE,
-        vl.rmse_deg_s
+        velocity_fit.rmse_deg_s
     )?;
     crate::outln!(
         "  RMSE, % of input amplitude                  {:>10} {:>10.2}",
         paper::printed::VELOCITY_LOOP_RMSE_PERCENT,
-        vl.rmse_percent_of_input
+        velocity_fit.rmse_percent_of_input
     )?;
-    let v: Vec<String> = vl
+    let v: Vec<String> = velocity_fit
         .validation_rmse_deg_s
         .iter()
         .map(|x| format!("{x:.4}"))
@@ -138,18 +138,18 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
         "  verified on {} further records (RMSE, deg/s): {}; input delay {} period(s)",
         v.len(),
         v.join(" "),
-        vl.delay
+        velocity_fit.delay
     )?;
     crate::outln!(
         "  steady-state friction against the simulator's truth: RMS error {:.1} % of its static level",
-        vl.curve_error_percent
+        velocity_fit.curve_error_percent
     )?;
-    if !vl.fixed_parameters.is_empty() {
+    if !velocity_fit.fixed_parameters.is_empty() {
         // One entry per family and value (every sub-movement shares them).
         let mut names: Vec<String> = Vec::new();
-        for f in &vl.fixed_parameters {
+        for f in &velocity_fit.fixed_parameters {
             let family = f.name.rsplit('.').next().unwrap_or(&f.name);
-            let n = vl
+            let n = velocity_fit
                 .fixed_parameters
                 .iter()
                 .filter(|g| g.name.ends_with(family) && g.value.to_bits() == f.value.to_bits())
@@ -164,7 +164,7 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
             names.join(", ")
         )?;
     }
-    for w in &vl.warnings {
+    for w in &velocity_fit.warnings {
         crate::outln!("  warning: {w}")?;
     }
     let t = &r.table1;

@@ -165,31 +165,31 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
     sensor_chain(&mut rep, &r.sensor_chain);
     // Section II.A.
     rep.heading("Section II.A: the velocity-loop model");
-    let vl = &r.velocity_loop;
+    let velocity_fit = &r.velocity_loop;
     rep.table(
         &["", "paper", "ispkit"],
         &[
             vec![
                 "RMSE, deg/s".into(),
                 paper::printed::VELOCITY_LOOP_RMSE.into(),
-                f(vl.rmse_deg_s),
+                f(velocity_fit.rmse_deg_s),
             ],
             vec![
                 "RMSE, % of input".into(),
                 paper::printed::VELOCITY_LOOP_RMSE_PERCENT.into(),
-                f(vl.rmse_percent_of_input),
+                f(velocity_fit.rmse_percent_of_input),
             ],
         ],
     );
-    let rows: Vec<Vec<String>> = vl
+    let rows: Vec<Vec<String>> = velocity_fit
         .parameters
         .iter()
         .map(|(n, v, ci)| {
-            let fixed = vl.fixed_parameters.iter().any(|x| &x.name == n);
+            let fixed = velocity_fit.fixed_parameters.iter().any(|x| &x.name == n);
             // A parameter whose search coordinate ended on a bound (a
             // Coulomb level is its half-plane's `left/right.coulomb`, a
             // static level its `static_excess`).
-            let on_bound = vl.parameters_at_bounds.iter().any(|c| {
+            let on_bound = velocity_fit.parameters_at_bounds.iter().any(|c| {
                 c == n
                     || c.strip_suffix(".static_excess")
                         .is_some_and(|s| n == &format!("{s}.static"))
@@ -213,7 +213,7 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
         &["parameter (SI, deg/s, V)", "value", "95 % interval", ""],
         &rows,
     );
-    for x in &vl.fixed_parameters {
+    for x in &velocity_fit.fixed_parameters {
         rep.paragraph(&format!(
             "Fixed: `{}` = {} ({}).",
             x.name,
@@ -221,28 +221,32 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
             x.reason
         ));
     }
-    let checks: Vec<String> = vl.validation_rmse_deg_s.iter().map(|v| f(*v)).collect();
+    let checks: Vec<String> = velocity_fit
+        .validation_rmse_deg_s
+        .iter()
+        .map(|v| f(*v))
+        .collect();
     rep.paragraph(&format!(
         "Fitted by the closed-loop replay of the reference through the known PI and notch (input delay {} period(s), {} evaluations, {:.1} s). Intervals: {}. Verified, as the paper, on four further records, each with its own noise and environment draw: closed-loop RMSE {} deg/s.",
-        vl.delay,
-        vl.evaluations,
-        vl.seconds,
-        vl.ci_method,
+        velocity_fit.delay,
+        velocity_fit.evaluations,
+        velocity_fit.seconds,
+        velocity_fit.ci_method,
         checks.join(", ")
     ));
     rep.paragraph(&format!(
         "The fitted steady-state friction (with its half-plane biases) against the simulator's truth (friction, cable restraint and imbalance) at the record's rates and angles: RMS error {:.1} % of the truth's static level.{}",
-        vl.curve_error_percent,
-        if vl.parameters_at_bounds.is_empty() {
+        velocity_fit.curve_error_percent,
+        if velocity_fit.parameters_at_bounds.is_empty() {
             " No search coordinate ended on a bound.".to_owned()
         } else {
             format!(
                 " On a bound of the search (not placed by the record, reported with the whole range): {}.",
-                vl.parameters_at_bounds.join(", ")
+                velocity_fit.parameters_at_bounds.join(", ")
             )
         }
     ));
-    for w in &vl.warnings {
+    for w in &velocity_fit.warnings {
         rep.paragraph(&format!("Warning: {w}"));
     }
     let id = &runs.identification;
@@ -297,12 +301,23 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
             Some(lin) => sides
                 .iter()
                 .zip(&curves)
-                .map(|((_, theta), mid)| friction_band(mid, &ws, &vl.parameters, lin.ke, *theta))
+                .map(|((_, theta), mid)| {
+                    friction_band(mid, &ws, &velocity_fit.parameters, lin.ke, *theta)
+                })
                 .collect(),
             None => curves.iter().map(|c| (c.clone(), c.clone())).collect(),
         };
         let measured = match &m.linear {
-            Some(lin) => measured_friction(t.len(), w, v, theta2, lin, vl.delay, 4.0, BIN_DEG_S),
+            Some(lin) => measured_friction(
+                t.len(),
+                w,
+                v,
+                theta2,
+                lin,
+                velocity_fit.delay,
+                4.0,
+                BIN_DEG_S,
+            ),
             None => Vec::new(),
         };
         let file = csv(
