@@ -32,10 +32,10 @@ pub struct CalibrateArgs {
     #[arg(default_value = "scenarios/paper-platform.toml")]
     scenario: PathBuf,
     /// Target of the PI row, % (Section II.B).
-    #[arg(long, default_value_t = paper::PI)]
+    #[arg(long, default_value = paper::printed::PI)]
     pi: f64,
     /// Target of the PI + NFFCS row, % (Section II.B).
-    #[arg(long, default_value_t = paper::PI_NFFCS)]
+    #[arg(long, default_value = paper::printed::PI_NFFCS)]
     pi_nffcs: f64,
     /// Stop when both rows are within this many points of their targets.
     #[arg(long, default_value_t = 0.25)]

@@ -293,13 +293,13 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     let still = result.isolation_percent.is_nan();
     if still {
         r.paragraph(&format!(
-            "{} experiment(s), base seed {}, on a still carrier: no turbulence, so no isolation (Eq. (1)).",
+            "{} experiment(s), base seed {}, on a still carrier: no turbulence, so no isolation by Eq. (1).",
             result.experiments.len(),
             result.base_seed,
         ));
     } else {
         r.paragraph(&format!(
-            "{} experiment(s), base seed {}: mean isolation (Eq. (1)) {} % (std {}), mean RMS ratio {} %.",
+            "{} experiment(s), base seed {}: mean isolation by Eq. (1) {} % (std {}), mean RMS ratio {} %.",
             result.experiments.len(),
             result.base_seed,
             readable(result.isolation_percent),
@@ -348,7 +348,7 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     if !still {
         r.figure(
             &chart.with_integer_x().to_svg(800, 360)?,
-            "Isolation (Eq. (1)) of each experiment, numbered from 0 as in the table and the file names.",
+            "Isolation by Eq. (1) of each experiment, numbered from 0 as in the table and the file names.",
             None,
         );
     }
@@ -454,7 +454,7 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         ));
     }
     r.paragraph(&format!(
-        "{} point(s) over {}; isolation (Eq. (1)) is the mean over each point's experiments.",
+        "{} point(s) over {}; isolation by Eq. (1) is the mean over each point's experiments.",
         table.rows(),
         keys.join(", ")
     ));

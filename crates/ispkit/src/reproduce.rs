@@ -253,7 +253,7 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
         tr.platform_isolation_percent[1]
     )?;
     crate::outln!(
-        "  RMS tracking error over the same window: PA {:.3} %, RLS {:.3} % of the turbulence's RMS (Eq. (1) takes the maximum)",
+        "  RMS tracking error over the same window: PA {:.3} %, RLS {:.3} % of the turbulence's RMS; Eq. (1) takes the maximum",
         tr.rms_percent[0],
         tr.rms_percent[1]
     )?;

@@ -270,7 +270,7 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
         x_label: "t (s)".into(),
         y_label: "rate (deg/s)".into(),
         series: vec![
-            Series::line("reference (Eq. (20))", t, u),
+            Series::line("reference, Eq. (20)", t, u),
             Series::line("measured w1", t, w),
         ],
     };
@@ -640,14 +640,14 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
         ],
     )?;
     let chart = Chart {
-        title: "Isolation (Eq. (1)) per experiment and controller".into(),
+        title: "Isolation by Eq. (1) per experiment and controller".into(),
         x_label: "experiment".into(),
         y_label: "isolation (%)".into(),
         series,
     };
     rep.figure(
         &chart.with_integer_x().to_svg(900, 400)?,
-        "Isolation (Eq. (1)) of each experiment, numbered from 0 as ispkit run numbers them (the four controllers' dots set a little apart around each number); each experiment has its own seed and environment draw, the same for every controller.",
+        "Isolation by Eq. (1) of each experiment, numbered from 0 as ispkit run numbers them (the four controllers' dots set a little apart around each number); each experiment has its own seed and environment draw, the same for every controller.",
         Some(&file),
     );
     // Figs. 9-10.

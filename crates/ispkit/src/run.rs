@@ -333,7 +333,7 @@ fn print_table(r: &CampaignResult) -> Result<(), crate::exit::OutputError> {
     }
     if r.experiments.iter().all(|e| e.max_turbulence_deg_s == 0.0) {
         crate::outln!(
-            "{} experiment(s) on a still carrier: no turbulence, so no isolation (Eq. (1))",
+            "{} experiment(s) on a still carrier: no turbulence, so no isolation by Eq. (1)",
             r.experiments.len()
         )?;
         return Ok(());

@@ -558,7 +558,7 @@ fn chart(keys: &[String], axes: &[Vec<f64>], points: &[Point]) -> Chart {
         series.push(Series::line(&name, &x, &y));
     }
     Chart {
-        title: format!("Isolation (Eq. (1)) against {}", keys[0]),
+        title: format!("Isolation by Eq. (1) against {}", keys[0]),
         x_label: keys[0].clone(),
         y_label: "isolation (%)".into(),
         series,

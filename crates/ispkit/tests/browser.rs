@@ -523,7 +523,7 @@ fn sweep_reports_render_in_a_browser() {
     assert!(csv.contains("0.44721359"), "{csv}");
     let expect = [Expect {
         texts: &[
-            "Isolation (Eq. (1)) against carrier.yaw.frequency_hz",
+            "Isolation by Eq. (1) against carrier.yaw.frequency_hz",
             "carrier.yaw.frequency_hz",
             "isolation (%)",
             "carrier.yaw.amplitude = 1",
@@ -664,7 +664,7 @@ fn the_reproduce_report_renders_in_a_browser() {
     };
     // Isolation per experiment: whole-number ticks from 0 (--quick: three
     // experiments), dots in the legend, the legend beside the data.
-    let per = titled("Isolation (Eq. (1)) per experiment and controller");
+    let per = titled("Isolation by Eq. (1) per experiment and controller");
     assert_eq!(x_ticks(per), ["0", "1", "2"]);
     assert!(per["circles"].as_u64().unwrap() >= 4 * 3 + 4, "{per}");
     assert_legend_outside(

@@ -51,11 +51,17 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
         .output()
         .unwrap();
     let help = String::from_utf8_lossy(&help.stdout);
-    for row in ["pi", "pi_nffcs"] {
+    // The defaults are printed with the paper's digits (13.40, not 13.4).
+    let defaults: Vec<&str> = help
+        .split("[default: ")
+        .skip(1)
+        .filter_map(|s| s.split(']').next())
+        .collect();
+    for (row, printed) in [("pi", "23.01"), ("pi_nffcs", "13.40")] {
         let p = j["rows"][row]["paper_percent"].as_f64().unwrap();
         assert!(
-            help.contains(&format!("[default: {p}]")),
-            "{row}: {p} is not a calibration target in\n{help}"
+            defaults.contains(&printed) && printed.parse::<f64>().unwrap() == p,
+            "{row}: {p} is not a calibration target as the paper prints it in\n{help}"
         );
     }
     let t = &j["table1"];
