@@ -62,6 +62,35 @@ pub fn measured_friction(
         .collect()
 }
 
+/// The mean of `(rate, friction)` samples in bins of `bin_deg_s` within
+/// `±reach_deg_s`, as (bin centre, mean friction); bins of fewer than
+/// [`MIN_BIN`] samples, and non-finite samples, are left out.
+pub fn binned_means(
+    samples: impl Iterator<Item = (f64, f64)>,
+    reach_deg_s: f64,
+    bin_deg_s: f64,
+) -> Vec<(f64, f64)> {
+    use std::collections::BTreeMap;
+    if !bin_deg_s.is_finite() || bin_deg_s <= 0.0 {
+        return Vec::new();
+    }
+    let mut bins: BTreeMap<i64, (f64, usize)> = BTreeMap::new();
+    for (w, f) in samples {
+        if !w.is_finite() || !f.is_finite() || w.abs() > reach_deg_s {
+            continue;
+        }
+        let e = bins
+            .entry((w / bin_deg_s).floor() as i64)
+            .or_insert((0.0, 0));
+        e.0 += f;
+        e.1 += 1;
+    }
+    bins.into_iter()
+        .filter(|(_, (_, count))| *count >= MIN_BIN)
+        .map(|(bin, (sum, count))| ((bin as f64 + 0.5) * bin_deg_s, sum / count as f64))
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -99,5 +128,25 @@ mod tests {
         // No gain, no inverse.
         let flat = ispkit_sim::model::LinearPart { b: 0.0, ..lin };
         assert!(measured_friction(n, &w, &v, &theta, &flat, delay, 4.0, 0.2).is_empty());
+    }
+
+    /// Samples on the line f = 2 w, ten per bin of 1: each bin's mean is
+    /// the line at the bin's mean rate; a bin of fewer than MIN_BIN samples
+    /// and a non-finite sample are left out.
+    #[test]
+    fn binned_means_average_each_bin() {
+        let mut s: Vec<(f64, f64)> = (0..40)
+            .map(|i| {
+                let w = -2.0 + 0.1 * f64::from(i) + 0.05;
+                (w, 2.0 * w)
+            })
+            .collect();
+        s.push((3.5, 1.0)); // alone in its bin
+        s.push((f64::NAN, 1.0));
+        let bins = binned_means(s.into_iter(), 4.0, 1.0);
+        assert_eq!(bins.len(), 4, "{bins:?}");
+        for (centre, mean) in bins {
+            assert!((mean - 2.0 * centre).abs() < 1e-9, "{centre} {mean}");
+        }
     }
 }

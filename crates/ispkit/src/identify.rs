@@ -419,14 +419,27 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
                 let q = problem.params(xe);
                 Some(ws.iter().map(|w| q.friction(*w)).collect())
             });
+            // The record's friction by the inverse model, u - offset - J dw/dt
+            // (the rate's central difference), binned: the data the curve
+            // was fitted to (40 bins over the record's rates).
+            let top = ws.last().copied().unwrap_or(1e-9);
+            let (u, w) = (data.torque(), data.velocity());
+            let samples = (1..w.len().saturating_sub(1)).map(|k| {
+                let acceleration = (w[k + 1] - w[k - 1]) / (2.0 * ts);
+                (w[k], u[k] - p.offset - p.inertia * acceleration)
+            });
+            let (bw, bt): (Vec<f64>, Vec<f64>) =
+                crate::friction_bins::binned_means(samples, top, top / 20.0)
+                    .into_iter()
+                    .unzip();
             let chart = Chart {
-                title: "Identified friction curve with its 95 % band".into(),
+                title: "Identified friction curve with its 95 % band and the record's".into(),
                 x_label: format!("{} (deg/s)", args.output),
                 y_label: friction_label(args),
                 series: vec![
-                    Series::line("fit", &ws, &tf),
-                    Series::line("95 % low", &ws, &lo),
-                    Series::line("95 % high", &ws, &hi),
+                    Series::band("95 % band", &ws, &lo, &hi).coloured(0),
+                    Series::line("fit", &ws, &tf).coloured(0),
+                    Series::points("record, binned", &bw, &bt).coloured(0),
                 ],
             };
             // The objective's model rate against the measured one.

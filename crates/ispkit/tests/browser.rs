@@ -582,15 +582,17 @@ fn identify_reports_render_in_a_browser() {
         &[
             Expect {
                 texts: &[
-                    "Identified friction curve with its 95 % band",
+                    "Identified friction curve with its 95 % band and the record's",
                     "fit",
-                    "95 % low",
+                    "95 % band",
+                    "record, binned",
                     "w (deg/s)",
                     "friction torque (units of v x 0.6)",
                 ],
-                polylines: 4,
-                circles: 0,
-                legend: &["fit", "95 % low", "95 % high"],
+                // The fit and its legend key; the record's bins as dots.
+                polylines: 2,
+                circles: 10,
+                legend: &["95 % band", "fit", "record, binned"],
             },
             Expect {
                 texts: &[

@@ -93,7 +93,10 @@ fn ident1_from_the_command_line_meets_its_targets() {
         assert!(!text.is_empty(), "{f}");
     }
     let band = std::fs::read_to_string(dir.path().join("friction.svg")).unwrap();
-    assert!(band.contains("95 % low") && band.contains("95 % high"));
+    assert!(
+        band.contains("95 % band") && band.contains("record, binned"),
+        "the curve is drawn with its band and the record's friction"
+    );
 }
 
 #[test]
