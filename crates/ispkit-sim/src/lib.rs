@@ -17,6 +17,7 @@ pub mod scenario;
 pub mod sensors;
 pub mod serde_nan;
 pub mod sweep;
+pub mod timing;
 
 pub use error::SimError;
 pub use ispkit_data::file;

@@ -17,6 +17,7 @@ use ispkit_core::Range;
 use crate::error::{SimError, check};
 use crate::plant::PlantParams;
 use crate::sensors::{GyroParams, RateEstimatorParams, ResolverParams};
+pub use crate::timing::{SUBSTEPS_RANGE, TS_RANGE};
 
 /// Which of the paper's closed loops the experiment runs (DESIGN §2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -209,12 +210,8 @@ impl Default for Scenario {
     }
 }
 
-/// Accepted `timing.ts`, s.
-pub const TS_RANGE: Range = Range::POSITIVE;
 /// Accepted `timing.duration`, s (and 1 to 1e10 periods).
 pub const DURATION_RANGE: Range = Range::POSITIVE;
-/// Accepted `timing.substeps`.
-pub const SUBSTEPS_RANGE: Range = Range::integers(1.0, 1000.0);
 /// Accepted `metric.settle`, s (and before the end of the run).
 pub const SETTLE_RANGE: Range = ispkit_core::isolation::SETTLE_RANGE;
 

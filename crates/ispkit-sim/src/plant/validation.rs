@@ -38,11 +38,11 @@ impl PlantParams {
     pub fn try_build(&self, prefix: &str, ts: f64, substeps: u32) -> Result<PlantConfig, SimError> {
         let key = |f: &str| format!("{prefix}.{f}");
         // The period and its substeps are the scenario's `[timing]`.
-        let ts = check("timing.ts", ts, crate::scenario::TS_RANGE)?;
+        let ts = check("timing.ts", ts, crate::timing::TS_RANGE)?;
         check(
             "timing.substeps",
             f64::from(substeps),
-            crate::scenario::SUBSTEPS_RANGE,
+            crate::timing::SUBSTEPS_RANGE,
         )?;
         let h = ts / f64::from(substeps);
         let inertia = check(&key("inertia"), self.inertia, INERTIA_RANGE)?;

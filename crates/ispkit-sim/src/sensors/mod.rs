@@ -102,11 +102,11 @@ pub const RATE_CUTOFF_HZ_RULE: &str = "(0, 0.5/ts]: above 0, at most the Nyquist
 pub const DOCUMENTATION_RULE: &str = "1 to 1000 characters, not blank, one line";
 
 fn validate_timing(prefix: &str, ts: f64, substeps: u32) -> Result<f64, SimError> {
-    let ts = check(&join(prefix, "ts"), ts, crate::scenario::TS_RANGE)?;
+    let ts = check(&join(prefix, "ts"), ts, crate::timing::TS_RANGE)?;
     check(
         &join(prefix, "substeps"),
         f64::from(substeps),
-        crate::scenario::SUBSTEPS_RANGE,
+        crate::timing::SUBSTEPS_RANGE,
     )?;
     Ok(ts)
 }

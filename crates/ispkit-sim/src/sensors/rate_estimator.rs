@@ -110,7 +110,7 @@ impl RateEstimatorParams {
     /// Validates the settings for control period `ts` (s); errors name
     /// `prefix.field`.
     pub fn try_build(&self, prefix: &str, ts: f64) -> Result<RateEstimatorConfig, SimError> {
-        let ts = check(&join(prefix, "ts"), ts, crate::scenario::TS_RANGE)?;
+        let ts = check(&join(prefix, "ts"), ts, crate::timing::TS_RANGE)?;
         let form = match *self {
             RateEstimatorParams::Ideal => Form::Ideal,
             RateEstimatorParams::TrackingLoop {
