@@ -263,16 +263,6 @@ fn sample_time(args: &IdentifyArgs, table: &Table) -> anyhow::Result<f64> {
 
 /// Runs `ispkit identify`.
 pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
-    // Its files are checked, and its folder made, before the fit.
-    let out = match &args.out {
-        Some(dir) => Some(crate::out_path::OutDir::open(
-            dir,
-            "identify",
-            None,
-            &["report.json".to_owned()],
-        )?),
-        None => None,
-    };
     if args.model != ModelArg::RigidBody
         && (args.offset || args.validate.is_some() || args.method == MethodArg::IdimLs)
     {
@@ -282,6 +272,17 @@ pub fn run(args: &IdentifyArgs) -> anyhow::Result<()> {
         .into());
     }
     check_idim_options(args)?;
+    // Its files are checked, and its folder made, after the options and
+    // before the record is read or fitted.
+    let out = match &args.out {
+        Some(dir) => Some(crate::out_path::OutDir::open(
+            dir,
+            "identify",
+            None,
+            &["report.json".to_owned()],
+        )?),
+        None => None,
+    };
     let started = Instant::now();
     // The fit holds the whole record: say how much before it is read.
     let mib = |b: u64| b as f64 / (1024.0 * 1024.0);

@@ -123,7 +123,11 @@ fn merge_campaign(
     args: &MergeArgs,
 ) -> anyhow::Result<()> {
     if let Some(p) = &args.out {
-        crate::out_path::check_file(p)?;
+        // Never over a file ispkit did not write, nor over a part.
+        crate::out_path::check_single(p, "merge")?;
+        for part in files {
+            crate::out_path::not_the_input(p, part)?;
+        }
     }
     let mut parts = Vec::new();
     // The first part (all others must be of its campaign), and which file
@@ -169,7 +173,10 @@ fn merge_campaign(
     )?;
     let text = serde_json::to_string_pretty(&merged)?;
     match &args.out {
-        Some(p) => crate::out_path::write_whole(p, &text)?,
+        Some(p) => crate::out_path::write_single(p, "merge", |f| {
+            use std::io::Write as _;
+            f.write_all(text.as_bytes())
+        })?,
         None => crate::outln!("{text}")?,
     }
     // The parts' runs exited 3 for these already; the merge reads them

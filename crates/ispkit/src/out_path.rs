@@ -66,12 +66,23 @@ impl AtomicFile {
             ))
         })?;
         let partial = partial_name(path, name);
-        let file = std::fs::OpenOptions::new()
-            .write(true)
-            .create(true)
-            .truncate(true)
-            .open(&partial)
-            .map_err(fail)?;
+        // A new file, never one found under that name: a leftover of an
+        // earlier process with the same id, or a link planted there, is
+        // removed (the link itself, not what it points to) and not written
+        // through.
+        let open = || {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&partial)
+        };
+        let file = match open() {
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                std::fs::remove_file(&partial).map_err(fail)?;
+                open().map_err(fail)?
+            }
+            other => other.map_err(fail)?,
+        };
         if let Ok(m) = std::fs::metadata(path)
             && m.is_file()
         {
@@ -361,6 +372,22 @@ impl OutDir {
             source: e,
         })?;
         out.record(planned)?;
+        if summary == Some(Summary::Run) {
+            // The earlier run's summary goes before the first new recording:
+            // a folder holds a summary.json only beside the recordings of
+            // the run it sums up (a run cut short leaves none).
+            let earlier = dir.join("summary.json");
+            match std::fs::remove_file(&earlier) {
+                Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                    return Err(WriteError {
+                        file: earlier,
+                        source: e,
+                    }
+                    .into());
+                }
+                _ => {}
+            }
+        }
         Ok(out)
     }
 
@@ -452,14 +479,16 @@ impl OutDir {
         if name.starts_with("experiment-") && name.ends_with(".csv") {
             use std::io::BufRead as _;
             let header = ispkit_sim::experiment::CHANNELS.map(|c| c.0).join(",");
+            use std::io::Read as _;
             let mut first = String::new();
+            // No more than the header and its newline is read.
             return std::fs::File::open(path)
-                .map(std::io::BufReader::new)
+                .map(|f| std::io::BufReader::new(f.take(header.len() as u64 + 2)))
                 .and_then(|mut r| r.read_line(&mut first))
                 .is_ok_and(|_| first.trim_end_matches('\n') == header);
         }
         if name == "scenario.toml" {
-            let Ok(text) = std::fs::read_to_string(path) else {
+            let Ok(text) = ispkit_sim::file::read_text(path, ispkit_sim::file::TEXT_LIMIT) else {
                 return false;
             };
             return ispkit_sim::scenario::Scenario::from_toml(&text, path)
