@@ -369,6 +369,7 @@ impl CampaignResult {
             first.total_experiments,
         );
         let fingerprint = first.fingerprint.clone();
+        let recorded_every = first.recorded_every;
         let shard_count = CampaignResult::shard_count(&parts);
         let mut all = Vec::new();
         for p in parts {
@@ -382,6 +383,16 @@ impl CampaignResult {
                 ));
             }
             p.check_part_of(fingerprint.as_deref())?;
+            if p.recorded_every != recorded_every {
+                return Err(SimError::invalid(
+                    "merge",
+                    format!(
+                        "parts recorded differently: every {} period(s) vs every {}",
+                        recorded_every.unwrap_or(1),
+                        p.recorded_every.unwrap_or(1)
+                    ),
+                ));
+            }
             all.extend(p.experiments);
         }
         all.sort_by_key(|r| r.index);
@@ -403,6 +414,7 @@ impl CampaignResult {
         let mut merged = CampaignResult::summarize(scenario, seed, total, Shard::WHOLE, all);
         merged.fingerprint = fingerprint;
         merged.partial = missing;
+        merged.recorded_every = recorded_every;
         Ok(merged)
     }
 

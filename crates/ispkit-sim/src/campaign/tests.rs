@@ -396,3 +396,19 @@ fn batches_are_a_fixed_partition_of_the_indices() {
         assert!(b.len() <= full + 3);
     }
 }
+
+/// Parts recorded every n-th period merge into a summary that says so, and
+/// parts recorded differently are refused.
+#[test]
+fn a_merge_keeps_how_its_parts_were_recorded() {
+    let e = Experiment::new(&varied(scenario("cb1-pa")), Path::new(".")).unwrap();
+    let part = |i| run_campaign(&e, 4, Shard { index: i, count: 2 }, Some(1), false, &|_| {});
+    let (mut a, mut b) = (part(0).unwrap(), part(1).unwrap());
+    a.recorded_every = Some(10);
+    b.recorded_every = Some(10);
+    let merged = CampaignResult::merge(vec![a.clone(), b.clone()]).unwrap();
+    assert_eq!(merged.recorded_every, Some(10));
+    b.recorded_every = None;
+    let err = CampaignResult::merge(vec![a, b]).unwrap_err();
+    assert!(err.to_string().contains("recorded differently"), "{err}");
+}
