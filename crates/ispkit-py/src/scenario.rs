@@ -55,6 +55,13 @@ impl PyScenario {
     fn load(path: PathBuf) -> PyResult<PyScenario> {
         let scenario = Scenario::read(&path).map_err(sim)?;
         let base = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        // An invalid value names its line, as the command line says it.
+        if let Err(e) = Experiment::new(&scenario, &base) {
+            let at = ispkit_sim::scenario::place_in_file(&path, &e)
+                .map(|(line, column)| format!(": line {line}, column {column}"))
+                .unwrap_or_default();
+            return Err(sim_at(&format!("{}{at}", path.display()), e));
+        }
         PyScenario::validated(scenario, base, path.display().to_string())
     }
 
