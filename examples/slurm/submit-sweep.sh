@@ -13,12 +13,8 @@ if [ $# -lt 5 ]; then
     exit 2
 fi
 here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=submit-array.sh
+. "$here/submit-array.sh"
 scenario=$1 tasks=$2 outdir=$3
 shift 3
-# shellcheck disable=SC2086 # the options are words
-array=$(sbatch --parsable ${ISPKIT_ARRAY_OPTIONS:-} --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
-    "$here/sweep.sbatch" "$scenario" "$outdir" "$@")
-array=${array%%;*}
-merge=$(sbatch --parsable --dependency="afterok:$array" --kill-on-invalid-dep=yes \
-    "$here/merge.sbatch" sweep "$outdir")
-echo "$array ${merge%%;*}"
+submit_with_merge "$tasks" sweep "$outdir" sweep.sbatch "$scenario" "$outdir" "$@"

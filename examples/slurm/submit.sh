@@ -15,12 +15,8 @@ if [ $# -lt 3 ]; then
     exit 2
 fi
 here=$(cd "$(dirname "$0")" && pwd)
+# shellcheck source=submit-array.sh
+. "$here/submit-array.sh"
 scenario=$1 experiments=$2 tasks=$3
 outdir=${4:-campaign-$(basename "$scenario" .toml)}
-# shellcheck disable=SC2086 # the options are words
-array=$(sbatch --parsable ${ISPKIT_ARRAY_OPTIONS:-} --array="0-$((tasks - 1))" --export="ALL,ISPKIT_SHARDS=$tasks" \
-    "$here/campaign.sbatch" "$scenario" "$experiments" "$outdir")
-array=${array%%;*}
-merge=$(sbatch --parsable --dependency="afterok:$array" --kill-on-invalid-dep=yes \
-    "$here/merge.sbatch" campaign "$outdir")
-echo "$array ${merge%%;*}"
+submit_with_merge "$tasks" campaign "$outdir" campaign.sbatch "$scenario" "$experiments" "$outdir"

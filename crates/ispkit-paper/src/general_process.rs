@@ -29,13 +29,10 @@ use crate::plan::identification_scenario;
 use crate::velocity_loop::recorded;
 use crate::{PaperError, Plan, Progress};
 
-/// One fit of Eq. (19), as Table I prints it.
+/// The estimates of one fit of Eq. (19), split by direction, and the MRAC's
+/// parameters that Eqs. (5)-(6) make of them: the rows of Table I.
 #[derive(Debug, Clone, Serialize)]
-pub struct Table1Fit {
-    /// Objective: `simulation` (output error) or `one-step`.
-    pub objective: String,
-    /// Solver: `ga` (+ Nelder-Mead polish) or `least-squares`.
-    pub solver: String,
+pub struct Eq19Estimates {
     /// a+.
     pub a_pos: f64,
     /// b+.
@@ -53,6 +50,35 @@ pub struct Table1Fit {
     /// 95 % interval of each estimate (`a_pos`, `b_pos`, `a_neg`, `b_neg`,
     /// `b0`, `s0`).
     pub ci95: BTreeMap<String, [f64; 2]>,
+}
+
+impl Eq19Estimates {
+    /// Table I's rows in the paper's order: each estimate's key (its name in
+    /// `ci95` and in a fit's `at_bounds`; empty for the RMSE, which has
+    /// neither) and its value.
+    pub fn rows(&self) -> [(&'static str, f64); 7] {
+        [
+            ("a_pos", self.a_pos),
+            ("b_pos", self.b_pos),
+            ("a_neg", self.a_neg),
+            ("b_neg", self.b_neg),
+            ("", self.rmse),
+            ("b0", self.b0),
+            ("s0", self.s0),
+        ]
+    }
+}
+
+/// One fit of Eq. (19), as Table I prints it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Table1Fit {
+    /// Objective: `simulation` (output error) or `one-step`.
+    pub objective: String,
+    /// Solver: `ga` (+ Nelder-Mead polish) or `least-squares`.
+    pub solver: String,
+    /// The estimates, with the RMSE of the fit's own objective (deg/s).
+    #[serde(flatten)]
+    pub estimates: Eq19Estimates,
     /// How the intervals were computed.
     pub ci_method: String,
     /// Estimates on a bound of the search (`a_pos`, ...).
@@ -65,6 +91,12 @@ pub struct Table1Fit {
 }
 
 impl Table1Fit {
+    /// Whether the estimate of `key` (a key of [`Eq19Estimates::rows`]) lies
+    /// on a bound of the search.
+    pub fn on_bound(&self, key: &str) -> bool {
+        self.at_bounds.iter().any(|x| x == key)
+    }
+
     fn of(f: &FirstOrderFit) -> Table1Fit {
         let class = |c: Class| f.class(c).map_or((f64::NAN, f64::NAN), |x| (x.a, x.b));
         let ((a_pos, b_pos), (a_neg, b_neg)) = (class(Class::Pos), class(Class::Neg));
@@ -96,14 +128,16 @@ impl Table1Fit {
                 .map(|s| s.solver.clone())
                 .collect::<Vec<_>>()
                 .join(" + "),
-            a_pos,
-            b_pos,
-            a_neg,
-            b_neg,
-            rmse: f.rmse,
-            b0: f.b0,
-            s0: f.s0,
-            ci95,
+            estimates: Eq19Estimates {
+                a_pos,
+                b_pos,
+                a_neg,
+                b_neg,
+                rmse: f.rmse,
+                b0: f.b0,
+                s0: f.s0,
+                ci95,
+            },
             ci_method: f.report.ci_method.clone(),
             at_bounds,
             s0_rule: format!(
@@ -119,22 +153,10 @@ impl Table1Fit {
 /// Step 3's result: Table I.
 #[derive(Debug, Clone, Serialize)]
 pub struct Table1 {
-    /// a+ of the paper's procedure (GA, output error): the values the MRAC rows use.
-    pub a_pos: f64,
-    /// b+.
-    pub b_pos: f64,
-    /// a-.
-    pub a_neg: f64,
-    /// b-.
-    pub b_neg: f64,
-    /// Output-error RMSE, deg/s.
-    pub rmse: f64,
-    /// b0 = sqrt(b+ b-).
-    pub b0: f64,
-    /// s0(0) = sqrt(a+ a-).
-    pub s0: f64,
-    /// 95 % intervals of the estimates above.
-    pub ci95: BTreeMap<String, [f64; 2]>,
+    /// The paper's procedure's estimates (GA, output error): the values the
+    /// MRAC rows use.
+    #[serde(flatten)]
+    pub estimates: Eq19Estimates,
     /// The MRAC's period at which Eq. (19) was identified, ms (the
     /// scenario's `controller.mrac_divider` periods of the velocity loop).
     pub mrac_period_ms: f64,
@@ -191,14 +213,7 @@ pub fn identify_general_process(
     let simulation_ga = Table1Fit::of(&ga);
     let one_step = Table1Fit::of(&ls);
     let table = Table1 {
-        a_pos: simulation_ga.a_pos,
-        b_pos: simulation_ga.b_pos,
-        a_neg: simulation_ga.a_neg,
-        b_neg: simulation_ga.b_neg,
-        rmse: simulation_ga.rmse,
-        b0: simulation_ga.b0,
-        s0: simulation_ga.s0,
-        ci95: simulation_ga.ci95.clone(),
+        estimates: simulation_ga.estimates.clone(),
         mrac_period_ms: divider as f64 * platform.timing.ts * 1e3,
         simulation_ga,
         one_step,

@@ -562,7 +562,8 @@ pub fn reproduce(
     let (table1, fits, fo_run) = identify_general_process(&platform, base, plan, progress)?;
     // 4. Section III.D.
     progress.step(3, steps, "tracking simulation (Section III.D)");
-    let row_scenarios = controller_scenarios(&platform, plan, table1.b0, table1.s0);
+    let row_scenarios =
+        controller_scenarios(&platform, plan, table1.estimates.b0, table1.estimates.s0);
     let track = [
         tracking_scenario(&row_scenarios[2]),
         tracking_scenario(&row_scenarios[3]),
@@ -625,8 +626,8 @@ pub fn reproduce(
     // What the MRAC does with the other fit's values.
     let mut mrac_by_fit = vec![MracByFit {
         fit: table1.simulation_ga.objective.clone(),
-        b0: table1.b0,
-        s0: table1.s0,
+        b0: table1.estimates.b0,
+        s0: table1.estimates.s0,
         pa_percent: pa.isolation_percent,
         rls_percent: rls.isolation_percent,
         startup_peak_deg_s: row_peaks[2].max(row_peaks[3]),
@@ -634,12 +635,12 @@ pub fn reproduce(
     {
         let f = &table1.one_step;
         let mut other = row_scenarios.clone();
-        let laws = mrac_laws(f.s0);
+        let laws = mrac_laws(f.estimates.s0);
         let mut iso = [f64::NAN; 2];
         let mut peak = 0.0f64;
         for (i, law) in laws.into_iter().enumerate() {
             let s = &mut other[2 + i];
-            s.controller.mrac.b0 = f.b0;
+            s.controller.mrac.b0 = f.estimates.b0;
             s.controller.law = law;
             let (c, p) = row_campaign(s, base, plan)?;
             iso[i] = c.isolation_percent;
@@ -647,8 +648,8 @@ pub fn reproduce(
         }
         mrac_by_fit.push(MracByFit {
             fit: f.objective.clone(),
-            b0: f.b0,
-            s0: f.s0,
+            b0: f.estimates.b0,
+            s0: f.estimates.s0,
             pa_percent: iso[0],
             rls_percent: iso[1],
             startup_peak_deg_s: peak,

@@ -108,7 +108,7 @@ pub fn what_if(
 ) -> Result<WhatIf, PaperError> {
     let s = change.apply(platform);
     let (t1, _, _) = identify_general_process(&s, base, plan, progress)?;
-    let rows = controller_scenarios(&s, plan, t1.b0, t1.s0);
+    let rows = controller_scenarios(&s, plan, t1.estimates.b0, t1.estimates.s0);
     let mut iso = [f64::NAN; 4];
     for (i, r) in rows.iter().enumerate() {
         iso[i] = campaign(r, base, plan.experiments, plan.threads, false)?.isolation_percent;
@@ -121,7 +121,7 @@ pub fn what_if(
             pa_mrac: iso[2],
             rls_mrac: iso[3],
         },
-        b0: t1.b0,
-        s0: t1.s0,
+        b0: t1.estimates.b0,
+        s0: t1.estimates.s0,
     })
 }

@@ -2,6 +2,8 @@
 //! binned by rate per half-plane of the gimbal angle: the data a friction
 //! fit is drawn against (the reproduce report's and `identify`'s).
 
+use crate::plot::Series;
+
 /// Fewest samples of a bin that is drawn.
 pub const MIN_BIN: usize = 5;
 
@@ -89,6 +91,31 @@ pub fn binned_means(
         .filter(|(_, (_, count))| *count >= MIN_BIN)
         .map(|(bin, (sum, count))| ((bin as f64 + 0.5) * bin_deg_s, sum / count as f64))
         .collect()
+}
+
+/// The three series of one half-plane of a friction figure, in `colour`:
+/// the fit's 95 % band (`lo`, `hi`) and curve `fit` over the rates `ws`
+/// (deg/s), and the record's binned means `measured` of that half-plane
+/// (`right`: theta > 0).
+pub fn half_plane_series(
+    name: &str,
+    colour: usize,
+    right: bool,
+    ws: &[f64],
+    fit: &[f64],
+    (lo, hi): (&[f64], &[f64]),
+    measured: &[FrictionBin],
+) -> [Series; 3] {
+    let (bw, bt): (Vec<f64>, Vec<f64>) = measured
+        .iter()
+        .filter(|b| b.right == right)
+        .map(|b| (b.w_deg_s, b.torque))
+        .unzip();
+    [
+        Series::band(&format!("{name}: 95 % band"), ws, lo, hi).coloured(colour),
+        Series::line(&format!("{name}: fit"), ws, fit).coloured(colour),
+        Series::points(&format!("{name}: record, binned"), &bw, &bt).coloured(colour),
+    ]
 }
 
 #[cfg(test)]

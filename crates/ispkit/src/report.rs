@@ -355,38 +355,32 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
     if let (Some((e, name)), Some(table)) = (&signals, &table) {
         r.heading(&format!("Signals of experiment {}", e.index));
         let t = table.column("t")?;
-        let panel = |column: &str, legend: &str, unit: &str| -> anyhow::Result<Panel> {
+        let panel = |(column, legend, unit): (&str, &str, &str)| -> anyhow::Result<Panel> {
             Ok(Panel {
                 y_label: format!("{column} ({unit})"),
                 series: vec![Series::line(legend, t, table.column(column)?)],
             })
         };
+        // Each figure: what it shows, its two panels (column, legend, unit)
+        // top to bottom, and its caption.
         let mut figures = vec![
             (
-                Figure {
-                    title: format!("Experiment {}: turbulence and residual rate", e.index),
-                    x_label: "t (s)".into(),
-                    panels: vec![
-                        panel("w", "w (carrier)", "deg/s")?,
-                        panel("w1", "w1 (payload)", "deg/s")?,
-                    ],
-                    integer_x: false,
-                },
+                "turbulence and residual rate",
+                [
+                    ("w", "w (carrier)", "deg/s"),
+                    ("w1", "w1 (payload)", "deg/s"),
+                ],
                 format!(
                     "Rates of experiment {}: the carrier's turbulence w (top) and the payload's residual inertial rate w1 (bottom, on its own scale; Eq. (1) compares their maxima after t = {} s).",
                     e.index, e.settle_s
                 ),
             ),
             (
-                Figure {
-                    title: format!("Experiment {}: commands", e.index),
-                    x_label: "t (s)".into(),
-                    panels: vec![
-                        panel("u", "u (velocity-loop command)", "deg/s")?,
-                        panel("v", "v (control voltage)", "V")?,
-                    ],
-                    integer_x: false,
-                },
+                "commands",
+                [
+                    ("u", "u (velocity-loop command)", "deg/s"),
+                    ("v", "v (control voltage)", "V"),
+                ],
                 format!(
                     "Commands of experiment {}: the velocity-loop command u (the MRAC's output, or the reference without MRAC) and the control voltage v after the PI's bound.",
                     e.index
@@ -395,22 +389,19 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
         ];
         if mrac {
             figures.push((
-                Figure {
-                    title: format!("Experiment {}: MRAC and supervisor", e.index),
-                    x_label: "t (s)".into(),
-                    panels: vec![
-                        panel("s0", "s0 (adaptive parameter)", "1")?,
-                        panel("fallback", "fallback weight", "1")?,
-                    ],
-                    integer_x: false,
-                },
+                "MRAC and supervisor",
+                [("s0", "s0 (adaptive parameter)", "1"), ("fallback", "fallback weight", "1")],
                 format!(
                     "The MRAC of experiment {}: its adaptive parameter s0(k) (top) and the supervisor's fallback weight (bottom: 0 while the MRAC drives, 1 on the fallback loop).",
                     e.index
                 ),
             ));
         }
-        for (figure, caption) in figures {
+        for (what, [top, bottom], caption) in figures {
+            let figure = Figure::over_time(
+                format!("Experiment {}: {what}", e.index),
+                vec![panel(top)?, panel(bottom)?],
+            );
             r.figure(&figure.to_svg(900, 460)?, &caption, Some(name));
         }
     }

@@ -105,7 +105,7 @@ pub(crate) fn procedure_error(e: ispkit_paper::PaperError) -> anyhow::Error {
 }
 
 fn ci(f: &Table1Fit, key: &str) -> String {
-    f.ci95.get(key).map_or_else(
+    f.estimates.ci95.get(key).map_or_else(
         || "-".into(),
         |c| format!("[{}, {}]", readable(c[0]), readable(c[1])),
     )
@@ -181,17 +181,13 @@ fn print_tables(r: &Reproduction) -> Result<(), crate::exit::OutputError> {
         "one-step LS"
     )?;
     let (g, o) = (&t.simulation_ga, &t.one_step);
-    let rows = [
-        ("a+", "a_pos", paper::printed::TABLE1[0], g.a_pos, o.a_pos),
-        ("b+", "b_pos", paper::printed::TABLE1[1], g.b_pos, o.b_pos),
-        ("a-", "a_neg", paper::printed::TABLE1[2], g.a_neg, o.a_neg),
-        ("b-", "b_neg", paper::printed::TABLE1[3], g.b_neg, o.b_neg),
-        ("RMSE deg/s", "", paper::printed::TABLE1[4], g.rmse, o.rmse),
-        ("b0", "b0", paper::printed::TABLE1[5], g.b0, o.b0),
-        ("s0(0)", "s0", paper::printed::TABLE1[6], g.s0, o.s0),
-    ];
-    for (n, key, p, a, b) in rows {
-        let mark = if g.at_bounds.iter().any(|x| x == key) {
+    let labels = ["a+", "b+", "a-", "b-", "RMSE deg/s", "b0", "s0(0)"];
+    let rows = labels
+        .into_iter()
+        .zip(paper::printed::TABLE1)
+        .zip(g.estimates.rows().into_iter().zip(o.estimates.rows()));
+    for ((n, p), ((key, a), (_, b))) in rows {
+        let mark = if g.on_bound(key) {
             " (on its bound)"
         } else {
             ""

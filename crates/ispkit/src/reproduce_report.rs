@@ -7,7 +7,7 @@ use ispkit_paper::{Reproduction, Runs, paper};
 use ispkit_sim::Table;
 use ispkit_sim::experiment::SimResult;
 
-use crate::friction_bins::{MIN_BIN, measured_friction};
+use crate::friction_bins::{MIN_BIN, half_plane_series, measured_friction};
 use crate::out_path::OutDir;
 use crate::plot::{Chart, Series};
 use crate::report::Report;
@@ -354,14 +354,15 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
         let mut series = Vec::new();
         for (i, (side, _)) in sides.iter().enumerate() {
             let (lo, hi) = &bands[i];
-            series.push(Series::band(&format!("{side}: 95 % band"), &ws, lo, hi).coloured(i));
-            series.push(Series::line(&format!("{side}: fit"), &ws, &curves[i]).coloured(i));
-            let (bw, bt): (Vec<f64>, Vec<f64>) = measured
-                .iter()
-                .filter(|b| b.right == (i == 1))
-                .map(|b| (b.w_deg_s, b.torque))
-                .unzip();
-            series.push(Series::points(&format!("{side}: record, binned"), &bw, &bt).coloured(i));
+            series.extend(half_plane_series(
+                side,
+                i,
+                i == 1,
+                &ws,
+                &curves[i],
+                (lo, hi),
+                &measured,
+            ));
         }
         let chart = Chart {
             title: "Identified improved Stribeck friction against the record".into(),
@@ -383,39 +384,30 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
     let t1 = &r.table1;
     let (g, o) = (&t1.simulation_ga, &t1.one_step);
     let ci = |f: &ispkit_paper::general_process::Table1Fit, k: &str| {
-        f.ci95.get(k).map_or_else(
+        f.estimates.ci95.get(k).map_or_else(
             || "-".to_owned(),
             |c| format!("[{}, {}]", self::f(c[0]), self::f(c[1])),
         )
     };
     let mark = |k: &str| {
-        if g.at_bounds.iter().any(|x| x == k) {
-            " (on its bound)"
-        } else {
-            ""
-        }
+        if g.on_bound(k) { " (on its bound)" } else { "" }
     };
-    let rows: Vec<Vec<String>> = [
-        ("a+", "a_pos", 0, g.a_pos, o.a_pos),
-        ("b+", "b_pos", 1, g.b_pos, o.b_pos),
-        ("a-", "a_neg", 2, g.a_neg, o.a_neg),
-        ("b-", "b_neg", 3, g.b_neg, o.b_neg),
-        ("RMSE (deg/s)", "", 4, g.rmse, o.rmse),
-        ("b0", "b0", 5, g.b0, o.b0),
-        ("s0(0)", "s0", 6, g.s0, o.s0),
-    ]
-    .iter()
-    .map(|(n, k, i, a, b)| {
-        vec![
-            (*n).into(),
-            paper::printed::TABLE1[*i].to_owned(),
-            format!("{}{}", f(*a), mark(k)),
-            ci(g, k),
-            f(*b),
-            ci(o, k),
-        ]
-    })
-    .collect();
+    let labels = ["a+", "b+", "a-", "b-", "RMSE (deg/s)", "b0", "s0(0)"];
+    let rows: Vec<Vec<String>> = labels
+        .into_iter()
+        .zip(paper::printed::TABLE1)
+        .zip(g.estimates.rows().into_iter().zip(o.estimates.rows()))
+        .map(|((n, p), ((k, a), (_, b)))| {
+            vec![
+                n.into(),
+                p.to_owned(),
+                format!("{}{}", f(a), mark(k)),
+                ci(g, k),
+                f(b),
+                ci(o, k),
+            ]
+        })
+        .collect();
     rep.table(
         &[
             "",
@@ -662,59 +654,65 @@ pub fn write(dir: &OutDir, r: &Reproduction, runs: &Runs) -> anyhow::Result<()> 
             col(run, "s0")?,
         );
         let file = csv(dir, fig, &[("t", t), ("w", w), ("w1", w1), ("s0", s0)])?;
-        let chart = Chart {
-            title: format!(
+        let mut figure = |title: String,
+                          y_label: &str,
+                          legend: &str,
+                          x: &[f64],
+                          y: &[f64],
+                          height: u32,
+                          caption: &str|
+         -> anyhow::Result<()> {
+            let chart = Chart::over_time(title, y_label, vec![Series::line(legend, x, y)]);
+            rep.figure(&chart.to_svg(900, height)?, caption, Some(&file));
+            Ok(())
+        };
+        figure(
+            format!(
                 "{} analog: {name}, experiment {} (isolation {:.2} %)",
                 if fig == "fig9" { "Fig. 9" } else { "Fig. 10" },
                 run.index,
                 run.isolation_percent
             ),
-            x_label: "t (s)".into(),
-            y_label: "w1 (deg/s)".into(),
-            series: vec![Series::line("w1", t, w1)],
-        };
-        rep.figure(
-            &chart.to_svg(900, 340)?,
+            "w1 (deg/s)",
+            "w1",
+            t,
+            w1,
+            340,
             &format!("(a) w1 of the best {name} experiment, the whole run."),
-            Some(&file),
-        );
+        )?;
         // The start-up transient and the steady state, each on its own scale.
         let start = t.iter().take_while(|t| **t < 1.0).count();
         let settle = run.settle_s;
         let steady = t.iter().take_while(|t| **t < settle).count();
-        let chart = Chart {
-            title: format!("{name}: start-up, first second"),
-            x_label: "t (s)".into(),
-            y_label: "w1 (deg/s)".into(),
-            series: vec![Series::line("w1", &t[..start], &w1[..start])],
-        };
-        rep.figure(
-            &chart.to_svg(900, 300)?,
+        figure(
+            format!("{name}: start-up, first second"),
+            "w1 (deg/s)",
+            "w1",
+            &t[..start],
+            &w1[..start],
+            300,
             "(a1) the start-up transient.",
-            Some(&file),
-        );
-        let chart = Chart {
-            title: format!("{name}: steady state, t >= {settle} s (the window of Eq. (1))"),
-            x_label: "t (s)".into(),
-            y_label: "w1 (deg/s)".into(),
-            series: vec![Series::line("w1", &t[steady..], &w1[steady..])],
-        };
-        rep.figure(
-            &chart.to_svg(900, 300)?,
+        )?;
+        figure(
+            format!("{name}: steady state, t >= {settle} s (the window of Eq. (1))"),
+            "w1 (deg/s)",
+            "w1",
+            &t[steady..],
+            &w1[steady..],
+            300,
             "(a2) the steady state on its own scale.",
-            Some(&file),
-        );
-        let chart = Chart {
-            title: format!("{name}: s0(k), t >= {settle} s"),
-            x_label: "t (s)".into(),
-            y_label: "s0".into(),
-            series: vec![Series::line("s0", &t[steady..], &s0[steady..])],
-        };
-        rep.figure(
-            &chart.to_svg(900, 300)?,
-            &format!("(b) s0 of the same {name} experiment over the window of the statistics below (the whole run is in the CSV)."),
-            Some(&file),
-        );
+        )?;
+        figure(
+            format!("{name}: s0(k), t >= {settle} s"),
+            "s0",
+            "s0",
+            &t[steady..],
+            &s0[steady..],
+            300,
+            &format!(
+                "(b) s0 of the same {name} experiment over the window of the statistics below (the whole run is in the CSV)."
+            ),
+        )?;
     }
     rep.heading("Section IV.F: statistics of s0");
     rep.paragraph(&format!(

@@ -125,35 +125,43 @@ fn pct(v: f64) -> String {
 /// recalibrated platform, or (`as_given`) on the platform as given.
 fn table(s: &SensorStudy, as_given: bool) -> String {
     let mut t = String::new();
-    if as_given {
-        let _ = writeln!(
-            t,
-            "| chain | MRAC period ms | PI % | PI+NFFCS % | PA-MRAC % | RLS-MRAC % | b0 | s0(0) |"
-        );
-        let _ = writeln!(t, "|---|---|---|---|---|---|---|---|");
-        let _ = writeln!(
-            t,
-            "| paper | | {} | {} | {} | {} | | |",
-            paper::printed_percent(s.paper.pi),
-            paper::printed_percent(s.paper.pi_nffcs),
-            paper::printed_percent(s.paper.pa_mrac),
-            paper::printed_percent(s.paper.rls_mrac)
-        );
+    // The columns before the four isolation figures: the chain's own, then
+    // the MRAC period (the paper's row leaves them blank).
+    let leading: &[&str] = if as_given {
+        &["chain", "MRAC period ms"]
     } else {
-        let _ = writeln!(
-            t,
-            "| chain | calibrated | kp V/(deg/s) | crossover Hz | friction level | MRAC period ms | PI % | PI+NFFCS % | PA-MRAC % | RLS-MRAC % | b0 | s0(0) |"
-        );
-        let _ = writeln!(t, "|---|---|---|---|---|---|---|---|---|---|---|---|");
-        let _ = writeln!(
-            t,
-            "| paper | | | | | | {} | {} | {} | {} | | |",
-            paper::printed_percent(s.paper.pi),
-            paper::printed_percent(s.paper.pi_nffcs),
-            paper::printed_percent(s.paper.pa_mrac),
-            paper::printed_percent(s.paper.rls_mrac)
-        );
-    }
+        &[
+            "chain",
+            "calibrated",
+            "kp V/(deg/s)",
+            "crossover Hz",
+            "friction level",
+            "MRAC period ms",
+        ]
+    };
+    let columns = [
+        leading,
+        &[
+            "PI %",
+            "PI+NFFCS %",
+            "PA-MRAC %",
+            "RLS-MRAC %",
+            "b0",
+            "s0(0)",
+        ],
+    ]
+    .concat();
+    let _ = writeln!(t, "| {} |", columns.join(" | "));
+    let _ = writeln!(t, "|{}", "---|".repeat(columns.len()));
+    let _ = writeln!(
+        t,
+        "| paper |{} {} | {} | {} | {} | | |",
+        " |".repeat(leading.len() - 1),
+        paper::printed_percent(s.paper.pi),
+        paper::printed_percent(s.paper.pi_nffcs),
+        paper::printed_percent(s.paper.pa_mrac),
+        paper::printed_percent(s.paper.rls_mrac)
+    );
     for c in &s.chains {
         let r = &c.calibration.result;
         let periods = if as_given {

@@ -192,14 +192,15 @@ pub(super) fn velocity_loop(
                 continue;
             };
             let (lo, hi) = band(&mid, &p, &fit.ci95, |q| curve_of(q.try_into().ok()?, theta));
-            series.push(Series::band(&format!("{name}: 95 % band"), &ws, &lo, &hi).coloured(i));
-            series.push(Series::line(&format!("{name}: fit"), &ws, &mid).coloured(i));
-            let (bw, bt): (Vec<f64>, Vec<f64>) = measured
-                .iter()
-                .filter(|b| b.right == (i == 1))
-                .map(|b| (b.w_deg_s, b.torque))
-                .unzip();
-            series.push(Series::points(&format!("{name}: record, binned"), &bw, &bt).coloured(i));
+            series.extend(crate::friction_bins::half_plane_series(
+                name,
+                i,
+                i == 1,
+                &ws,
+                &mid,
+                (&lo, &hi),
+                &measured,
+            ));
         }
         let friction_chart = Chart {
             title: "Identified friction, its 95 % band and the record's (left: theta <= 0, right: theta > 0)".into(),
