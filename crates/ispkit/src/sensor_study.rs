@@ -346,4 +346,31 @@ mod tests {
         assert_eq!(pays_off(&p), "at 5 ms (4.90 % against 13.00 %)");
         assert_eq!(pays_off(&p[..2]), "at no period");
     }
+
+    #[test]
+    fn both_tables_head_with_the_papers_row_as_the_written_study_does() {
+        let study = SensorStudy {
+            paper: RowIsolation {
+                pi: paper::PI,
+                pi_nffcs: paper::PI_NFFCS,
+                pa_mrac: paper::PA_MEAN,
+                rls_mrac: paper::RLS_MEAN,
+            },
+            experiments: 1,
+            chains: Vec::new(),
+            seconds: 0.0,
+        };
+        let written = include_str!("../../../docs/sensor-study.md");
+        for as_given in [false, true] {
+            let head = table(&study, as_given);
+            let lines: Vec<&str> = head.lines().collect();
+            assert_eq!(lines.len(), 3, "{head}");
+            let at = written
+                .lines()
+                .position(|l| l == lines[0])
+                .unwrap_or_else(|| panic!("no header {:?} in docs/sensor-study.md", lines[0]));
+            let expected: Vec<&str> = written.lines().skip(at).take(3).collect();
+            assert_eq!(lines, expected);
+        }
+    }
 }
