@@ -1,6 +1,16 @@
 # Sourced by submit.sh and submit-sweep.sh: the array of shards and the merge
 # job that depends on it.
 
+# at_least N COUNT USAGE
+# Exits with 2 after printing USAGE when COUNT, the script's number of
+# arguments, is below N.
+at_least() {
+    if [ "$2" -lt "$1" ]; then
+        echo "$3" >&2
+        exit 2
+    fi
+}
+
 # submit_with_merge TASKS KIND OUTDIR SCRIPT [ARGS...]
 # Submits SCRIPT (beside this file) with ARGS as a Slurm array of TASKS
 # tasks (each with ISPKIT_SHARDS=TASKS in its environment, and the options in

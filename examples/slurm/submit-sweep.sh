@@ -8,13 +8,9 @@
 # ISPKIT_ARRAY_OPTIONS and SBATCH_* variables as for submit.sh. Prints the
 # two job ids.
 set -euo pipefail
-if [ $# -lt 5 ]; then
-    echo "usage: submit-sweep.sh SCENARIO TASKS OUTDIR --key K --values V [SWEEP OPTIONS...]" >&2
-    exit 2
-fi
-here=$(cd "$(dirname "$0")" && pwd)
 # shellcheck source=submit-array.sh
-. "$here/submit-array.sh"
+. "$(cd "$(dirname "$0")" && pwd)/submit-array.sh"
+at_least 5 $# "usage: submit-sweep.sh SCENARIO TASKS OUTDIR --key K --values V [SWEEP OPTIONS...]"
 scenario=$1 tasks=$2 outdir=$3
 shift 3
 submit_with_merge "$tasks" sweep "$outdir" sweep.sbatch "$scenario" "$outdir" "$@"

@@ -10,13 +10,9 @@
 # jobs in sbatch's own variables (SBATCH_PARTITION=batch
 # SBATCH_TIMELIMIT=0:30:00). Prints the two job ids.
 set -euo pipefail
-if [ $# -lt 3 ]; then
-    echo "usage: submit.sh SCENARIO EXPERIMENTS TASKS [OUTDIR]" >&2
-    exit 2
-fi
-here=$(cd "$(dirname "$0")" && pwd)
 # shellcheck source=submit-array.sh
-. "$here/submit-array.sh"
+. "$(cd "$(dirname "$0")" && pwd)/submit-array.sh"
+at_least 3 $# "usage: submit.sh SCENARIO EXPERIMENTS TASKS [OUTDIR]"
 scenario=$1 experiments=$2 tasks=$3
 outdir=${4:-campaign-$(basename "$scenario" .toml)}
 submit_with_merge "$tasks" campaign "$outdir" campaign.sbatch "$scenario" "$experiments" "$outdir"
