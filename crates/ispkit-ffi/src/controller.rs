@@ -7,7 +7,8 @@ use core::ffi::c_char;
 use ispkit_core::controller::{Controller, Measurements};
 use ispkit_core::friction::ImprovedStribeckConfig;
 
-use crate::error::{Failure, finish};
+use crate::block;
+use crate::error::Failure;
 use crate::opaque::{self, opaque_storage};
 use crate::params::ispkit_controller_params;
 use crate::status::ISPKIT_STATUS_NOT_RUN;
@@ -107,21 +108,8 @@ pub unsafe extern "C" fn ispkit_controller_init(
     err: *mut c_char,
     err_len: usize,
 ) -> i32 {
-    let result = (|| {
-        if c.is_null() {
-            return Err(Failure::Null("c"));
-        }
-        // SAFETY: `c` is non-NULL and valid for writes (caller).
-        unsafe { opaque::clear(c) };
-        // SAFETY: `p` is NULL or points to a params struct (caller).
-        let p = unsafe { p.as_ref() }.ok_or(Failure::Null("p"))?;
-        let controller = build(p, ts_s)?;
-        // SAFETY: `c` is non-NULL and valid for writes (caller).
-        unsafe { opaque::put(c, controller) };
-        Ok(())
-    })();
-    // SAFETY: `err` is NULL or valid for `err_len` bytes (caller).
-    unsafe { finish(result, err, err_len) }
+    // SAFETY: forwarded from the caller.
+    unsafe { block::init(c, "c", p, err, err_len, |p| build(p, ts_s)) }
 }
 
 /// The validation and build of [`ispkit_controller_init`].
@@ -178,9 +166,7 @@ fn validate(c: &ispkit_core::controller::ControllerParams, ts: f64) -> Result<()
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_controller_reset(c: *mut ispkit_controller) {
     // SAFETY: forwarded from the caller.
-    if let Some(c) = unsafe { opaque::value_mut(c) } {
-        c.reset();
-    }
+    unsafe { block::reset(c) }
 }
 
 /// One velocity-loop period (`ispkit_core::controller::Controller::update`):
@@ -254,13 +240,7 @@ pub fn step(c: &mut CoreController, i: &ispkit_inputs) -> ispkit_outputs {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_controller_params_default(p: *mut ispkit_controller_params) -> i32 {
     // SAFETY: `p` is NULL or valid for writes (caller).
-    match unsafe { p.as_mut() } {
-        Some(p) => {
-            *p = default_params();
-            crate::error::ISPKIT_OK
-        }
-        None => crate::error::ISPKIT_ERR_NULL,
-    }
+    unsafe { block::write_default(p, default_params()) }
 }
 
 /// The defaults of [`ispkit_controller_params_default`].

@@ -6,9 +6,9 @@ use core::ffi::c_char;
 use ispkit_core::Error;
 use ispkit_core::isolation::{IsolationMeter, IsolationParams};
 
-use crate::error::{Failure, ISPKIT_ERR_NO_RESULT, ISPKIT_ERR_NULL, ISPKIT_OK, finish};
+use crate::block;
+use crate::error::{Failure, ISPKIT_ERR_NO_RESULT, ISPKIT_ERR_NULL, ISPKIT_OK};
 use crate::opaque::{self, opaque_storage};
-use crate::status::ISPKIT_STATUS_NOT_RUN;
 
 /// Size of an `ispkit_isolation` in 64-bit words (it may grow between versions:
 /// compile against the header of the library you link).
@@ -71,7 +71,7 @@ pub unsafe extern "C" fn ispkit_isolation_params_default(p: *mut ispkit_isolatio
         length: ISPKIT_ISOLATION_UNTIL_END,
     };
     // SAFETY: `p` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(p, d) }
+    unsafe { block::write_default(p, d) }
 }
 
 /// A sample count that must fit the platform's `usize`.
@@ -114,7 +114,7 @@ pub unsafe extern "C" fn ispkit_isolation_init(
         Ok(IsolationMeter::new(config))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { finish(crate::init(b, p, build), err, err_len) }
+    unsafe { block::init(b, "b", p, err, err_len, build) }
 }
 
 /// Forgets everything measured. Does nothing on a NULL or uninitialized `b`.
@@ -124,9 +124,7 @@ pub unsafe extern "C" fn ispkit_isolation_init(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_isolation_reset(b: *mut ispkit_isolation) {
     // SAFETY: forwarded from the caller.
-    if let Some(m) = unsafe { opaque::value_mut(b) } {
-        m.reset();
-    }
+    unsafe { block::reset(b) }
 }
 
 /// Offers one sample: `w1` the platform's inertial rate, `w` the carrier's
@@ -144,15 +142,7 @@ pub unsafe extern "C" fn ispkit_isolation_update(
     status: *mut u32,
 ) {
     // SAFETY: forwarded from the caller.
-    let s = match unsafe { opaque::value_mut(b) } {
-        Some(m) => {
-            m.update(w1, w);
-            u32::from(m.status().bits())
-        }
-        None => ISPKIT_STATUS_NOT_RUN,
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { crate::write_status(status, s) };
+    unsafe { block::update(b, status, |m: &mut IsolationMeter| m.update(w1, w)) }
 }
 
 /// Eq. (1) so far into `*report`. Returns `ISPKIT_OK`, `ISPKIT_ERR_NO_RESULT`

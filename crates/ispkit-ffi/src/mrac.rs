@@ -8,10 +8,10 @@ use core::ffi::c_char;
 use ispkit_core::adaptive_law::{AdaptiveLaw, Law, LawParams};
 use ispkit_core::mrac::Mrac;
 
-use crate::error::{Failure, finish};
+use crate::block;
+use crate::error::Failure;
 use crate::opaque::{self, opaque_storage};
 use crate::params::{ispkit_law_params, ispkit_mrac_params};
-use crate::status::ISPKIT_STATUS_NOT_RUN;
 
 /// Size of an `ispkit_mrac` in 64-bit words (it may grow between versions:
 /// compile against the header of the library you link).
@@ -40,7 +40,7 @@ opaque_storage!(ispkit_mrac, Mrac<Law>, 0x6973_706b_6d72_6163);
 pub unsafe extern "C" fn ispkit_mrac_params_default(p: *mut ispkit_mrac_params) -> i32 {
     let d = ispkit_core::mrac::MracParams::default().into();
     // SAFETY: `p` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(p, d) }
+    unsafe { block::write_default(p, d) }
 }
 
 /// The defaults of a law of kind `kind` (`ISPKIT_LAW_PROJECTION`: the paper's
@@ -60,7 +60,7 @@ pub unsafe extern "C" fn ispkit_law_params_default(p: *mut ispkit_law_params, ki
         _ => return crate::error::ISPKIT_ERR_INVALID_CHOICE,
     };
     // SAFETY: `p` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(p, d.into()) }
+    unsafe { block::write_default(p, d.into()) }
 }
 
 /// Validates `p` and `law` and builds the MRAC at `k = 0` in `*b`; errors
@@ -89,7 +89,7 @@ pub unsafe extern "C" fn ispkit_mrac_init(
         Ok(Mrac::new(config, law))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { finish(crate::init(b, p, build), err, err_len) }
+    unsafe { block::init(b, "b", p, err, err_len, build) }
 }
 
 /// Back to `k = 0`, the law's `s0(0)` and gain included. Does nothing on a
@@ -100,9 +100,7 @@ pub unsafe extern "C" fn ispkit_mrac_init(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_mrac_reset(b: *mut ispkit_mrac) {
     // SAFETY: forwarded from the caller.
-    if let Some(m) = unsafe { opaque::value_mut(b) } {
-        m.reset();
-    }
+    unsafe { block::reset(b) }
 }
 
 /// One MRAC period, Eq. (7)/(21): the command `u(k)` (deg/s) from the
@@ -122,16 +120,7 @@ pub unsafe extern "C" fn ispkit_mrac_update(
     status: *mut u32,
 ) -> f64 {
     // SAFETY: forwarded from the caller.
-    let (u, s) = match unsafe { opaque::value_mut(b) } {
-        Some(m) => {
-            let u = m.update(w2, r);
-            (u, u32::from(m.status().bits()))
-        }
-        None => (0.0, ISPKIT_STATUS_NOT_RUN),
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { crate::write_status(status, s) };
-    u
+    unsafe { block::update(b, status, |m: &mut Mrac<Law>| m.update(w2, r)) }
 }
 
 /// The current estimate `s0(k)`; NaN for a NULL or uninitialized `b`.

@@ -7,10 +7,10 @@ use core::ffi::c_char;
 use ispkit_core::feedforward::Nffcs;
 use ispkit_core::friction::ImprovedStribeckConfig;
 
-use crate::error::{Failure, finish};
-use crate::opaque::{self, opaque_storage};
+use crate::block;
+use crate::error::Failure;
+use crate::opaque::opaque_storage;
 use crate::params::{ispkit_compensator_params, ispkit_nffcs_params};
-use crate::status::ISPKIT_STATUS_NOT_RUN;
 
 /// Size of an `ispkit_nffcs` in 64-bit words (it may grow between versions:
 /// compile against the header of the library you link).
@@ -43,7 +43,7 @@ opaque_storage!(
 pub unsafe extern "C" fn ispkit_nffcs_params_default(p: *mut ispkit_nffcs_params) -> i32 {
     let d = ispkit_core::feedforward::NffcsParams::default().into();
     // SAFETY: `p` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(p, d) }
+    unsafe { block::write_default(p, d) }
 }
 
 /// The default compensator model: CB-1's friction curve in all four
@@ -58,7 +58,7 @@ pub unsafe extern "C" fn ispkit_compensator_params_default(
     use ispkit_core::friction::{ImprovedStribeckParams, StribeckParams};
     let d = ImprovedStribeckParams::uniform(StribeckParams::default()).into();
     // SAFETY: `m` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(m, d) }
+    unsafe { block::write_default(m, d) }
 }
 
 /// Validates `p` for sample time `ts_s` (s) and the friction model `model`,
@@ -93,7 +93,7 @@ pub unsafe extern "C" fn ispkit_nffcs_init(
         Ok(Nffcs::new(config, curve))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { finish(crate::init(b, p, build), err, err_len) }
+    unsafe { block::init(b, "b", p, err, err_len, build) }
 }
 
 /// Back to rest (output 0). Does nothing on a NULL or uninitialized `b`.
@@ -103,9 +103,7 @@ pub unsafe extern "C" fn ispkit_nffcs_init(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_nffcs_reset(b: *mut ispkit_nffcs) {
     // SAFETY: forwarded from the caller.
-    if let Some(n) = unsafe { opaque::value_mut(b) } {
-        n.reset();
-    }
+    unsafe { block::reset(b) }
 }
 
 /// One period: the compensation voltage (V) from the relative rate `w2`
@@ -124,14 +122,5 @@ pub unsafe extern "C" fn ispkit_nffcs_update(
     status: *mut u32,
 ) -> f64 {
     // SAFETY: forwarded from the caller.
-    let (v, s) = match unsafe { opaque::value_mut(b) } {
-        Some(n) => {
-            let v = n.update(w2, theta2);
-            (v, u32::from(n.status().bits()))
-        }
-        None => (0.0, ISPKIT_STATUS_NOT_RUN),
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { crate::write_status(status, s) };
-    v
+    unsafe { block::update(b, status, |n: &mut Nffcs<_>| n.update(w2, theta2)) }
 }

@@ -6,10 +6,10 @@ use core::ffi::c_char;
 
 use ispkit_core::filter::Notch;
 
-use crate::error::{Failure, finish};
-use crate::opaque::{self, opaque_storage};
+use crate::block;
+use crate::error::Failure;
+use crate::opaque::opaque_storage;
 use crate::params::ispkit_notch_params;
-use crate::status::ISPKIT_STATUS_NOT_RUN;
 
 /// Size of an `ispkit_notch` in 64-bit words (it may grow between versions:
 /// compile against the header of the library you link).
@@ -42,7 +42,7 @@ pub unsafe extern "C" fn ispkit_notch_params_default(p: *mut ispkit_notch_params
         depth_db: 20.0,
     };
     // SAFETY: `p` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(p, d) }
+    unsafe { block::write_default(p, d) }
 }
 
 /// Validates `p` for sample time `ts_s` (s) and builds the filter at rest in
@@ -68,7 +68,7 @@ pub unsafe extern "C" fn ispkit_notch_init(
         Ok(Notch::new(config))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { finish(crate::init(b, p, build), err, err_len) }
+    unsafe { block::init(b, "b", p, err, err_len, build) }
 }
 
 /// Back to rest. Does nothing on a NULL or uninitialized `b`.
@@ -78,9 +78,7 @@ pub unsafe extern "C" fn ispkit_notch_init(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_notch_reset(b: *mut ispkit_notch) {
     // SAFETY: forwarded from the caller.
-    if let Some(n) = unsafe { opaque::value_mut(b) } {
-        n.reset();
-    }
+    unsafe { block::reset(b) }
 }
 
 /// One sample `x -> y` (a non-finite `x` holds the state, flagged).
@@ -97,14 +95,5 @@ pub unsafe extern "C" fn ispkit_notch_update(
     status: *mut u32,
 ) -> f64 {
     // SAFETY: forwarded from the caller.
-    let (y, s) = match unsafe { opaque::value_mut(b) } {
-        Some(n) => {
-            let y = n.update(x);
-            (y, u32::from(n.status().bits()))
-        }
-        None => (0.0, ISPKIT_STATUS_NOT_RUN),
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { crate::write_status(status, s) };
-    y
+    unsafe { block::update(b, status, |n: &mut Notch| n.update(x)) }
 }

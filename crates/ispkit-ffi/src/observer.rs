@@ -6,8 +6,9 @@ use core::ffi::c_char;
 
 use ispkit_core::observer::{Observer, ObserverInput};
 
-use crate::error::{Failure, finish};
-use crate::opaque::{self, opaque_storage};
+use crate::block;
+use crate::error::Failure;
+use crate::opaque::opaque_storage;
 use crate::params::{ObserverFields, ispkit_observer_params};
 use crate::status::ISPKIT_STATUS_NOT_RUN;
 
@@ -55,7 +56,7 @@ pub struct ispkit_observer_input {
 pub unsafe extern "C" fn ispkit_observer_params_default(p: *mut ispkit_observer_params) -> i32 {
     let d = ispkit_core::observer::ObserverParams::default().into();
     // SAFETY: `p` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(p, d) }
+    unsafe { block::write_default(p, d) }
 }
 
 /// Validates `p` for sample time `ts_s` (s) and builds the observer at rest
@@ -87,7 +88,7 @@ pub unsafe extern "C" fn ispkit_observer_init(
         Ok(Observer::new(config))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { finish(crate::init(b, p, build), err, err_len) }
+    unsafe { block::init(b, "b", p, err, err_len, build) }
 }
 
 /// Back to rest. Does nothing on a NULL or uninitialized `b`.
@@ -97,9 +98,7 @@ pub unsafe extern "C" fn ispkit_observer_init(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_observer_reset(b: *mut ispkit_observer) {
     // SAFETY: forwarded from the caller.
-    if let Some(o) = unsafe { opaque::value_mut(b) } {
-        o.reset();
-    }
+    unsafe { block::reset(b) }
 }
 
 /// One sample: `w_obs` (deg/s), Eq. (18). `*status` (if not NULL) receives
@@ -115,24 +114,19 @@ pub unsafe extern "C" fn ispkit_observer_update(
     r#in: *const ispkit_observer_input,
     status: *mut u32,
 ) -> f64 {
-    // SAFETY: forwarded from the caller.
-    let observer = unsafe { opaque::value_mut(b) };
     // SAFETY: `in` is NULL or valid (caller).
-    let input = unsafe { r#in.as_ref() };
-    let (w, s) = match (observer, input) {
-        (Some(o), Some(i)) => {
-            let w = o.update(&ObserverInput {
-                w1: i.w1,
-                w2: i.w2,
-                theta_e: i.theta_e,
-                theta_big_e: i.theta_E,
-                w2a: i.w2a,
-            });
-            (w, u32::from(o.status().bits()))
-        }
-        _ => (0.0, ISPKIT_STATUS_NOT_RUN),
+    let Some(i) = (unsafe { r#in.as_ref() }) else {
+        // SAFETY: forwarded from the caller.
+        unsafe { block::write_status(status, ISPKIT_STATUS_NOT_RUN) };
+        return 0.0;
+    };
+    let input = ObserverInput {
+        w1: i.w1,
+        w2: i.w2,
+        theta_e: i.theta_e,
+        theta_big_e: i.theta_E,
+        w2a: i.w2a,
     };
     // SAFETY: forwarded from the caller.
-    unsafe { crate::write_status(status, s) };
-    w
+    unsafe { block::update(b, status, |o: &mut Observer| o.update(&input)) }
 }

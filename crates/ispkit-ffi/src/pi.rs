@@ -5,10 +5,10 @@ use core::ffi::c_char;
 
 use ispkit_core::pi::Pi;
 
-use crate::error::{Failure, finish};
-use crate::opaque::{self, opaque_storage};
+use crate::block;
+use crate::error::Failure;
+use crate::opaque::opaque_storage;
 use crate::params::ispkit_pi_params;
-use crate::status::ISPKIT_STATUS_NOT_RUN;
 
 /// Size of an `ispkit_pi` in 64-bit words (it may grow between versions:
 /// compile against the header of the library you link).
@@ -36,7 +36,7 @@ opaque_storage!(ispkit_pi, Pi, 0x6973_706b_5f70_6931);
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_pi_params_default(p: *mut ispkit_pi_params) -> i32 {
     // SAFETY: `p` is NULL or valid for writes (caller).
-    unsafe { crate::write_default(p, ispkit_core::pi::PiParams::default().into()) }
+    unsafe { block::write_default(p, ispkit_core::pi::PiParams::default().into()) }
 }
 
 /// Validates `p` for sample time `ts_s` (s) and builds the PI at rest in
@@ -61,7 +61,7 @@ pub unsafe extern "C" fn ispkit_pi_init(
         ))
     };
     // SAFETY: forwarded from the caller.
-    unsafe { finish(crate::init(b, p, build), err, err_len) }
+    unsafe { block::init(b, "b", p, err, err_len, build) }
 }
 
 /// Back to rest (zero integral). Does nothing on a NULL or uninitialized `b`.
@@ -71,9 +71,7 @@ pub unsafe extern "C" fn ispkit_pi_init(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_pi_reset(b: *mut ispkit_pi) {
     // SAFETY: forwarded from the caller.
-    if let Some(pi) = unsafe { opaque::value_mut(b) } {
-        pi.reset();
-    }
+    unsafe { block::reset(b) }
 }
 
 /// One period: the bounded voltage `v` (V) from the error `e` (deg/s) and
@@ -91,14 +89,5 @@ pub unsafe extern "C" fn ispkit_pi_update(
     status: *mut u32,
 ) -> f64 {
     // SAFETY: forwarded from the caller.
-    let (v, s) = match unsafe { opaque::value_mut(b) } {
-        Some(pi) => {
-            let v = pi.update(e, ff);
-            (v, u32::from(pi.status().bits()))
-        }
-        None => (0.0, ISPKIT_STATUS_NOT_RUN),
-    };
-    // SAFETY: forwarded from the caller.
-    unsafe { crate::write_status(status, s) };
-    v
+    unsafe { block::update(b, status, |pi: &mut Pi| pi.update(e, ff)) }
 }
