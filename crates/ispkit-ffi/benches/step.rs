@@ -70,16 +70,8 @@ fn main() {
         c.reset();
         let t0 = Instant::now();
         for i in &inputs {
-            let m = ispkit_core::controller::Measurements {
-                w1: i.w1,
-                w2: i.w2,
-                theta2: i.theta2,
-                theta_e: i.theta_e,
-                theta_big_e: i.theta_E,
-                w2a: i.w2a,
-            };
-            let w_obs = (i.flags & ISPKIT_INPUT_W_OBS != 0).then_some(i.w_obs);
-            black_box(c.update(black_box(&m), w_obs));
+            let m = i.measurements();
+            black_box(c.update(black_box(&m), i.given_w_obs()));
         }
         rust_ns.push(t0.elapsed().as_nanos() as f64 / STEPS as f64);
     }

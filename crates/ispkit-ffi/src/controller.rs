@@ -63,6 +63,28 @@ pub struct ispkit_inputs {
     pub flags: u32,
 }
 
+impl ispkit_inputs {
+    /// The measured values, as the core's controller reads them.
+    #[inline(always)]
+    pub fn measurements(&self) -> Measurements {
+        Measurements {
+            w1: self.w1,
+            w2: self.w2,
+            theta2: self.theta2,
+            theta_e: self.theta_e,
+            theta_big_e: self.theta_E,
+            w2a: self.w2a,
+        }
+    }
+
+    /// `w_obs` when `flags` says it is given (`ISPKIT_INPUT_W_OBS`), else
+    /// `None`: the observer runs.
+    #[inline(always)]
+    pub fn given_w_obs(&self) -> Option<f64> {
+        (self.flags & ISPKIT_INPUT_W_OBS != 0).then_some(self.w_obs)
+    }
+}
+
 /// What the controller computed at one period: the columns of
 /// `ispkit replay controller`.
 #[repr(C)]
@@ -209,16 +231,7 @@ pub unsafe extern "C" fn ispkit_controller_step(
 /// The Rust side of [`ispkit_controller_step`].
 #[inline(always)]
 pub fn step(c: &mut CoreController, i: &ispkit_inputs) -> ispkit_outputs {
-    let m = Measurements {
-        w1: i.w1,
-        w2: i.w2,
-        theta2: i.theta2,
-        theta_e: i.theta_e,
-        theta_big_e: i.theta_E,
-        w2a: i.w2a,
-    };
-    let w_obs = (i.flags & ISPKIT_INPUT_W_OBS != 0).then_some(i.w_obs);
-    let o = c.update(&m, w_obs);
+    let o = c.update(&i.measurements(), i.given_w_obs());
     ispkit_outputs {
         v: o.v,
         u: o.u,

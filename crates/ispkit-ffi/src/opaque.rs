@@ -56,14 +56,13 @@ pub(crate) unsafe fn clear<S: Opaque>(storage: *mut S) {
     unsafe { (*slot).tag = 0 };
 }
 
-/// The value in `*storage`, or `None` when `storage` is NULL or was not
+/// The slot in `*storage`, or `None` when `storage` is NULL or was not
 /// initialized by a successful `_init`.
 ///
 /// # Safety
-/// `storage` is NULL or aligned and valid for reads and writes of `S`, with
-/// no other reference to it alive; its bytes were zeroed (static storage) or
-/// written by this library (an `_init`).
-pub(crate) unsafe fn value_mut<'a, S: Opaque>(storage: *mut S) -> Option<&'a mut S::Value> {
+/// `storage` is NULL or aligned and valid for reads of `S`; its bytes were
+/// zeroed (static storage) or written by this library (an `_init`).
+unsafe fn initialized<S: Opaque>(storage: *const S) -> Option<*const Slot<S::Value>> {
     const { check::<S>() };
     if storage.is_null() {
         return None;
@@ -73,7 +72,21 @@ pub(crate) unsafe fn value_mut<'a, S: Opaque>(storage: *mut S) -> Option<&'a mut
     if unsafe { (*slot).tag } != S::TAG {
         return None;
     }
-    // SAFETY: the tag is only set by `put`, right after writing a value.
+    Some(slot)
+}
+
+/// The value in `*storage`, or `None` when `storage` is NULL or was not
+/// initialized by a successful `_init`.
+///
+/// # Safety
+/// `storage` is NULL or aligned and valid for reads and writes of `S`, with
+/// no other reference to it alive; its bytes were zeroed (static storage) or
+/// written by this library (an `_init`).
+pub(crate) unsafe fn value_mut<'a, S: Opaque>(storage: *mut S) -> Option<&'a mut S::Value> {
+    // SAFETY: forwarded from the caller.
+    let slot = unsafe { initialized(storage) }?.cast_mut();
+    // SAFETY: the tag is only set by `put`, right after writing a value; the
+    // pointer is `storage`, valid for writes (caller).
     Some(unsafe { (*slot).value.assume_init_mut() })
 }
 
@@ -82,15 +95,8 @@ pub(crate) unsafe fn value_mut<'a, S: Opaque>(storage: *mut S) -> Option<&'a mut
 /// # Safety
 /// As [`value_mut`], for reads.
 pub(crate) unsafe fn value<'a, S: Opaque>(storage: *const S) -> Option<&'a S::Value> {
-    const { check::<S>() };
-    if storage.is_null() {
-        return None;
-    }
-    let slot = storage.cast::<Slot<S::Value>>();
-    // SAFETY: as in `value_mut`.
-    if unsafe { (*slot).tag } != S::TAG {
-        return None;
-    }
+    // SAFETY: forwarded from the caller.
+    let slot = unsafe { initialized(storage) }?;
     // SAFETY: as in `value_mut`.
     Some(unsafe { (*slot).value.assume_init_ref() })
 }
