@@ -7,7 +7,8 @@ use core::ffi::c_char;
 use ispkit_core::controller::{Controller, Measurements};
 use ispkit_core::friction::ImprovedStribeckConfig;
 
-use crate::error::{Failure, finish};
+use crate::block;
+use crate::error::Failure;
 use crate::opaque::{self, opaque_storage};
 use crate::params::ispkit_controller_params;
 use crate::status::ISPKIT_STATUS_NOT_RUN;
@@ -62,6 +63,28 @@ pub struct ispkit_inputs {
     pub flags: u32,
 }
 
+impl ispkit_inputs {
+    /// The measured values, as the core's controller reads them.
+    #[inline(always)]
+    pub fn measurements(&self) -> Measurements {
+        Measurements {
+            w1: self.w1,
+            w2: self.w2,
+            theta2: self.theta2,
+            theta_e: self.theta_e,
+            theta_big_e: self.theta_E,
+            w2a: self.w2a,
+        }
+    }
+
+    /// `w_obs` when `flags` says it is given (`ISPKIT_INPUT_W_OBS`), else
+    /// `None`: the observer runs.
+    #[inline(always)]
+    pub fn given_w_obs(&self) -> Option<f64> {
+        (self.flags & ISPKIT_INPUT_W_OBS != 0).then_some(self.w_obs)
+    }
+}
+
 /// What the controller computed at one period: the columns of
 /// `ispkit replay controller`.
 #[repr(C)]
@@ -107,21 +130,8 @@ pub unsafe extern "C" fn ispkit_controller_init(
     err: *mut c_char,
     err_len: usize,
 ) -> i32 {
-    let result = (|| {
-        if c.is_null() {
-            return Err(Failure::Null("c"));
-        }
-        // SAFETY: `c` is non-NULL and valid for writes (caller).
-        unsafe { opaque::clear(c) };
-        // SAFETY: `p` is NULL or points to a params struct (caller).
-        let p = unsafe { p.as_ref() }.ok_or(Failure::Null("p"))?;
-        let controller = build(p, ts_s)?;
-        // SAFETY: `c` is non-NULL and valid for writes (caller).
-        unsafe { opaque::put(c, controller) };
-        Ok(())
-    })();
-    // SAFETY: `err` is NULL or valid for `err_len` bytes (caller).
-    unsafe { finish(result, err, err_len) }
+    // SAFETY: forwarded from the caller.
+    unsafe { block::init(c, "c", p, err, err_len, |p| build(p, ts_s)) }
 }
 
 /// The validation and build of [`ispkit_controller_init`].
@@ -178,9 +188,7 @@ fn validate(c: &ispkit_core::controller::ControllerParams, ts: f64) -> Result<()
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_controller_reset(c: *mut ispkit_controller) {
     // SAFETY: forwarded from the caller.
-    if let Some(c) = unsafe { opaque::value_mut(c) } {
-        c.reset();
-    }
+    unsafe { block::reset(c) }
 }
 
 /// One velocity-loop period (`ispkit_core::controller::Controller::update`):
@@ -223,16 +231,7 @@ pub unsafe extern "C" fn ispkit_controller_step(
 /// The Rust side of [`ispkit_controller_step`].
 #[inline(always)]
 pub fn step(c: &mut CoreController, i: &ispkit_inputs) -> ispkit_outputs {
-    let m = Measurements {
-        w1: i.w1,
-        w2: i.w2,
-        theta2: i.theta2,
-        theta_e: i.theta_e,
-        theta_big_e: i.theta_E,
-        w2a: i.w2a,
-    };
-    let w_obs = (i.flags & ISPKIT_INPUT_W_OBS != 0).then_some(i.w_obs);
-    let o = c.update(&m, w_obs);
+    let o = c.update(&i.measurements(), i.given_w_obs());
     ispkit_outputs {
         v: o.v,
         u: o.u,
@@ -254,13 +253,7 @@ pub fn step(c: &mut CoreController, i: &ispkit_inputs) -> ispkit_outputs {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ispkit_controller_params_default(p: *mut ispkit_controller_params) -> i32 {
     // SAFETY: `p` is NULL or valid for writes (caller).
-    match unsafe { p.as_mut() } {
-        Some(p) => {
-            *p = default_params();
-            crate::error::ISPKIT_OK
-        }
-        None => crate::error::ISPKIT_ERR_NULL,
-    }
+    unsafe { block::write_default(p, default_params()) }
 }
 
 /// The defaults of [`ispkit_controller_params_default`].
