@@ -17,8 +17,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers: a failure is the test failing
 
 use std::io::Write as _;
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -27,19 +29,6 @@ const PROBE: &str = include_str!("browser/probe.js");
 
 /// Everything but inline styles and scripts is refused, and reported.
 const POLICY: &str = "default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'";
-
-fn ispkit(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
-        .output()
-        .expect("the ispkit binary runs");
-    assert!(
-        out.status.success(),
-        "ispkit {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -355,13 +344,17 @@ fn assert_figures(page: &Page, html: &Path, expect: &[Expect<'_>]) {
 
 /// A 3 s CB-1 PA-MRAC scenario (the shipped one runs 12 s).
 fn short_scenario(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(repo().join("scenarios/cb1-pa.toml"))
-        .unwrap()
-        .replace("duration = 12.0", "duration = 3.0")
-        .replace("settle = 6.0", "settle = 1.0");
-    let path = dir.join("short.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    write_file(dir, "short.toml", &shortened("cb1-pa", "3.0", "1.0"))
+}
+
+/// Runs `ispkit report` on the folder `out` and loads its `index.html`,
+/// which must render cleanly (`what` names it in failures).
+fn rendered_report(browser: &Path, out: &Path, what: &str) -> (PathBuf, Page) {
+    ispkit_ok(&["report", arg(out)]);
+    let html = out.join("index.html");
+    let page = load(browser, &html);
+    assert_clean(&page, what);
+    (html, page)
 }
 
 #[test]
@@ -400,7 +393,7 @@ fn run_reports_render_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = short_scenario(dir.path());
     let out = dir.path().join("run");
-    ispkit(&[
+    ispkit_ok(&[
         "run",
         scenario.to_str().unwrap(),
         "--experiments",
@@ -408,10 +401,7 @@ fn run_reports_render_in_a_browser() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    ispkit(&["report", out.to_str().unwrap()]);
-    let html = out.join("index.html");
-    let page = load(&browser, &html);
-    assert_clean(&page, "run report");
+    let (html, page) = rendered_report(&browser, &out, "run report");
     assert_figures(
         &page,
         &html,
@@ -495,7 +485,7 @@ fn sweep_reports_render_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = short_scenario(dir.path());
     let out = dir.path().join("sweep");
-    ispkit(&[
+    ispkit_ok(&[
         "sweep",
         scenario.to_str().unwrap(),
         "--key",
@@ -509,10 +499,7 @@ fn sweep_reports_render_in_a_browser() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    ispkit(&["report", out.to_str().unwrap()]);
-    let html = out.join("index.html");
-    let page = load(&browser, &html);
-    assert_clean(&page, "sweep report");
+    let (html, page) = rendered_report(&browser, &out, "sweep report");
     assert_eq!(page.outline().get(1).map(String::as_str), Some("p.about"));
     assert_eq!(page.outline().last().map(String::as_str), Some("footer"));
     // The table reads to four significant digits; sweep.csv keeps them all.
@@ -556,7 +543,7 @@ fn identify_reports_render_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ident");
     let data = repo().join("crates/ispkit-ident/data/ident1.csv");
-    ispkit(&[
+    ispkit_ok(&[
         "identify",
         "--model",
         "rigid-body",
@@ -572,10 +559,7 @@ fn identify_reports_render_in_a_browser() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    ispkit(&["report", out.to_str().unwrap()]);
-    let html = out.join("index.html");
-    let page = load(&browser, &html);
-    assert_clean(&page, "identify report");
+    let (html, page) = rendered_report(&browser, &out, "identify report");
     assert_figures(
         &page,
         &html,
@@ -633,7 +617,7 @@ fn the_reproduce_report_renders_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("reproduce");
     let scenario = repo().join("scenarios/paper-platform.toml");
-    ispkit(&[
+    ispkit_ok(&[
         "reproduce",
         "--quick",
         "--scenario",

@@ -5,30 +5,17 @@
 
 mod common;
 use common::*;
+use std::ffi::OsStr;
+use std::fmt::Debug;
 use std::path::Path;
 use std::process::Command;
 
 /// The commands that write results to standard output, with what they need.
 fn commands(dir: &Path) -> Vec<Vec<String>> {
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let scenario = dir.join("short.toml");
-    std::fs::write(
-        &scenario,
-        base.replace("duration = 12.0", "duration = 0.5")
-            .replace("settle = 6.0", "settle = 0.25"),
-    )
-    .unwrap();
+    let scenario = write_file(dir, "short.toml", &shortened("cb1-pa", "0.5", "0.25"));
     let s = scenario.to_str().unwrap().to_owned();
     let out = dir.join("o");
-    let o = ispkit(&[
-        "run",
-        &s,
-        "--experiments",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ispkit_ok(&["run", &s, "--experiments", "2", "--out", arg(&out)]);
     let log = dir.join("first-order.csv");
     let mut text = String::from("u,w2\n");
     let mut w = 0.0;
@@ -39,7 +26,7 @@ fn commands(dir: &Path) -> Vec<Vec<String>> {
         w = 0.9 * w + 0.5 * u;
     }
     std::fs::write(&log, text).unwrap();
-    let mrac_log = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/mrac-log.csv");
+    let mrac_log = mrac_log();
     let list: Vec<Vec<&str>> = vec![
         vec!["run", &s, "--experiments", "2"],
         vec!["run", &s, "--experiments", "1", "--json"],
@@ -65,40 +52,9 @@ fn commands(dir: &Path) -> Vec<Vec<String>> {
             "--experiments",
             "1",
         ],
-        vec![
-            "identify",
-            "--model",
-            "first-order-pm",
-            "--input",
-            "u",
-            "--output",
-            "w2",
-            log.to_str().unwrap(),
-        ],
-        vec![
-            "identify",
-            "--model",
-            "first-order-pm",
-            "--input",
-            "u",
-            "--output",
-            "w2",
-            "--json",
-            log.to_str().unwrap(),
-        ],
-        vec![
-            "replay",
-            "adaptive-law",
-            "--law",
-            "pa",
-            "--lambda",
-            "0.99",
-            "--b0",
-            "1",
-            "--s0",
-            "0",
-            mrac_log.to_str().unwrap(),
-        ],
+        identify("first-order-pm", "u", "w2", &[arg(&log)]),
+        identify("first-order-pm", "u", "w2", &["--json", arg(&log)]),
+        adaptive_law("pa", "0.99", "1", "0", &[arg(&mrac_log)]),
         vec!["scenario", "default"],
         vec!["scenario", "keys"],
         vec!["scenario", "schema"],
@@ -109,26 +65,32 @@ fn commands(dir: &Path) -> Vec<Vec<String>> {
         .collect()
 }
 
+/// Runs `ispkit args` (from `dir`, if given) with its standard output on
+/// `/dev/full`, and asserts that it said so and exited 1, without a panic.
+fn assert_full_stdout_reported<S: AsRef<OsStr> + Debug>(args: &[S], dir: Option<&Path>) {
+    let full = std::fs::OpenOptions::new()
+        .write(true)
+        .open("/dev/full")
+        .unwrap();
+    let mut command = Command::new(env!("CARGO_BIN_EXE_ispkit"));
+    if let Some(dir) = dir {
+        command.current_dir(dir);
+    }
+    let o = command.args(args).stdout(full).output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+    assert!(
+        err.contains("error: writing to standard output: No space left on device"),
+        "{args:?}: {err}"
+    );
+    assert!(!err.contains("panicked"), "{args:?}: {err}");
+}
+
 #[test]
 fn a_full_standard_output_is_an_error_message_not_a_panic() {
     let dir = tempfile::tempdir().unwrap();
     for args in commands(dir.path()) {
-        let full = std::fs::OpenOptions::new()
-            .write(true)
-            .open("/dev/full")
-            .unwrap();
-        let o = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-            .args(&args)
-            .stdout(full)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
-        assert!(
-            err.contains("error: writing to standard output: No space left on device"),
-            "{args:?}: {err}"
-        );
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_full_stdout_reported(&args, None);
     }
 }
 
@@ -168,22 +130,6 @@ fn the_paper_commands_report_a_full_standard_output_too() {
         ],
     ];
     for args in runs {
-        let full = std::fs::OpenOptions::new()
-            .write(true)
-            .open("/dev/full")
-            .unwrap();
-        let o = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-            .args(&args)
-            .current_dir(dir.path())
-            .stdout(full)
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
-        assert!(
-            err.contains("error: writing to standard output: No space left on device"),
-            "{args:?}: {err}"
-        );
-        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert_full_stdout_reported(&args, Some(dir.path()));
     }
 }

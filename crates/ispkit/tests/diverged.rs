@@ -24,14 +24,8 @@ fn platform_with(dir: &Path, key: &str, value: &str) -> PathBuf {
         })
         .collect();
     assert_eq!(replaced, 1, "{key} in paper-platform.toml");
-    std::fs::copy(
-        scenarios().join("paper-platform-model.toml"),
-        dir.join("paper-platform-model.toml"),
-    )
-    .unwrap();
-    let p = dir.join("diverging.toml");
-    std::fs::write(&p, text.join("\n")).unwrap();
-    p
+    copy_platform_model(dir);
+    write_file(dir, "diverging.toml", &text.join("\n"))
 }
 
 #[test]
@@ -61,22 +55,11 @@ fn the_summary_of_a_diverged_run_records_when_and_reads_back() {
     let dir = tempfile::tempdir().unwrap();
     let s = platform_with(dir.path(), "inertia", "1e-8");
     let out = dir.path().join("out");
-    let o = ispkit(&[
-        "run",
-        s.to_str().unwrap(),
-        "--experiments",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert_eq!(
-        o.status.code(),
-        Some(3),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    ispkit_fails(
+        &["run", arg(&s), "--experiments", "1", "--out", arg(&out)],
+        3,
     );
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let v = read_json(&out.join("summary.json"));
     let e = &v["experiments"][0];
     let t = e["diverged_at_s"].as_f64().unwrap();
     assert!(t > 0.0 && t < 0.1, "{t}");
@@ -97,27 +80,14 @@ fn the_summary_of_a_diverged_run_records_when_and_reads_back() {
         .unwrap();
     assert!(last_t < t, "{last_t} {t}");
     // ispkit reads its own summary back.
-    let merged = ispkit(&["merge", out.to_str().unwrap()]);
-    assert!(
-        merged.status.success(),
-        "{}",
-        String::from_utf8_lossy(&merged.stderr)
-    );
-    let m: serde_json::Value = serde_json::from_slice(&merged.stdout).unwrap();
+    let m = json_of(&ispkit(&["merge", arg(&out)]));
     assert_eq!(m["experiments"][0]["diverged_at_s"].as_f64(), Some(t));
 }
 
 #[test]
 fn a_finite_run_exits_0_with_the_summary_of_earlier_releases() {
     let s = scenarios().join("cb1-pa.toml");
-    let o = ispkit(&["run", s.to_str().unwrap(), "--experiments", "2", "--json"]);
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let v = json_of(&ispkit(&["run", arg(&s), "--experiments", "2", "--json"]));
     for e in v["experiments"].as_array().unwrap() {
         assert!(e.get("diverged_at_s").is_none(), "{e}");
         assert!(e.get("diverged_state").is_none(), "{e}");
@@ -129,20 +99,21 @@ fn a_sweep_through_a_diverging_value_writes_its_points_and_exits_3() {
     let dir = tempfile::tempdir().unwrap();
     let s = scenarios().join("paper-platform.toml");
     let out = dir.path().join("sweep");
-    let o = ispkit(&[
-        "sweep",
-        s.to_str().unwrap(),
-        "--key",
-        "plant.inertia",
-        "--values",
-        "1e-8,0.029",
-        "--experiments",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(3), "{stderr}");
+    let stderr = ispkit_fails(
+        &[
+            "sweep",
+            arg(&s),
+            "--key",
+            "plant.inertia",
+            "--values",
+            "1e-8,0.029",
+            "--experiments",
+            "1",
+            "--out",
+            arg(&out),
+        ],
+        3,
+    );
     let line = stderr
         .lines()
         .find(|l| l.contains("at plant.inertia = 0.00000001: experiment 0 (seed "))

@@ -2,20 +2,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers: a failure is the test failing
 
+mod common;
+use common::*;
 use std::path::Path;
-use std::process::Command;
 
 #[test]
 fn docs_scenario_md_is_what_the_code_generates() {
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(["scenario", "keys", "--markdown"])
-        .output()
-        .expect("ispkit runs");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = ispkit_ok(&["scenario", "keys", "--markdown"]);
     let generated = String::from_utf8(out.stdout).unwrap();
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/scenario.md");
     let committed = std::fs::read_to_string(&path).unwrap_or_default();
@@ -42,26 +35,9 @@ fn docs_formats_md_describes_every_column_written() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let formats = std::fs::read_to_string(root.join("docs/formats.md")).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let scenario = dir.path().join("short.toml");
-    std::fs::write(
-        &scenario,
-        std::fs::read_to_string(root.join("scenarios/cb1-pa.toml"))
-            .unwrap()
-            .replace("duration = 12.0", "duration = 0.5")
-            .replace("settle = 6.0", "settle = 0.1"),
-    )
-    .unwrap();
+    let scenario = write_file(dir.path(), "short.toml", &shortened("cb1-pa", "0.5", "0.1"));
     let out = dir.path().join("run");
-    let status = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args([
-            "run",
-            scenario.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
-    assert!(status.status.success());
+    ispkit_ok(&["run", arg(&scenario), "--out", arg(&out)]);
     let csv = std::fs::read_to_string(out.join("experiment-0000.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     assert_eq!(

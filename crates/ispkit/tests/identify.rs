@@ -10,6 +10,11 @@ use std::path::{Path, PathBuf};
 const BOUNDS: &str = "inertia=0.000174533:0.00349066,coulomb=0:0.2,static=0:0.3,\
 stribeck_velocity=0.0572958:5.72958,exponent=0.5:3,viscous=0:0.00174533";
 
+/// IDENT-1's record.
+fn ident1_data() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv")
+}
+
 /// `identify` of a rigid body from IDENT-1's columns, with its bounds.
 fn ident1_rigid_body() -> Vec<&'static str> {
     vec![
@@ -29,7 +34,7 @@ fn ident1_rigid_body() -> Vec<&'static str> {
 
 #[test]
 fn ident1_from_the_command_line_meets_its_targets() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv");
+    let data = ident1_data();
     let dir = tempfile::tempdir().unwrap();
     let out = ispkit(&[
         "identify",
@@ -58,12 +63,7 @@ fn ident1_from_the_command_line_meets_its_targets() {
         "--out",
         dir.path().to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let v = json_of(&out);
     let p = &v["parameters"];
     let rad = std::f64::consts::PI / 180.0;
     // Truth in the columns' units: J = 0.05 kg m^2 = 0.05 rad N m/(deg/s^2) ...
@@ -112,40 +112,19 @@ fn motion_in_one_direction_cannot_be_split() {
         ));
     }
     std::fs::write(&p, text).unwrap();
-    let out = ispkit(&[
-        "identify",
-        "--model",
-        "first-order-pm",
-        "--input",
-        "u",
-        "--output",
-        "w2",
-        p.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = ispkit_fails(&identify("first-order-pm", "u", "w2", &[arg(&p)]), 2);
     assert!(
         err.contains("one-way.csv") && err.to_lowercase().contains("direction"),
         "{err}"
     );
-    let out = ispkit(&[
-        "identify",
-        "--model",
-        "first-order-pm",
-        "--input",
-        "x",
-        "--output",
-        "w2",
-        p.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("missing column `x`"));
+    let err = ispkit_fails(&identify("first-order-pm", "x", "w2", &[arg(&p)]), 2);
+    assert!(err.contains("missing column `x`"));
 }
 
 /// A velocity-loop record of the paper platform: Eq. (20) through its PI
 /// loop on a still carrier with the outer gimbal held, 6 s.
 fn velocity_loop_log(dir: &Path) -> (PathBuf, PathBuf) {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    let root = scenarios();
     let base = std::fs::read_to_string(root.join("paper-platform.toml")).unwrap();
     // The section headers at the start of a line (comments name sections too).
     let header = |h: &str| base.find(&format!("\n{h}\n")).unwrap() + 1;
@@ -172,17 +151,41 @@ fn velocity_loop_log(dir: &Path) -> (PathBuf, PathBuf) {
     let scenario = dir.join("identification.toml");
     std::fs::write(&scenario, text).unwrap();
     let out = dir.join("run");
-    let r = ispkit(&[
+    ispkit_ok(&[
         "run",
-        scenario.to_str().unwrap(),
+        arg(&scenario),
         "--experiments",
         "1",
         "--out",
-        out.to_str().unwrap(),
+        arg(&out),
         "-q",
     ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     (scenario, out.join("experiment-0000.csv"))
+}
+
+/// `identify` of the velocity loop of `velocity_loop_log`'s record by a
+/// closed-loop fit through the controller of `scenario`, then `rest`.
+fn closed_loop_fit<'a>(scenario: &'a Path, rest: &[&'a str]) -> Vec<&'a str> {
+    identify(
+        "velocity-loop",
+        "v",
+        "w1_gyro",
+        &[
+            "--theta",
+            "theta2",
+            "--ke",
+            "0.1695",
+            "--objective",
+            "closed-loop",
+            "--reference",
+            "u",
+            "--controller",
+            arg(scenario),
+        ],
+    )
+    .into_iter()
+    .chain(rest.iter().copied())
+    .collect()
 }
 
 #[test]
@@ -190,35 +193,20 @@ fn section2a_velocity_loop_from_the_command_line() {
     let dir = tempfile::tempdir().unwrap();
     let (scenario, log) = velocity_loop_log(dir.path());
     let out = dir.path().join("fit");
-    let r = ispkit(&[
-        "identify",
-        "--model",
-        "velocity-loop",
-        "--input",
-        "v",
-        "--output",
-        "w1_gyro",
-        "--theta",
-        "theta2",
-        "--ke",
-        "0.1695",
-        "--objective",
-        "closed-loop",
-        "--reference",
-        "u",
-        "--controller",
-        scenario.to_str().unwrap(),
-        "--delay",
-        "0",
-        "--evaluations",
-        "1500",
-        log.to_str().unwrap(),
-        "--json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let r = ispkit(&closed_loop_fit(
+        &scenario,
+        &[
+            "--delay",
+            "0",
+            "--evaluations",
+            "1500",
+            arg(&log),
+            "--json",
+            "--out",
+            arg(&out),
+        ],
+    ));
+    let j = json_of(&r);
     assert_eq!(j["model"], "velocity-loop");
     let typed = typed_round_trip(&r.stdout);
     assert!(matches!(
@@ -255,20 +243,16 @@ fn section2a_velocity_loop_from_the_command_line() {
     // The model file loads as a scenario's compensator.
     ispkit_sim::model::read_compensator(&out.join("model.toml")).unwrap();
     // Missing --theta: usage error.
-    let r = ispkit(&[
-        "identify",
-        "--model",
-        "velocity-loop",
-        "--input",
-        "v",
-        "--output",
-        "w1_gyro",
-        "--ke",
-        "0.1695",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--theta"));
+    let err = ispkit_fails(
+        &identify(
+            "velocity-loop",
+            "v",
+            "w1_gyro",
+            &["--ke", "0.1695", arg(&log)],
+        ),
+        2,
+    );
+    assert!(err.contains("--theta"));
     // A controller that cannot be built: exit 2, naming the file and the key.
     let text = std::fs::read_to_string(&scenario).unwrap();
     let kp = text.find("\nkp = ").unwrap() + 1;
@@ -279,28 +263,7 @@ fn section2a_velocity_loop_from_the_command_line() {
         format!("{}kp = -1.0{}", &text[..kp], &text[line_end..]),
     )
     .unwrap();
-    let r = ispkit(&[
-        "identify",
-        "--model",
-        "velocity-loop",
-        "--input",
-        "v",
-        "--output",
-        "w1_gyro",
-        "--theta",
-        "theta2",
-        "--ke",
-        "0.1695",
-        "--objective",
-        "closed-loop",
-        "--reference",
-        "u",
-        "--controller",
-        bad.to_str().unwrap(),
-        log.to_str().unwrap(),
-    ]);
-    let err = String::from_utf8_lossy(&r.stderr);
-    assert_eq!(r.status.code(), Some(2), "{err}");
+    let err = ispkit_fails(&closed_loop_fit(&bad, &[arg(&log)]), 2);
     assert!(
         err.contains("bad-controller.toml") && err.contains("controller.pi.kp"),
         "{err}"
@@ -312,17 +275,11 @@ fn the_interval_method_is_the_users_choice() {
     // IDENT-1 with the Gauss-Newton segment sandwich instead of the default:
     // the report names it, and its viscous interval is narrower than the
     // default (the secant Hessian's spread along the Coulomb-viscous valley).
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv");
+    let data = ident1_data();
     let run = |method: &str| -> serde_json::Value {
         let mut args = ident1_rigid_body();
         args.extend(["--intervals", method, data.to_str().unwrap(), "--json"]);
-        let out = ispkit(&args);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).unwrap()
+        json_of(&ispkit(&args))
     };
     let width = |v: &serde_json::Value, name: &str| {
         let c = v["ci95"][name].as_array().unwrap();
@@ -346,7 +303,7 @@ fn the_sample_period_comes_from_the_logs_time_column() {
     // IDENT-1's first 3 s with the time column stretched to 2 ms: `--ts
     // 0.001` contradicts it (exit 2, both periods named); without `--ts` the
     // column's 2 ms is used, and the inertia doubles (J w' = torque).
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv");
+    let data = ident1_data();
     let text = std::fs::read_to_string(data).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let write = |name: &str, scale: f64| -> PathBuf {
@@ -375,21 +332,13 @@ fn the_sample_period_comes_from_the_logs_time_column() {
         ispkit(&args)
     };
     let slow = write("slow.csv", 2.0);
-    let out = fit(&slow, Some("0.001"));
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = assert_exit(&fit(&slow, Some("0.001")), 2);
     assert!(
         err.contains("slow.csv") && err.contains("0.001") && err.contains("0.002"),
         "{err}"
     );
     let inertia = |out: std::process::Output| -> f64 {
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-        v["parameters"]["inertia"].as_f64().unwrap()
+        json_of(&out)["parameters"]["inertia"].as_f64().unwrap()
     };
     let j2 = inertia(fit(&slow, None));
     let j1 = inertia(fit(&write("plain.csv", 1.0), None));
@@ -413,14 +362,12 @@ fn demo_record(path: &Path, n: usize, seed: u64, compressed: bool) {
     }
 }
 
-fn json_of(out: &std::process::Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+/// A successful `identify --json`'s report, checked to read back as the
+/// typed report.
+fn report_of(out: &std::process::Output) -> serde_json::Value {
+    let v = json_of(out);
     typed_round_trip(&out.stdout);
-    serde_json::from_slice(&out.stdout).unwrap()
+    v
 }
 
 /// The `--json` output read as the typed report, which prints it back
@@ -440,7 +387,7 @@ fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_cs
     demo_record(&est, 25_000, 1, true);
     demo_record(&val, 15_000, 2, false);
     let out = dir.path().join("fit");
-    let r = json_of(&ispkit(&[
+    let r = report_of(&ispkit(&[
         "identify",
         "--out",
         out.to_str().unwrap(),
@@ -531,7 +478,7 @@ fn a_simulation_error_fit_with_an_offset_starts_from_idim_ls_and_validates() {
     let val = dir.path().join("second.mat");
     demo_record(&est, 6_000, 3, false);
     demo_record(&val, 4_000, 4, false);
-    let r = json_of(&ispkit(&[
+    let r = report_of(&ispkit(&[
         "identify",
         "--model",
         "rigid-body",
@@ -601,9 +548,7 @@ fn bad_mat_logs_exit_2_naming_the_variable_or_the_version() {
         let v: Vec<&str> = v.iter().map(String::as_str).collect();
         ispkit(&v)
     };
-    let out = run(&short);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = assert_exit(&run(&short), 2);
     assert!(
         err.contains("short.mat") && err.contains("`q`") && err.contains("5 samples"),
         "{err}"
@@ -613,9 +558,7 @@ fn bad_mat_logs_exit_2_naming_the_variable_or_the_version() {
     h[..19].copy_from_slice(b"MATLAB 7.3 MAT-file");
     let v73 = dir.path().join("v73.mat");
     std::fs::write(&v73, h).unwrap();
-    let out = run(&v73);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = assert_exit(&run(&v73), 2);
     assert!(err.contains("v73.mat") && err.contains("-v7"), "{err}");
 }
 
@@ -624,41 +567,33 @@ fn rigid_body_options_with_another_model_exit_2() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("log.csv");
     demo_record(&log, 100, 1, false);
-    let out = ispkit(&[
-        "identify",
-        "--model",
-        "first-order-pm",
-        "--input",
-        "u",
-        "--output",
-        "q",
-        "--offset",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = ispkit_fails(
+        &identify("first-order-pm", "u", "q", &["--offset", arg(&log)]),
+        2,
+    );
     assert!(err.contains("--model rigid-body"), "{err}");
     // An asymmetric law with an offset: unidentifiable, said with the reason.
-    let out = ispkit(&[
-        "identify",
-        "--model",
-        "rigid-body",
-        "--friction",
-        "coulomb",
-        "--asymmetric",
-        "--offset",
-        "--method",
-        "idim-ls",
-        "--input",
-        "u",
-        "--output",
-        "q",
-        "--output-kind",
-        "position",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = assert_exit(
+        &ispkit(&[
+            "identify",
+            "--model",
+            "rigid-body",
+            "--friction",
+            "coulomb",
+            "--asymmetric",
+            "--offset",
+            "--method",
+            "idim-ls",
+            "--input",
+            "u",
+            "--output",
+            "q",
+            "--output-kind",
+            "position",
+            log.to_str().unwrap(),
+        ]),
+        2,
+    );
     assert!(err.contains("cannot be told apart"), "{err}");
 }
 
@@ -669,25 +604,14 @@ fn idim_options_where_no_idim_ls_runs_are_refused_not_ignored() {
     demo_record(&log, 3_000, 1, false);
     let log = log.to_str().unwrap();
     let rigid = |extra: &[&str]| {
-        let mut args = vec![
-            "identify",
-            "--model",
-            "rigid-body",
-            "--input",
-            "u",
-            "--output",
-            "q",
-            "--output-kind",
-            "position",
-        ];
+        let mut args = identify("rigid-body", "u", "q", &["--output-kind", "position"]);
         args.extend_from_slice(extra);
         args.push(log);
         ispkit(&args)
     };
     // A Stribeck fit starts from the equation error: no idim-ls runs.
-    let r = rigid(&["--friction", "stribeck", "--cutoff", "30"]);
-    assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--cutoff and --decimate"));
+    let err = assert_exit(&rigid(&["--friction", "stribeck", "--cutoff", "30"]), 2);
+    assert!(err.contains("--cutoff and --decimate"));
     let r = rigid(&[
         "--friction",
         "coulomb",
@@ -706,8 +630,8 @@ fn idim_options_where_no_idim_ls_runs_are_refused_not_ignored() {
         "--start",
         "idim-ls",
     ]);
-    assert_eq!(r.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&r.stderr).contains("--start"));
+    let err = assert_exit(&r, 2);
+    assert!(err.contains("--start"));
     // Where idim-ls runs, the options are taken: as the method, and as the
     // start of a Coulomb-law simulation-error fit (`--start auto`).
     let r = rigid(&[
@@ -719,9 +643,13 @@ fn idim_options_where_no_idim_ls_runs_are_refused_not_ignored() {
         "30",
         "--json",
     ]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
+    let j = json_of(&r);
     assert_eq!(j["cutoff_hz"].as_f64(), Some(30.0));
-    let r = rigid(&["--friction", "coulomb", "--cutoff", "30", "--json"]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_ok(&rigid(&[
+        "--friction",
+        "coulomb",
+        "--cutoff",
+        "30",
+        "--json",
+    ]));
 }

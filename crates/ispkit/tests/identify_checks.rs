@@ -247,11 +247,7 @@ fn the_json_report_reads_back_as_the_typed_report_byte_for_byte() {
     args.push("--json");
     args.push(p.to_str().unwrap());
     let out = ispkit(&args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let text = String::from_utf8(out.stdout).unwrap();
     let typed = IdentifyReport::from_json(&text).unwrap();
     assert!(matches!(typed, IdentifyReport::Fit(_)), "{typed:?}");

@@ -12,34 +12,12 @@ use std::time::{Duration, Instant};
 
 /// CB-1 PA, 0.2 s long.
 fn short_scenario(dir: &Path) -> PathBuf {
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("duration = 12.0", "duration = 0.2")
-        .replace("settle = 6.0", "settle = 0.1");
-    let p = dir.join("short.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    write_file(dir, "short.toml", &shortened("cb1-pa", "0.2", "0.1"))
 }
 
 fn refused(o: &Output, fragment: &str) {
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
-    assert!(
-        stderr(o).contains(fragment),
-        "expected {fragment:?} in {}",
-        stderr(o)
-    );
+    let err = assert_exit(o, 2);
+    assert!(err.contains(fragment), "expected {fragment:?} in {err}");
 }
 
 /// Runs `ispkit args`, killed (and the test failed) if it takes longer
@@ -69,7 +47,7 @@ fn ten_experiments_of_a_campaign_of_a_billion_run_at_once() {
     let o = ispkit_within(
         &[
             "run",
-            s(&sc),
+            arg(&sc),
             "--experiments",
             "1000000000",
             "--shard",
@@ -78,7 +56,7 @@ fn ten_experiments_of_a_campaign_of_a_billion_run_at_once() {
         ],
         Duration::from_secs(120),
     );
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ok(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["total_experiments"], 1_000_000_000u64);
     let indices: Vec<u64> = v["experiments"]
@@ -95,9 +73,8 @@ fn ten_experiments_of_a_campaign_of_a_billion_run_at_once() {
 fn an_empty_shard_says_it_holds_no_experiment() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
-    let o = ispkit(&["run", s(&sc), "--experiments", "3", "--shard", "5/10"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let out = stdout(&o);
+    let o = ispkit_ok(&["run", arg(&sc), "--experiments", "3", "--shard", "5/10"]);
+    let out = stdout_of(&o);
     assert!(
         out.contains("shard 5/10 of a campaign of 3 experiment(s) holds none of them"),
         "{out}"
@@ -109,9 +86,9 @@ fn an_empty_shard_says_it_holds_no_experiment() {
 fn too_many_threads_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
-    let o = ispkit(&["run", s(&sc), "--experiments", "1", "--threads", "100000"]);
+    let o = ispkit(&["run", arg(&sc), "--experiments", "1", "--threads", "100000"]);
     refused(&o, "`--threads`: 100000 threads: at most 1024 are accepted");
-    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    assert!(!stderr_of(&o).contains("panicked"), "{}", stderr_of(&o));
 }
 
 #[test]
@@ -165,7 +142,7 @@ fn zero_experiments_per_point_are_refused_not_made_one() {
     let sc = short_scenario(dir.path());
     let o = ispkit(&[
         "sweep",
-        s(&sc),
+        arg(&sc),
         "--key",
         "controller.pi.kp",
         "--values",
@@ -181,10 +158,10 @@ fn range_values_are_exact_at_their_ends_and_read_as_decimals() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let firsts = |spec: &str| -> Vec<String> {
-        let o = ispkit(&[
+        let o = ispkit_ok(&[
             "-q",
             "sweep",
-            s(&sc),
+            arg(&sc),
             "--key",
             "carrier.yaw.frequency_hz",
             "--values",
@@ -192,8 +169,7 @@ fn range_values_are_exact_at_their_ends_and_read_as_decimals() {
             "--experiments",
             "1",
         ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        stdout(&o)
+        stdout_of(&o)
             .lines()
             .skip(1)
             .map(|l| l.split(',').next().unwrap().to_owned())
@@ -228,24 +204,24 @@ fn special_files_are_refused_not_read_without_end() {
     let fifo = dir.path().join("pipe.toml");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();
     if made.is_ok_and(|m| m.success()) {
-        let o = ispkit_within(&["scenario", "check", s(&fifo)], Duration::from_secs(30));
+        let o = ispkit_within(&["scenario", "check", arg(&fifo)], Duration::from_secs(30));
         refused(&o, "a FIFO (named pipe), not a regular file");
         let o = ispkit_within(
-            &["plot", s(&fifo), "--x", "t", "--y", "w", "--out", "x.svg"],
+            &["plot", arg(&fifo), "--x", "t", "--y", "w", "--out", "x.svg"],
             Duration::from_secs(30),
         );
         refused(&o, "a FIFO (named pipe), not a regular file");
         // A compensator's model file that is a FIFO.
         let sc = dir.path().join("s.toml");
-        std::fs::write(&sc, format!("[compensator]\nfile = {:?}\n", s(&fifo))).unwrap();
-        let o = ispkit_within(&["scenario", "check", s(&sc)], Duration::from_secs(30));
+        std::fs::write(&sc, format!("[compensator]\nfile = {:?}\n", arg(&fifo))).unwrap();
+        let o = ispkit_within(&["scenario", "check", arg(&sc)], Duration::from_secs(30));
         refused(&o, "a FIFO (named pipe), not a regular file");
     }
     // A file larger than the 16 MiB a scenario may be.
     let big = dir.path().join("big.toml");
     let f = std::fs::File::create(&big).unwrap();
     f.set_len(16 * 1024 * 1024 + 1).unwrap();
-    let o = ispkit_within(&["scenario", "check", s(&big)], Duration::from_secs(30));
+    let o = ispkit_within(&["scenario", "check", arg(&big)], Duration::from_secs(30));
     refused(&o, "larger than 16 MiB");
 }
 
@@ -262,9 +238,8 @@ fn a_file_that_is_not_a_scenario_is_not_echoed() {
         if !file.is_file() {
             continue;
         }
-        let o = ispkit(&["scenario", "check", s(file)]);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        let err = stderr(&o);
+        let o = ispkit(&["scenario", "check", arg(file)]);
+        let err = assert_exit(&o, 2);
         assert!(!err.contains("root:"), "{err}");
         assert!(err.contains("line 1, column"), "{err}");
     }
@@ -282,8 +257,7 @@ fn a_missing_file_says_its_cause_once() {
         "--out",
         "x.svg",
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    let err = stderr(&o);
+    let err = assert_exit(&o, 2);
     assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
     assert!(err.contains("nothere.csv"), "{err}");
 }
@@ -299,32 +273,31 @@ fn a_hostile_total_in_a_part_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let part = dir.path().join("part");
-    let o = ispkit(&[
+    ispkit_ok(&[
         "-q",
         "run",
-        s(&sc),
+        arg(&sc),
         "--experiments",
         "4",
         "--shard",
         "0/2",
         "--out",
-        s(&part),
+        arg(&part),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let summary = part.join("summary.json");
     let text = std::fs::read_to_string(&summary).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     v["total_experiments"] = serde_json::json!(1_000_000_000_000_000_000u64);
     std::fs::write(&summary, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = ispkit_within(&["merge", s(&part), "--partial"], Duration::from_secs(30));
+    let o = ispkit_within(&["merge", arg(&part), "--partial"], Duration::from_secs(30));
     refused(&o, "the parts hold 2 of 1000000000000000000");
 
     // A sweep part whose values were edited into a grid of 10^15 points.
     let sweep = dir.path().join("sweep");
-    let o = ispkit(&[
+    ispkit_ok(&[
         "-q",
         "sweep",
-        s(&sc),
+        arg(&sc),
         "--key",
         "controller.pi.kp",
         "--values",
@@ -334,9 +307,8 @@ fn a_hostile_total_in_a_part_is_refused_at_once() {
         "--shard",
         "0/2",
         "--out",
-        s(&sweep),
+        arg(&sweep),
     ]);
-    assert!(o.status.success(), "{}", stderr(&o));
     let file = sweep.join("sweep-part.json");
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
@@ -345,7 +317,7 @@ fn a_hostile_total_in_a_part_is_refused_at_once() {
     v["axes"] = serde_json::json!([axis, axis, axis]);
     v["total_points"] = serde_json::json!(1_000_000_000_000_000u64);
     std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = ispkit_within(&["merge", s(&sweep)], Duration::from_secs(60));
+    let o = ispkit_within(&["merge", arg(&sweep)], Duration::from_secs(60));
     refused(
         &o,
         "has 1000000000000000 points; a sweep runs at most 1000000",

@@ -3,8 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
 
+mod common;
+use common::*;
 use std::path::Path;
-use std::process::Command;
 
 #[test]
 fn every_malformed_file_is_rejected_with_its_message() {
@@ -23,35 +24,16 @@ fn every_malformed_file_is_rejected_with_its_message() {
         let path = corpus.join(file);
         let path_s = path.to_str().unwrap();
         let out = match kind {
-            "scenario" => Command::new(env!("CARGO_BIN_EXE_ispkit"))
-                .args(["scenario", "check", path_s])
-                .output(),
-            "log" => Command::new(env!("CARGO_BIN_EXE_ispkit"))
-                .args([
-                    "replay",
-                    "adaptive-law",
-                    "--law",
-                    "pa",
-                    "--lambda",
-                    "0.99",
-                    "--b0",
-                    "1",
-                    "--s0",
-                    "0",
-                    path_s,
-                ])
-                .output(),
+            "scenario" => ispkit(&["scenario", "check", path_s]),
+            "log" => ispkit(&adaptive_law("pa", "0.99", "1", "0", &[path_s])),
             "model" => {
                 // A scenario whose compensator is the malformed model file.
                 let scenario = dir.path().join(format!("{file}.scenario.toml"));
                 std::fs::write(&scenario, format!("[compensator]\nfile = {path_s:?}\n")).unwrap();
-                Command::new(env!("CARGO_BIN_EXE_ispkit"))
-                    .args(["scenario", "check", scenario.to_str().unwrap()])
-                    .output()
+                ispkit(&["scenario", "check", scenario.to_str().unwrap()])
             }
             other => panic!("unknown kind {other}"),
-        }
-        .unwrap();
+        };
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{file}: {err}");
         assert!(

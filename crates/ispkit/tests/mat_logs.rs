@@ -18,34 +18,19 @@ fn as_mat(csv: &Path, dir: &Path, compressed: bool) -> PathBuf {
     p
 }
 
-fn stdout_of(args: &[&str]) -> Vec<u8> {
-    let out = ispkit(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out.stdout
-}
-
 #[test]
 fn replay_of_a_mat_log_is_the_replay_of_its_csv_to_the_byte() {
-    let csv = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/mrac-log.csv");
+    let csv = mrac_log();
     let dir = tempfile::tempdir().unwrap();
     let run = |log: &Path| {
-        stdout_of(&[
-            "replay",
-            "adaptive-law",
-            "--law",
+        ispkit_ok(&adaptive_law(
             "pa",
-            "--lambda",
             "0.99",
-            "--b0",
             "0.9827",
-            "--s0",
             "7.07e-7",
-            log.to_str().unwrap(),
-        ])
+            &[arg(log)],
+        ))
+        .stdout
     };
     let reference = run(&csv);
     assert!(reference.len() > 100);
@@ -65,13 +50,11 @@ fn plot_reads_a_mat_log() {
     }
     let mat = dir.path().join("log.mat");
     ispkit_data::mat::write_mat(&t, std::fs::File::create(&mat).unwrap(), true).unwrap();
-    stdout_of(&["plot", mat.to_str().unwrap(), "--x", "t", "--y", "w"]);
+    ispkit_ok(&["plot", mat.to_str().unwrap(), "--x", "t", "--y", "w"]);
     let svg = std::fs::read_to_string(dir.path().join("log.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("<polyline"));
     // A variable that is not in the file: exit 2, naming what there is.
-    let out = ispkit(&["plot", mat.to_str().unwrap(), "--x", "t", "--y", "w2"]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = ispkit_fails(&["plot", mat.to_str().unwrap(), "--x", "t", "--y", "w2"], 2);
     assert!(
         err.contains("log.mat") && err.contains("`w2`") && err.contains("t, w"),
         "{err}"

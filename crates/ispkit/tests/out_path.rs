@@ -5,18 +5,7 @@
 
 mod common;
 use common::*;
-use std::path::Path;
 use std::process::Output;
-
-/// The names in `dir`, sorted.
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
 
 /// Asserts the refusal: exit 2, the message names `path`, nothing on
 /// standard output.
@@ -67,15 +56,7 @@ fn run_creates_a_missing_out_folder_and_its_parents() {
     let dir = tempfile::tempdir().unwrap();
     let s = scenarios().join("cb1-pa.toml");
     let target = dir.path().join("a/b/c");
-    let o = ispkit(&[
-        "run",
-        s.to_str().unwrap(),
-        "--experiments",
-        "1",
-        "--out",
-        target.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ispkit_ok(&["run", arg(&s), "--experiments", "1", "--out", arg(&target)]);
     assert_eq!(
         listing(&target),
         ["experiment-0000.csv", "scenario.toml", "summary.json"]
@@ -91,15 +72,7 @@ fn every_command_with_out_refuses_an_unwritable_path_first() {
     let s = s.to_str().unwrap();
     // Valid inputs, so that only the output path can be refused.
     let good = d.join("good");
-    let o = ispkit(&[
-        "run",
-        s,
-        "--experiments",
-        "1",
-        "--out",
-        good.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ispkit_ok(&["run", s, "--experiments", "1", "--out", arg(&good)]);
     let csv = good.join("experiment-0000.csv");
     let csv = csv.to_str().unwrap();
     let good = good.to_str().unwrap();

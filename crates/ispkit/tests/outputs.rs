@@ -8,7 +8,6 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 use ispkit_sim::experiment::Experiment;
 use ispkit_sim::scenario::Scenario;
@@ -16,40 +15,15 @@ use ispkit_sim::scenario::Scenario;
 /// CB-1 PA, 1 s long (1000 periods), with noise and a drawn environment so
 /// that every experiment differs.
 fn short_scenario(dir: &Path) -> PathBuf {
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("duration = 12.0", "duration = 1.0")
-        .replace("settle = 6.0", "settle = 0.5")
-        .replace(
-            "[sensors]",
-            "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
-        )
-        + "\n[environment]\nfriction_scale_std = 0.1\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 3\nseed = 7\n";
+    let text = shortened("cb1-pa", "1.0", "0.5").replace(
+        "[sensors]",
+        "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
+    ) + "\n[environment]\nfriction_scale_std = 0.1\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 3\nseed = 7\n";
     assert!(
         text.contains("duration = 1.0"),
         "the scenario's duration moved"
     );
-    let p = dir.join("short.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-/// The names in `dir`, sorted (hidden ones too).
-fn listing(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    write_file(dir, "short.toml", &text)
 }
 
 /// The experiment's signals as the in-memory path writes them.
@@ -68,8 +42,7 @@ fn streamed_recordings_are_the_in_memory_tables_byte_for_byte() {
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
     // Three experiments: a batch of two lanes and a batch of one.
-    let o = ispkit(&["run", s(&sc), "--json", "--out", s(&out)]);
-    ok(&o);
+    let o = ispkit_ok(&["run", arg(&sc), "--json", "--out", arg(&out)]);
     for k in 0..3 {
         let file = std::fs::read(out.join(format!("experiment-000{k}.csv"))).unwrap();
         let memory = in_memory_csv(&sc, k);
@@ -79,8 +52,7 @@ fn streamed_recordings_are_the_in_memory_tables_byte_for_byte() {
     }
     // The summary of the recording run is the summary without recording,
     // byte for byte (the statistics do not depend on the recording).
-    let plain = ispkit(&["run", s(&sc), "--json"]);
-    ok(&plain);
+    let plain = ispkit_ok(&["run", arg(&sc), "--json"]);
     assert_eq!(o.stdout, plain.stdout);
     let summary = std::fs::read(out.join("summary.json")).unwrap();
     assert_eq!(summary, plain.stdout.trim_ascii_end());
@@ -101,16 +73,16 @@ fn record_every_keeps_every_nth_period_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ok(&ispkit(&[
+    ispkit_ok(&[
         "run",
-        s(&sc),
+        arg(&sc),
         "--experiments",
         "2",
         "--record-every",
         "7",
         "--out",
-        s(&out),
-    ]));
+        arg(&out),
+    ]);
     for k in 0..2 {
         let memory = String::from_utf8(in_memory_csv(&sc, k)).unwrap();
         let lines: Vec<&str> = memory.lines().collect();
@@ -123,13 +95,10 @@ fn record_every_keeps_every_nth_period_and_says_so() {
         // t = 7 ts on the second row (ts = 1 ms).
         assert!(file.lines().nth(2).unwrap().starts_with("0.007,"));
     }
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["recorded_every"], 7);
     // The statistics are those of every period.
-    let plain = ispkit(&["run", s(&sc), "--experiments", "2", "--json"]);
-    ok(&plain);
-    let plain: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
+    let plain = json_of(&ispkit(&["run", arg(&sc), "--experiments", "2", "--json"]));
     assert_eq!(summary["experiments"], plain["experiments"]);
     assert!(plain.get("recorded_every").is_none());
 }
@@ -140,12 +109,10 @@ fn record_every_zero_or_without_out_is_refused_before_any_work() {
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
     for args in [
-        vec!["run", s(&sc), "--record-every", "0", "--out", s(&out)],
-        vec!["run", s(&sc), "--record-every", "3"],
+        vec!["run", arg(&sc), "--record-every", "0", "--out", arg(&out)],
+        vec!["run", arg(&sc), "--record-every", "3"],
     ] {
-        let o = ispkit(&args);
-        assert_eq!(o.status.code(), Some(2), "{args:?}");
-        let err = String::from_utf8_lossy(&o.stderr);
+        let err = ispkit_fails(&args, 2);
         assert!(err.contains("--record-every"), "{err}");
         assert!(!out.exists());
     }
@@ -156,26 +123,12 @@ fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ok(&ispkit(&[
-        "run",
-        s(&sc),
-        "--experiments",
-        "5",
-        "--out",
-        s(&out),
-    ]));
+    ispkit_ok(&["run", arg(&sc), "--experiments", "5", "--out", arg(&out)]);
     assert_eq!(listing(&out).len(), 7);
     // A report added to the folder is of the earlier run too.
-    ok(&ispkit(&["report", s(&out)]));
+    ispkit_ok(&["report", arg(&out)]);
     assert!(out.join("index.html").exists());
-    ok(&ispkit(&[
-        "run",
-        s(&sc),
-        "--experiments",
-        "2",
-        "--out",
-        s(&out),
-    ]));
+    ispkit_ok(&["run", arg(&sc), "--experiments", "2", "--out", arg(&out)]);
     assert_eq!(
         listing(&out),
         [
@@ -185,8 +138,7 @@ fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
             "summary.json"
         ]
     );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["experiments"].as_array().unwrap().len(), 2);
 }
 
@@ -201,10 +153,8 @@ fn run_refuses_to_overwrite_the_users_scenario_in_its_out_folder() {
     );
     let mine = my.join("scenario.toml");
     std::fs::write(&mine, &text).unwrap();
-    let o = ispkit(&["-v", "run", s(&mine), "--out", s(&my)]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains(s(&mine)), "{err}");
+    let err = ispkit_fails(&["-v", "run", arg(&mine), "--out", arg(&my)], 2);
+    assert!(err.contains(arg(&mine)), "{err}");
     assert!(err.contains("not written by ispkit"), "{err}");
     // Refused before the work, and nothing touched.
     assert!(!err.contains("simulated in"), "{err}");
@@ -212,23 +162,9 @@ fn run_refuses_to_overwrite_the_users_scenario_in_its_out_folder() {
     assert_eq!(listing(&my), ["scenario.toml"]);
     // Its own scenario.toml a run replaces.
     let out = dir.path().join("o");
-    ok(&ispkit(&[
-        "run",
-        s(&mine),
-        "--experiments",
-        "1",
-        "--out",
-        s(&out),
-    ]));
+    ispkit_ok(&["run", arg(&mine), "--experiments", "1", "--out", arg(&out)]);
     let copy = out.join("scenario.toml");
-    ok(&ispkit(&[
-        "run",
-        s(&copy),
-        "--experiments",
-        "1",
-        "--out",
-        s(&out),
-    ]));
+    ispkit_ok(&["run", arg(&copy), "--experiments", "1", "--out", arg(&out)]);
 }
 
 #[test]
@@ -236,50 +172,38 @@ fn single_file_outputs_replace_only_their_own_files() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ok(&ispkit(&[
-        "run",
-        s(&sc),
-        "--experiments",
-        "1",
-        "--out",
-        s(&out),
-    ]));
+    ispkit_ok(&["run", arg(&sc), "--experiments", "1", "--out", arg(&out)]);
     let csv = out.join("experiment-0000.csv");
     let before = std::fs::read(&csv).unwrap();
     // Replay given its input as --out: refused, the log intact.
-    let o = ispkit(&["replay", "observer", s(&csv), "--out", s(&csv)]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = ispkit_fails(&["replay", "observer", arg(&csv), "--out", arg(&csv)], 2);
     assert!(err.contains("is the input"), "{err}");
     assert_eq!(std::fs::read(&csv).unwrap(), before);
     // A file of the user's is not replaced by a plot.
     let theirs = dir.path().join("w1.svg");
     std::fs::write(&theirs, "theirs").unwrap();
-    let plot = |to: &Path| ispkit(&["plot", s(&csv), "--x", "t", "--y", "w1", "--out", s(to)]);
-    let o = plot(&theirs);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let plot = |to: &Path| ispkit(&["plot", arg(&csv), "--x", "t", "--y", "w1", "--out", arg(to)]);
+    let err = assert_exit(&plot(&theirs), 2);
     assert!(
-        err.contains(s(&theirs)) && err.contains("not written by ispkit"),
+        err.contains(arg(&theirs)) && err.contains("not written by ispkit"),
         "{err}"
     );
     assert_eq!(std::fs::read_to_string(&theirs).unwrap(), "theirs");
     // One that ispkit wrote is, as often as asked.
     let mine = dir.path().join("mine.svg");
-    ok(&plot(&mine));
-    ok(&plot(&mine));
+    assert_ok(&plot(&mine));
+    assert_ok(&plot(&mine));
     assert!(std::fs::read_to_string(&mine).unwrap().contains("<svg"));
     // Another plot beside it leaves it: a single file removes nothing.
-    ok(&plot(&dir.path().join("other.png")));
+    assert_ok(&plot(&dir.path().join("other.png")));
     assert!(mine.exists() && dir.path().join("other.png").exists());
     let manifest = std::fs::read_to_string(dir.path().join(".ispkit-outputs")).unwrap();
     assert!(manifest.lines().any(|l| l == "plot mine.svg"), "{manifest}");
     // A path that is not a plain file (a link to /dev/full) is refused.
     let link = dir.path().join("full.svg");
     std::os::unix::fs::symlink("/dev/full", &link).unwrap();
-    let o = plot(&link);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("not a plain file"));
+    let err = assert_exit(&plot(&link), 2);
+    assert!(err.contains("not a plain file"));
     // No temporary file is left anywhere.
     for d in [dir.path(), out.as_path()] {
         assert!(
@@ -331,24 +255,25 @@ fn a_full_disk_names_the_file_exits_1_and_leaves_no_partial_file() {
     let sc = short_scenario(dir.path());
     // An experiment's CSV is about 250 kB: the 64 KiB disk fills during the first.
     let out = disk.path().join("o");
-    let o = ispkit(&["run", s(&sc), "--experiments", "2", "--out", s(&out)]);
-    assert_eq!(o.status.code(), Some(1));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = ispkit_fails(
+        &["run", arg(&sc), "--experiments", "2", "--out", arg(&out)],
+        1,
+    );
     assert!(err.contains("experiment-000"), "{err}");
     assert!(err.contains("No space left on device"), "{err}");
     // Only the manifest: no CSV, partial or whole, and no summary.
     assert_eq!(listing(&out), [".ispkit-outputs"]);
     // The folder is still the run's: a run that fits reuses it.
-    ok(&ispkit(&[
+    ispkit_ok(&[
         "run",
-        s(&sc),
+        arg(&sc),
         "--experiments",
         "1",
         "--record-every",
         "100",
         "--out",
-        s(&out),
-    ]));
+        arg(&out),
+    ]);
     assert_eq!(
         listing(&out),
         ["experiment-0000.csv", "scenario.toml", "summary.json"]
@@ -365,15 +290,20 @@ fn a_full_disk_names_the_file_exits_1_and_leaves_no_partial_file() {
     }
     std::fs::write(&big, text).unwrap();
     let svg = out.join("w.svg");
-    let o = ispkit(&["plot", s(&big), "--x", "t", "--y", "w", "--out", s(&svg)]);
-    assert_eq!(
-        o.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    let err = ispkit_fails(
+        &[
+            "plot",
+            arg(&big),
+            "--x",
+            "t",
+            "--y",
+            "w",
+            "--out",
+            arg(&svg),
+        ],
+        1,
     );
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains(s(&svg)), "{err}");
+    assert!(err.contains(arg(&svg)), "{err}");
     assert!(!svg.exists());
     assert!(listing(&out).iter().all(|n| !n.contains("partial")));
     assert!(csv.exists());

@@ -46,7 +46,7 @@ fn png_figures_have_their_size_series_colours_and_text() {
     let dir = tempfile::tempdir().unwrap();
     let csv = log(dir.path());
     let out = dir.path().join("w.png");
-    let o = ispkit(&[
+    let o = ispkit_ok(&[
         "plot",
         csv.to_str().unwrap(),
         "--x",
@@ -58,7 +58,6 @@ fn png_figures_have_their_size_series_colours_and_text() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("wrote"));
     let (w, h, pixels) = decode(&out);
     assert_eq!((w, h), (640, 400));
@@ -89,8 +88,7 @@ fn png_figures_have_their_size_series_colours_and_text() {
 fn svg_is_the_default_and_other_extensions_are_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let csv = log(dir.path());
-    let o = ispkit(&["plot", csv.to_str().unwrap(), "--x", "t", "--y", "w"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ispkit_ok(&["plot", csv.to_str().unwrap(), "--x", "t", "--y", "w"]);
     let svg = std::fs::read_to_string(dir.path().join("log.svg")).unwrap();
     assert!(
         svg.starts_with("<svg") && svg.contains("<polyline") && svg.contains(">\nt (s)\n</text>")
@@ -131,7 +129,7 @@ fn columns_spanning_nearly_the_whole_f64_range_plot() {
     std::fs::write(&q, "a,b\n1,-9e307\n2,9e307\n").unwrap();
     for ext in ["svg", "png"] {
         let out = dir.path().join(format!("q.{ext}"));
-        let o = ispkit(&[
+        ispkit_ok(&[
             "plot",
             q.to_str().unwrap(),
             "--x",
@@ -141,7 +139,6 @@ fn columns_spanning_nearly_the_whole_f64_range_plot() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(std::fs::metadata(&out).unwrap().len() > 0);
     }
     let svg = std::fs::read_to_string(dir.path().join("q.svg")).unwrap();
@@ -156,7 +153,7 @@ fn columns_spanning_nearly_the_whole_f64_range_plot() {
     )
     .unwrap();
     let sweep = dir.path().join("sweep");
-    let o = ispkit(&[
+    ispkit_ok(&[
         "sweep",
         s.to_str().unwrap(),
         "--key",
@@ -167,7 +164,6 @@ fn columns_spanning_nearly_the_whole_f64_range_plot() {
         "--out",
         sweep.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(sweep.join("sweep.svg")).unwrap();
     assert!(svg.starts_with("<svg"));
 }
@@ -179,7 +175,7 @@ fn each_y_is_a_panel_with_its_units() {
     let dir = tempfile::tempdir().unwrap();
     let csv = log(dir.path());
     let two = dir.path().join("two.svg");
-    let o = ispkit(&[
+    ispkit_ok(&[
         "plot",
         csv.to_str().unwrap(),
         "--x",
@@ -191,7 +187,6 @@ fn each_y_is_a_panel_with_its_units() {
         "--out",
         two.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(&two).unwrap();
     for label in [">\nw (deg/s)\n</text>", ">\nw1 (deg/s)\n</text>"] {
         assert_eq!(svg.matches(label).count(), 1, "{label}");
@@ -204,7 +199,7 @@ fn each_y_is_a_panel_with_its_units() {
     assert!(!svg.contains(">\n-0\n</text>") && !svg.contains(">\n-0.0\n</text>"));
     // One comma list is one panel, with the unit the columns share.
     let one = dir.path().join("one.svg");
-    let o = ispkit(&[
+    ispkit_ok(&[
         "plot",
         csv.to_str().unwrap(),
         "--x",
@@ -216,7 +211,6 @@ fn each_y_is_a_panel_with_its_units() {
         "--out",
         one.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let svg = std::fs::read_to_string(&one).unwrap();
     assert!(svg.contains(">\nw, w1 (deg/s)\n</text>"));
     assert!(svg.contains(">\nt (ms)\n</text>"), "--unit names the unit");

@@ -22,7 +22,7 @@ mod common;
 
 use std::path::Path;
 
-use common::ispkit;
+use common::ispkit_ok;
 
 /// The published reference model: (name in the report, value).
 const PUBLISHED: [(&str, f64); 4] = [
@@ -38,7 +38,7 @@ const GTAU: f64 = 35.15;
 /// record (`vir` times `gtau` is the force, `qm` the measured position).
 fn identify_emps(record: &Path) -> serde_json::Value {
     let gain = GTAU.to_string();
-    let out = ispkit(&[
+    let out = ispkit_ok(&[
         "identify",
         "--model",
         "rigid-body",
@@ -58,11 +58,6 @@ fn identify_emps(record: &Path) -> serde_json::Value {
         "--json",
         record.to_str().unwrap(),
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
     serde_json::from_slice(&out.stdout).unwrap()
 }
 

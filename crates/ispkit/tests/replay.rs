@@ -6,54 +6,16 @@ mod common;
 use common::*;
 use std::path::{Path, PathBuf};
 
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../../examples/data")
-        .join(name)
-}
-
-fn columns(csv: &str) -> (Vec<String>, Vec<Vec<f64>>) {
-    let mut lines = csv.lines();
-    let header = lines
-        .next()
-        .unwrap()
-        .split(',')
-        .map(str::to_owned)
-        .collect();
-    let rows = lines
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
-        .collect();
-    (header, rows)
-}
-
-fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
 #[test]
 fn eq10_eq11_pure_pa_replay_is_the_papers_recursion_to_the_bit() {
-    let log = data("mrac-log.csv");
-    let out = ispkit(&[
-        "replay",
-        "adaptive-law",
-        "--law",
+    let log = mrac_log();
+    let out = ispkit_ok(&adaptive_law(
         "pa",
-        "--lambda",
         "0.99",
-        "--b0",
         "0.9827",
-        "--s0",
         "7.07e-7",
-        "--pure",
-        log.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        &["--pure", arg(&log)],
+    ));
     let (header, rows) = columns(&String::from_utf8(out.stdout).unwrap());
     assert_eq!(header, ["k", "s0", "rho"]);
     let (_, input) = columns(&std::fs::read_to_string(&log).unwrap());
@@ -75,31 +37,15 @@ fn eq10_eq11_pure_pa_replay_is_the_papers_recursion_to_the_bit() {
 #[test]
 fn eq13_pure_rls_replay_is_the_papers_recursion_to_the_bit() {
     let dir = tempfile::tempdir().unwrap();
-    let log = data("mrac-log.csv");
+    let log = mrac_log();
     let out_path = dir.path().join("s0.csv");
-    let out = ispkit(&[
-        "replay",
-        "adaptive-law",
-        "--law",
+    ispkit_ok(&adaptive_law(
         "rls",
-        "--lambda",
         "0.95",
-        "--b0",
         "0.9827",
-        "--s0",
         "7.07e-7",
-        "--p0",
-        "1000",
-        "--pure",
-        log.to_str().unwrap(),
-        "--out",
-        out_path.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+        &["--p0", "1000", "--pure", arg(&log), "--out", arg(&out_path)],
+    ));
     let (header, rows) = columns(&std::fs::read_to_string(&out_path).unwrap());
     assert_eq!(header, ["k", "s0", "p"]);
     let (_, input) = columns(&std::fs::read_to_string(&log).unwrap());
@@ -129,21 +75,8 @@ fn safeguarded_replay_keeps_s0_in_its_set_and_p_bounded() {
         };
         text.push_str(&format!("{w2},{}\n", 0.5 * w2));
     }
-    let log = write(dir.path(), "quiet.csv", &text);
-    let out = ispkit(&[
-        "replay",
-        "adaptive-law",
-        "--law",
-        "rls",
-        "--lambda",
-        "0.95",
-        "--b0",
-        "1",
-        "--s0",
-        "0",
-        log.to_str().unwrap(),
-    ]);
-    assert!(out.status.success());
+    let log = write_file(dir.path(), "quiet.csv", &text);
+    let out = ispkit_ok(&adaptive_law("rls", "0.95", "1", "0", &[arg(&log)]));
     let (_, rows) = columns(&String::from_utf8(out.stdout).unwrap());
     for r in &rows {
         assert!((-1.0..=1.0).contains(&r[1]));
@@ -156,13 +89,8 @@ fn safeguarded_replay_keeps_s0_in_its_set_and_p_bounded() {
 
 #[test]
 fn eq18_observer_replay_recovers_the_carrier_rate() {
-    let log = data("observer-log.csv");
-    let out = ispkit(&["replay", "observer", "--raw", log.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let log = example_data("observer-log.csv");
+    let out = ispkit_ok(&["replay", "observer", "--raw", arg(&log)]);
     let (header, rows) = columns(&String::from_utf8(out.stdout).unwrap());
     assert_eq!(header, ["k", "w_obs"]);
     let (_, input) = columns(&std::fs::read_to_string(&log).unwrap());
@@ -200,102 +128,37 @@ fn bad_input_exits_2_and_names_file_line_and_column() {
         ("header-only.csv", "w2,u\n", "no data rows"),
     ];
     for (name, text, message) in cases {
-        let p = write(dir.path(), name, text);
-        let out = ispkit(&[
-            "replay",
-            "adaptive-law",
-            "--law",
-            "pa",
-            "--lambda",
-            "0.99",
-            "--b0",
-            "1",
-            "--s0",
-            "0",
-            p.to_str().unwrap(),
-        ]);
-        assert_eq!(out.status.code(), Some(2), "{name}");
-        let err = String::from_utf8(out.stderr).unwrap();
+        let p = write_file(dir.path(), name, text);
+        let err = ispkit_fails(&adaptive_law("pa", "0.99", "1", "0", &[arg(&p)]), 2);
         assert!(err.contains(name) && err.contains(message), "{name}: {err}");
     }
-    let p = write(dir.path(), "obs.csv", "w1,w2,theta_e,theta_E\n1,2,3,4\n");
-    let out = ispkit(&["replay", "observer", p.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        String::from_utf8(out.stderr)
-            .unwrap()
-            .contains("missing column `w2A`")
+    let p = write_file(dir.path(), "obs.csv", "w1,w2,theta_e,theta_E\n1,2,3,4\n");
+    let err = ispkit_fails(&["replay", "observer", arg(&p)], 2);
+    assert!(err.contains("missing column `w2A`"));
+    ispkit_fails(
+        &["replay", "observer", arg(&dir.path().join("absent.csv"))],
+        2,
     );
-    let out = ispkit(&[
-        "replay",
-        "observer",
-        dir.path().join("absent.csv").to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
 }
 
 #[test]
 fn bad_settings_exit_2_and_name_the_setting() {
-    let log = data("mrac-log.csv");
-    let out = ispkit(&[
-        "replay",
-        "adaptive-law",
-        "--law",
-        "pa",
-        "--lambda",
-        "1.5",
-        "--b0",
-        "1",
-        "--s0",
-        "0",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        String::from_utf8(out.stderr)
-            .unwrap()
-            .contains("`lambda` = 1.5")
-    );
-    let out = ispkit(&[
-        "replay",
-        "adaptive-law",
-        "--law",
-        "rls",
-        "--lambda",
-        "0.95",
-        "--b0",
-        "0",
-        "--s0",
-        "0",
-        log.to_str().unwrap(),
-    ]);
-    assert_eq!(out.status.code(), Some(2));
-    let out = ispkit(&["replay", "adaptive-law", "--law", "nope"]);
-    assert_eq!(out.status.code(), Some(2));
+    let log = mrac_log();
+    let err = ispkit_fails(&adaptive_law("pa", "1.5", "1", "0", &[arg(&log)]), 2);
+    assert!(err.contains("`lambda` = 1.5"));
+    ispkit_fails(&adaptive_law("rls", "0.95", "0", "0", &[arg(&log)]), 2);
+    ispkit_fails(&["replay", "adaptive-law", "--law", "nope"], 2);
 }
 
 #[test]
 fn a_log_with_sensor_faults_replays_to_finite_values() {
     let dir = tempfile::tempdir().unwrap();
-    let log = write(
+    let log = write_file(
         dir.path(),
         "faults.csv",
         "w2,u\n1,0.5\nNaN,0.4\ninf,0.3\n0.5,-inf\n0.4,0.2\n",
     );
-    let out = ispkit(&[
-        "replay",
-        "adaptive-law",
-        "--law",
-        "rls",
-        "--lambda",
-        "0.95",
-        "--b0",
-        "1",
-        "--s0",
-        "0",
-        log.to_str().unwrap(),
-    ]);
-    assert!(out.status.success());
+    let out = ispkit_ok(&adaptive_law("rls", "0.95", "1", "0", &[arg(&log)]));
     let (_, rows) = columns(&String::from_utf8(out.stdout).unwrap());
     assert_eq!(rows.len(), 5);
     assert!(rows.iter().all(|r| r.iter().all(|v| v.is_finite())));
@@ -305,14 +168,7 @@ fn a_log_with_sensor_faults_replays_to_finite_values() {
 /// header and rows.
 fn recorded_run(scenario: &Path, dir: &Path) -> (PathBuf, Vec<String>, Vec<Vec<f64>>) {
     let out = dir.join("run");
-    let o = ispkit(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    ispkit_ok(&["run", arg(scenario), "--out", arg(&out), "-q"]);
     let log = out.join("experiment-0000.csv");
     let (h, rows) = columns(&std::fs::read_to_string(&log).unwrap());
     (log, h, rows)
@@ -320,13 +176,7 @@ fn recorded_run(scenario: &Path, dir: &Path) -> (PathBuf, Vec<String>, Vec<Vec<f
 
 /// `replay controller scenario log`: the output's header and rows.
 fn replay_controller(scenario: &Path, log: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
-    let o = ispkit(&[
-        "replay",
-        "controller",
-        scenario.to_str().unwrap(),
-        log.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = ispkit_ok(&["replay", "controller", arg(scenario), arg(log)]);
     columns(&String::from_utf8(o.stdout).unwrap())
 }
 
@@ -335,7 +185,7 @@ fn controller_replay_of_a_simulated_run_gives_back_its_commands() {
     // Record a CB-1 PA run, then replay its sensor signals through the same
     // scenario's controller: the voltages must be the recorded ones, bit for bit.
     let dir = tempfile::tempdir().unwrap();
-    let scenario = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cb1-pa.toml");
+    let scenario = scenarios().join("cb1-pa.toml");
     let (_, h, rows) = recorded_run(&scenario, dir.path());
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     let mut log = String::from("w1,w2,theta2,theta_e,theta_E,w2A,w_obs\n");
@@ -348,7 +198,7 @@ fn controller_replay_of_a_simulated_run_gives_back_its_commands() {
             r[col("w")]
         ));
     }
-    let log_path = write(dir.path(), "log.csv", &log);
+    let log_path = write_file(dir.path(), "log.csv", &log);
     let (h2, replayed) = replay_controller(&scenario, &log_path);
     assert_eq!(
         h2,
@@ -368,20 +218,15 @@ fn a_runs_own_log_replays_as_it_is_through_an_mrac_controller() {
     // controller` reads the run's CSV directly and gives back its voltages
     // and s0, bit for bit.
     let dir = tempfile::tempdir().unwrap();
-    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
-    std::fs::copy(
-        src.join("paper-platform-model.toml"),
-        dir.path().join("paper-platform-model.toml"),
-    )
-    .unwrap();
-    let text = std::fs::read_to_string(src.join("paper-platform.toml"))
+    copy_platform_model(dir.path());
+    let text = std::fs::read_to_string(scenarios().join("paper-platform.toml"))
         .unwrap()
         .replace("duration = 12.0", "duration = 2.0")
         .replace("settle = 6.0", "settle = 1.0")
         .replace("count = 10", "count = 1");
     assert!(text.contains("\nmode = \"pi\""));
     let text = text.replacen("\nmode = \"pi\"", "\nmode = \"mrac\"", 1);
-    let scenario = write(dir.path(), "mrac.toml", &text);
+    let scenario = write_file(dir.path(), "mrac.toml", &text);
     let (log, h, rows) = recorded_run(&scenario, dir.path());
     let col = |n: &str| h.iter().position(|x| x == n).unwrap();
     let (_, replayed) = replay_controller(&scenario, &log);

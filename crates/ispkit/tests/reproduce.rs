@@ -4,8 +4,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)] // test helpers: a failure is the test failing
 #![allow(clippy::float_cmp)] // fixed values are compared as the copies they are
 
+mod common;
+use common::*;
 use std::path::Path;
-use std::process::Command;
 
 fn root() -> &'static Path {
     Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
@@ -14,16 +15,9 @@ fn root() -> &'static Path {
 #[test]
 fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(root())
-        .args(["reproduce", "--quick", "--json", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = ispkit_ok_in(
+        root(),
+        &["reproduce", "--quick", "--json", "--out", arg(dir.path())],
     );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     for row in ["pi", "pi_nffcs", "pa_mrac", "rls_mrac"] {
@@ -46,10 +40,7 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     }
     // The paper's Section II.B rows are the calibration targets: what
     // `calibrate` aims at by default is what `reproduce` prints beside them.
-    let help = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(["calibrate", "--help"])
-        .output()
-        .unwrap();
+    let help = ispkit(&["calibrate", "--help"]);
     let help = String::from_utf8_lossy(&help.stdout);
     // The defaults are printed with the paper's digits (13.40, not 13.4).
     let defaults: Vec<&str> = help
@@ -269,15 +260,9 @@ fn reproduce_runs_from_any_folder_on_the_built_in_platform() {
     // platform written out by `scenario default --paper-platform` is the
     // same one.
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(dir.path())
-        .args(["scenario", "default", "--paper-platform", "platform"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    ispkit_ok_in(
+        dir.path(),
+        &["scenario", "default", "--paper-platform", "platform"],
     );
     let written = std::fs::read_to_string(dir.path().join("platform/paper-platform.toml")).unwrap();
     let shipped = std::fs::read_to_string(root().join("scenarios/paper-platform.toml")).unwrap();
@@ -287,28 +272,14 @@ fn reproduce_runs_from_any_folder_on_the_built_in_platform() {
             .join("platform/paper-platform-model.toml")
             .is_file()
     );
-    let bad = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(dir.path())
-        .args(["reproduce", "--scenario", "missing.toml"])
-        .output()
-        .unwrap();
+    let bad = ispkit_in(dir.path(), &["reproduce", "--scenario", "missing.toml"]);
     assert_eq!(bad.status.code(), Some(2));
 }
 
 #[test]
 fn calibrate_rejects_bad_targets_with_exit_code_2() {
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(root())
-        .args(["calibrate", "--pi=0"])
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(2),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(String::from_utf8_lossy(&out.stderr).contains("must be positive"));
+    let err = assert_exit(&ispkit_in(root(), &["calibrate", "--pi=0"]), 2);
+    assert!(err.contains("must be positive"));
 }
 
 #[test]
@@ -316,17 +287,10 @@ fn the_shipped_platform_meets_its_two_calibration_targets() {
     // `calibrate` evaluates the shipped values first: one evaluation must
     // already be within 0.25 points of both targets (the paper's 23.01 % and
     // 13.40 %), else the calibration in the file is stale.
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(root())
-        .args(["calibrate", "--max-evaluations", "1", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let j = json_of(&ispkit_in(
+        root(),
+        &["calibrate", "--max-evaluations", "1", "--json"],
+    ));
     assert_eq!(j["converged"], true);
     let e = &j["evaluations"][0];
     let pi = e["pi_percent"].as_f64().unwrap();
@@ -342,9 +306,9 @@ fn sensor_study_of_the_platforms_own_chain_matches_the_platform() {
     // first evaluation, so the recalibrated platform is the platform and the
     // two tables agree bit for bit; the files name the chain.
     let out = std::env::temp_dir().join(format!("ispkit-study-{}", std::process::id()));
-    let run = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(root())
-        .args([
+    ispkit_ok_in(
+        root(),
+        &[
             "sensor-study",
             "--chain",
             "scenarios/chains/resolver-64x-16bit.toml",
@@ -353,18 +317,10 @@ fn sensor_study_of_the_platforms_own_chain_matches_the_platform() {
             "--max-evaluations",
             "1",
             "--out",
-        ])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
+            arg(&out),
+        ],
     );
-    let j: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("sensor-study.json")).unwrap())
-            .unwrap();
+    let j = read_json(&out.join("sensor-study.json"));
     let c = &j["chains"][0];
     assert_eq!(c["name"], "64X resolver, 16-bit converter");
     assert_eq!(c["calibration"]["converged"], true);
@@ -395,14 +351,10 @@ fn sensor_study_refuses_a_bad_chain_file_with_exit_code_2() {
         "name = \"x\"\ndescription = \"y\"\n[sensors]\ngyro = { bandwidth = 1.0 }\n",
     )
     .unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(root())
-        .args(["sensor-study", "--chain"])
-        .arg(&f)
-        .args(["--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
+    let run = ispkit_in(
+        root(),
+        &["sensor-study", "--chain", arg(&f), "--out", arg(&dir)],
+    );
     assert_eq!(run.status.code(), Some(2));
     let e = String::from_utf8_lossy(&run.stderr);
     assert!(e.contains("bad.toml") && e.contains("bandwidth"), "{e}");
@@ -416,17 +368,7 @@ fn sensor_study_refuses_a_bad_chain_file_with_exit_code_2() {
 #[test]
 fn reproduce_quick_prints_the_papers_figures_as_the_paper_gives_them() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(root())
-        .args(["reproduce", "--quick", "--out"])
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = ispkit_ok_in(root(), &["reproduce", "--quick", "--out", arg(dir.path())]);
     let text = String::from_utf8(out.stdout).unwrap();
     let line = |start: &str| -> Vec<String> {
         text.lines()

@@ -5,7 +5,6 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 /// CB-1 PA with noise, drift and a drawn environment, 3 s long: every
 /// experiment differs, so determinism is tested for real.
@@ -24,19 +23,10 @@ fn noisy_scenario(dir: &Path) -> PathBuf {
     p
 }
 
-fn json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
-}
-
 #[test]
 fn cb1_run_prints_the_reference_isolation() {
     let s = scenarios().join("cb1-nffcs.toml");
-    let v = json(&ispkit(&["run", s.to_str().unwrap(), "--json"]));
+    let v = json_of(&ispkit(&["run", s.to_str().unwrap(), "--json"]));
     let phi = v["isolation_percent"].as_f64().unwrap();
     assert!((phi - 3.456227).abs() < 5e-7, "{phi}");
     let e = &v["experiments"][0];
@@ -55,7 +45,7 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
     let one = ispkit(&["run", s, "--threads", "1", "--json"]);
     let two = ispkit(&["run", s, "--threads", "2", "--json"]);
     assert_eq!(one.stdout, two.stdout, "thread count changed the results");
-    let whole = json(&one);
+    let whole = json_of(&one);
     let exps = whole["experiments"].as_array().unwrap();
     assert_eq!(exps.len(), 6);
     let phis: Vec<f64> = exps
@@ -69,7 +59,7 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
     // Shards 0/2 and 1/2, merged, give the whole campaign's summary exactly.
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     for (shard, out) in [("0/2", &a), ("1/2", &b)] {
-        let o = ispkit(&[
+        ispkit_ok(&[
             "run",
             s,
             "--shard",
@@ -78,7 +68,6 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
             out.to_str().unwrap(),
             "-q",
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(out.join("summary.json").exists());
         assert!(
             out.join(format!("experiment-000{}.csv", &shard[..1]))
@@ -86,7 +75,7 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
         );
     }
     let merged = ispkit(&["merge", a.to_str().unwrap(), b.to_str().unwrap()]);
-    let merged = json(&merged);
+    let merged = json_of(&merged);
     assert_eq!(merged["experiments"], whole["experiments"]);
     assert_eq!(
         merged["isolation_percent"].as_f64().unwrap().to_bits(),
@@ -132,8 +121,7 @@ fn scenario_default_is_valid_and_check_names_bad_keys() {
     assert!(o.status.success());
     let p = dir.path().join("default.toml");
     std::fs::write(&p, &o.stdout).unwrap();
-    let o = ispkit(&["scenario", "check", p.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = ispkit_ok(&["scenario", "check", p.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("valid (12000 periods"));
     for s in ["cb1-pi", "cb1-nffcs", "cb1-pa", "cb1-rls"] {
         let f = scenarios().join(format!("{s}.toml"));
@@ -195,7 +183,7 @@ fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
     let scenario = src.join("still.toml");
     std::fs::write(&scenario, text).unwrap();
     let out_dir = tmp.path().join("out");
-    let first = json(&ispkit(&[
+    let first = json_of(&ispkit(&[
         "run",
         scenario.to_str().unwrap(),
         "--out",
@@ -203,16 +191,11 @@ fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
         "--json",
     ]));
     assert!(first["isolation_percent"].is_null(), "{first}");
-    let report = ispkit(&["report", out_dir.to_str().unwrap()]);
-    assert!(
-        report.status.success(),
-        "{}",
-        String::from_utf8_lossy(&report.stderr)
-    );
+    ispkit_ok(&["report", out_dir.to_str().unwrap()]);
     let html = std::fs::read_to_string(out_dir.join("index.html")).unwrap();
     assert!(html.contains("still carrier"));
     // The saved copy, run from elsewhere, gives the same experiment.
-    let again = json(&ispkit(&[
+    let again = json_of(&ispkit(&[
         "run",
         out_dir.join("scenario.toml").to_str().unwrap(),
         "--json",
@@ -238,7 +221,7 @@ fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
     let s = dir.path().join("still.toml");
     std::fs::write(&s, text).unwrap();
     let out = dir.path().join("o");
-    let run = ispkit(&[
+    ispkit_ok(&[
         "run",
         s.to_str().unwrap(),
         "--experiments",
@@ -246,11 +229,6 @@ fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"normalized_std\""), "{summary}");
     for cmd in ["merge", "report"] {
@@ -284,7 +262,7 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
         let s = dir.path().join(format!("{name}.toml"));
         std::fs::write(&s, text).unwrap();
         let out = dir.path().join(name);
-        let o = ispkit(&[
+        ispkit_ok(&[
             "run",
             s.to_str().unwrap(),
             "--experiments",
@@ -294,7 +272,6 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
             "--out",
             out.to_str().unwrap(),
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         out.join("summary.json")
     };
     let first = run(&a, "0/2", "a0");
@@ -306,11 +283,7 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
         ispkit(&args)
     };
     let ok = merge(&[&first, &same]);
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
+    assert_ok(&ok);
     let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
     assert_eq!(v["experiments"].as_array().unwrap().len(), 4);
 

@@ -7,47 +7,29 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 /// CB-1 PA, 1 s long, each experiment with its own environment draw.
 fn short_scenario(dir: &Path) -> PathBuf {
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("duration = 12.0", "duration = 1.0")
-        .replace("settle = 6.0", "settle = 0.5")
+    let text = shortened("cb1-pa", "1.0", "0.5")
         + "\n[environment]\nfriction_scale_std = 0.1\nrandom_turbulence_phase = true\n";
-    let p = dir.join("short.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn ok(o: &Output) {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    write_file(dir, "short.toml", &text)
 }
 
 /// Runs shard `i/n` of a campaign of 10 into `dir/shard-i`.
 fn shard(scenario: &Path, dir: &Path, i: u32, n: u32) -> PathBuf {
     let out = dir.join(format!("shard-{i}"));
     let spec = format!("{i}/{n}");
-    ok(&ispkit(&[
+    ispkit_ok(&[
         "-q",
         "run",
-        s(scenario),
+        arg(scenario),
         "--experiments",
         "10",
         "--shard",
         &spec,
         "--out",
-        s(&out),
-    ]));
+        arg(&out),
+    ]);
     out
 }
 
@@ -56,29 +38,28 @@ fn merge_names_missing_and_unfinished_shards_and_partial_merges_are_marked() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let whole = dir.path().join("whole");
-    ok(&ispkit(&[
+    ispkit_ok(&[
         "-q",
         "run",
-        s(&sc),
+        arg(&sc),
         "--experiments",
         "10",
         "--out",
-        s(&whole),
-    ]));
+        arg(&whole),
+    ]);
     let parts: Vec<PathBuf> = (0..4).map(|i| shard(&sc, dir.path(), i, 4)).collect();
     // Shard 2 did not finish: its folder is there, its summary is not.
     std::fs::remove_file(parts[2].join("summary.json")).unwrap();
     let args = |extra: &[&str]| -> Vec<String> {
         let mut v = vec!["merge".to_owned()];
-        v.extend(parts.iter().map(|p| s(p).to_owned()));
+        v.extend(parts.iter().map(|p| arg(p).to_owned()));
         v.extend(extra.iter().map(|e| (*e).to_owned()));
         v
     };
     let run = |a: Vec<String>| ispkit(&a.iter().map(String::as_str).collect::<Vec<_>>());
 
     let o = run(args(&[]));
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    let err = stderr(&o);
+    let err = assert_exit(&o, 2);
     assert!(err.contains("8 of 10 experiments present"), "{err}");
     assert!(err.contains("shard 2/4 missing: experiments 2, 6"), "{err}");
     assert!(
@@ -90,25 +71,27 @@ fn merge_names_missing_and_unfinished_shards_and_partial_merges_are_marked() {
 
     // --partial merges the rest, says so, and records what is missing.
     let partial = dir.path().join("partial.json");
-    let o = run(args(&["--partial", "--out", s(&partial)]));
-    ok(&o);
-    assert!(stderr(&o).contains("a partial result"), "{}", stderr(&o));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&partial).unwrap()).unwrap();
+    let o = run(args(&["--partial", "--out", arg(&partial)]));
+    assert_ok(&o);
+    assert!(
+        stderr_of(&o).contains("a partial result"),
+        "{}",
+        stderr_of(&o)
+    );
+    let v = read_json(&partial);
     assert_eq!(v["experiments"].as_array().unwrap().len(), 8);
     assert_eq!(v["partial"]["shard_count"], 4);
     assert_eq!(v["partial"]["missing_shards"], serde_json::json!([2]));
     assert_eq!(v["partial"]["experiments"], serde_json::json!([2, 6]));
 
     // A later merge does not take it for a whole campaign...
-    let o = ispkit(&["merge", s(&partial)]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("shard 2/4 missing"), "{}", stderr(&o));
+    let err = ispkit_fails(&["merge", arg(&partial)], 2);
+    assert!(err.contains("shard 2/4 missing"), "{err}");
     // ...nor does the report.
     let report_dir = dir.path().join("partial-report");
     std::fs::create_dir(&report_dir).unwrap();
     std::fs::copy(&partial, report_dir.join("summary.json")).unwrap();
-    ok(&ispkit(&["-q", "report", s(&report_dir)]));
+    ispkit_ok(&["-q", "report", arg(&report_dir)]);
     let html = std::fs::read_to_string(report_dir.join("index.html")).unwrap();
     assert!(
         html.contains("A partial merge: 8 of the campaign's 10 experiments"),
@@ -119,17 +102,17 @@ fn merge_names_missing_and_unfinished_shards_and_partial_merges_are_marked() {
     // the other shards, the merge is the single run byte for byte.
     shard(&sc, dir.path(), 2, 4);
     let merged = dir.path().join("merged.json");
-    ok(&ispkit(&[
+    ispkit_ok(&[
         "merge",
-        s(&partial),
-        s(&parts[2]),
+        arg(&partial),
+        arg(&parts[2]),
         "--out",
-        s(&merged),
-    ]));
+        arg(&merged),
+    ]);
     let single = std::fs::read(whole.join("summary.json")).unwrap();
     assert_eq!(std::fs::read(&merged).unwrap(), single);
     let o = run(args(&[]));
-    ok(&o);
+    assert_ok(&o);
     let stdout = String::from_utf8(o.stdout).unwrap();
     assert_eq!(stdout.trim_end().as_bytes(), single.as_slice());
 }
@@ -142,14 +125,11 @@ fn a_shard_holding_only_some_of_its_experiments_is_named_incomplete() {
     let b = shard(&sc, dir.path(), 1, 2);
     // Shard 1/2 lost its experiment 5 (a summary edited or cut short).
     let file = b.join("summary.json");
-    let mut v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let mut v = read_json(&file);
     let exps = v["experiments"].as_array_mut().unwrap();
     exps.retain(|e| e["index"] != 5);
     std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = ispkit(&["merge", s(&a), s(&b)]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = stderr(&o);
+    let err = ispkit_fails(&["merge", arg(&a), arg(&b)], 2);
     assert!(
         err.contains("shard 1/2 incomplete: 4 of its 5 experiments present, missing 5"),
         "{err}"
@@ -157,28 +137,24 @@ fn a_shard_holding_only_some_of_its_experiments_is_named_incomplete() {
     // No part finished at all.
     let empty = dir.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
-    let o = ispkit(&["merge", s(&empty)]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("no finished part to merge"),
-        "{}",
-        stderr(&o)
-    );
+    let err = ispkit_fails(&["merge", arg(&empty)], 2);
+    assert!(err.contains("no finished part to merge"), "{err}");
 }
 
 #[test]
 fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
-    let sweep = |extra: &[&str]| {
+    // The sweep over the frequencies `frequencies_hz` and two gains.
+    let sweep = |frequencies_hz: &str, extra: &[&str]| {
         let mut args = vec![
             "-q",
             "sweep",
-            s(&sc),
+            arg(&sc),
             "--key",
             "carrier.yaw.frequency_hz",
             "--values",
-            "0.1:1:4",
+            frequencies_hz,
             "--key",
             "controller.pi.kp",
             "--values",
@@ -187,31 +163,28 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
             "2",
         ];
         args.extend_from_slice(extra);
-        let o = ispkit(&args);
-        ok(&o);
-        o
+        ispkit_ok(&args)
     };
     let whole = dir.path().join("whole");
-    let printed = sweep(&["--out", s(&whole)]).stdout;
+    let printed = sweep("0.1:1:4", &["--out", arg(&whole)]).stdout;
     let parts: Vec<PathBuf> = (0..3)
         .map(|i| {
             let out = dir.path().join(format!("part{i}"));
             let spec = format!("{i}/3");
-            sweep(&["--shard", &spec, "--out", s(&out)]);
+            sweep("0.1:1:4", &["--shard", &spec, "--out", arg(&out)]);
             assert!(out.join("sweep-part.json").exists());
             out
         })
         .collect();
     let merged = dir.path().join("merged");
-    let o = ispkit(&[
+    let o = ispkit_ok(&[
         "merge",
-        s(&parts[2]),
-        s(&parts[0]),
-        s(&parts[1]),
+        arg(&parts[2]),
+        arg(&parts[0]),
+        arg(&parts[1]),
         "--out",
-        s(&merged),
+        arg(&merged),
     ]);
-    ok(&o);
     assert_eq!(o.stdout, printed, "the merge prints the sweep's CSV");
     for f in ["sweep.csv", "sweep.json", "sweep.svg"] {
         assert_eq!(
@@ -223,36 +196,29 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
     assert!(!merged.join("sweep-part.json").exists());
 
     // Shard 1 missing: named, and --partial writes what is there, marked.
-    let o = ispkit(&["merge", s(&parts[0]), s(&parts[2])]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        stderr(&o).contains("shard 1/3 missing: points 1, 4, 7"),
-        "{}",
-        stderr(&o)
-    );
+    let err = ispkit_fails(&["merge", arg(&parts[0]), arg(&parts[2])], 2);
+    assert!(err.contains("shard 1/3 missing: points 1, 4, 7"), "{err}");
     let partial = dir.path().join("partial");
-    ok(&ispkit(&[
+    ispkit_ok(&[
         "merge",
-        s(&parts[0]),
-        s(&parts[2]),
+        arg(&parts[0]),
+        arg(&parts[2]),
         "--partial",
         "--out",
-        s(&partial),
-    ]));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(partial.join("sweep-part.json")).unwrap())
-            .unwrap();
+        arg(&partial),
+    ]);
+    let v = read_json(&partial.join("sweep-part.json"));
     assert_eq!(v["partial"]["missing_shards"], serde_json::json!([1]));
     assert_eq!(v["points"].as_array().unwrap().len(), 5);
     // The partial merge and the missing shard give the whole sweep.
     let completed = dir.path().join("completed");
-    ok(&ispkit(&[
+    ispkit_ok(&[
         "merge",
-        s(&partial),
-        s(&parts[1]),
+        arg(&partial),
+        arg(&parts[1]),
         "--out",
-        s(&completed),
-    ]));
+        arg(&completed),
+    ]);
     for f in ["sweep.csv", "sweep.json", "sweep.svg"] {
         assert_eq!(
             std::fs::read(completed.join(f)).unwrap(),
@@ -262,39 +228,17 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
     }
     // A part of another sweep is refused, naming its file.
     let other = dir.path().join("other");
-    let o = ispkit(&[
-        "-q",
-        "sweep",
-        s(&sc),
-        "--key",
-        "carrier.yaw.frequency_hz",
-        "--values",
-        "0.2:1:4",
-        "--key",
-        "controller.pi.kp",
-        "--values",
-        "0.5,1",
-        "--experiments",
-        "2",
-        "--shard",
-        "1/3",
-        "--out",
-        s(&other),
-    ]);
-    ok(&o);
-    let o = ispkit(&["merge", s(&parts[0]), s(&other), s(&parts[2])]);
-    assert_eq!(o.status.code(), Some(2));
+    sweep("0.2:1:4", &["--shard", "1/3", "--out", arg(&other)]);
+    let err = ispkit_fails(&["merge", arg(&parts[0]), arg(&other), arg(&parts[2])], 2);
     assert!(
-        stderr(&o).contains(&format!(
+        err.contains(&format!(
             "{}: a part of another sweep",
             other.join("sweep-part.json").display()
         )),
-        "{}",
-        stderr(&o)
+        "{err}"
     );
     // Campaign and sweep parts do not mix.
     let c = shard(&sc, dir.path(), 0, 2);
-    let o = ispkit(&["merge", s(&c), s(&parts[0])]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("merge the parts of one campaign or one sweep"));
+    let err = ispkit_fails(&["merge", arg(&c), arg(&parts[0])], 2);
+    assert!(err.contains("merge the parts of one campaign or one sweep"));
 }

@@ -3,8 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers: a failure is the test failing
 
+mod common;
+use common::ispkit_ok_in;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -12,17 +13,7 @@ fn root() -> PathBuf {
 
 /// Runs ispkit in `dir`, returns standard output.
 fn ispkit(dir: &Path, args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .current_dir(dir)
-        .args(args)
-        .output()
-        .expect("the ispkit binary runs");
-    assert!(
-        out.status.success(),
-        "ispkit {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
+    String::from_utf8(ispkit_ok_in(dir, args).stdout).unwrap()
 }
 
 /// The number after `name` on its line of an identify table.

@@ -5,27 +5,18 @@
 
 mod common;
 use common::*;
-use std::path::Path;
 use std::process::Output;
 
+/// The standard error of a run that succeeded.
 fn stderr(o: &Output) -> String {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    assert_ok(o);
+    stderr_of(o)
 }
 
 #[test]
 fn verbose_names_files_settings_and_timings_and_quiet_silences() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let dir = tempfile::tempdir().unwrap();
-    let scenario = dir.path().join("short.toml");
-    std::fs::write(
-        &scenario,
-        std::fs::read_to_string(root.join("scenarios/cb1-pi.toml"))
-            .unwrap()
-            .replace("duration = 12.0", "duration = 1.0")
-            .replace("settle = 6.0", "settle = 0.5"),
-    )
-    .unwrap();
+    let scenario = write_file(dir.path(), "short.toml", &shortened("cb1-pi", "1.0", "0.5"));
     let s = scenario.to_str().unwrap();
     let out = dir.path().join("run");
     let o = out.to_str().unwrap();
