@@ -207,7 +207,7 @@ fn special_files_are_refused_not_read_without_end() {
         let o = ispkit_within(&["scenario", "check", arg(&fifo)], Duration::from_secs(30));
         refused(&o, "a FIFO (named pipe), not a regular file");
         let o = ispkit_within(
-            &["plot", arg(&fifo), "--x", "t", "--y", "w", "--out", "x.svg"],
+            &plot(&fifo, "t", "w", &["--out", "x.svg"]),
             Duration::from_secs(30),
         );
         refused(&o, "a FIFO (named pipe), not a regular file");

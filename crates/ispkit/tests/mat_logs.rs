@@ -50,11 +50,11 @@ fn plot_reads_a_mat_log() {
     }
     let mat = dir.path().join("log.mat");
     ispkit_data::mat::write_mat(&t, std::fs::File::create(&mat).unwrap(), true).unwrap();
-    ispkit_ok(&["plot", mat.to_str().unwrap(), "--x", "t", "--y", "w"]);
+    ispkit_ok(&plot(&mat, "t", "w", &[]));
     let svg = std::fs::read_to_string(dir.path().join("log.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("<polyline"));
     // A variable that is not in the file: exit 2, naming what there is.
-    let err = ispkit_fails(&["plot", mat.to_str().unwrap(), "--x", "t", "--y", "w2"], 2);
+    let err = ispkit_fails(&plot(&mat, "t", "w2", &[]), 2);
     assert!(
         err.contains("log.mat") && err.contains("`w2`") && err.contains("t, w"),
         "{err}"

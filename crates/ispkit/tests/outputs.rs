@@ -182,7 +182,7 @@ fn single_file_outputs_replace_only_their_own_files() {
     // A file of the user's is not replaced by a plot.
     let theirs = dir.path().join("w1.svg");
     std::fs::write(&theirs, "theirs").unwrap();
-    let plot = |to: &Path| ispkit(&["plot", arg(&csv), "--x", "t", "--y", "w1", "--out", arg(to)]);
+    let plot = |to: &Path| ispkit(&plot(&csv, "t", "w1", &["--out", arg(to)]));
     let err = assert_exit(&plot(&theirs), 2);
     assert!(
         err.contains(arg(&theirs)) && err.contains("not written by ispkit"),
@@ -290,19 +290,7 @@ fn a_full_disk_names_the_file_exits_1_and_leaves_no_partial_file() {
     }
     std::fs::write(&big, text).unwrap();
     let svg = out.join("w.svg");
-    let err = ispkit_fails(
-        &[
-            "plot",
-            arg(&big),
-            "--x",
-            "t",
-            "--y",
-            "w",
-            "--out",
-            arg(&svg),
-        ],
-        1,
-    );
+    let err = ispkit_fails(&plot(&big, "t", "w", &["--out", arg(&svg)]), 1);
     assert!(err.contains(arg(&svg)), "{err}");
     assert!(!svg.exists());
     assert!(listing(&out).iter().all(|n| !n.contains("partial")));

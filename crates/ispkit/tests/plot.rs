@@ -46,18 +46,12 @@ fn png_figures_have_their_size_series_colours_and_text() {
     let dir = tempfile::tempdir().unwrap();
     let csv = log(dir.path());
     let out = dir.path().join("w.png");
-    let o = ispkit_ok(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
+    let o = ispkit_ok(&plot(
+        &csv,
         "t",
-        "--y",
         "w,w1",
-        "--size",
-        "640x400",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &["--size", "640x400", "--out", out.to_str().unwrap()],
+    ));
     assert!(String::from_utf8_lossy(&o.stderr).contains("wrote"));
     let (w, h, pixels) = decode(&out);
     assert_eq!((w, h), (640, 400));
@@ -88,35 +82,15 @@ fn png_figures_have_their_size_series_colours_and_text() {
 fn svg_is_the_default_and_other_extensions_are_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let csv = log(dir.path());
-    ispkit_ok(&["plot", csv.to_str().unwrap(), "--x", "t", "--y", "w"]);
+    ispkit_ok(&plot(&csv, "t", "w", &[]));
     let svg = std::fs::read_to_string(dir.path().join("log.svg")).unwrap();
     assert!(
         svg.starts_with("<svg") && svg.contains("<polyline") && svg.contains(">\nt (s)\n</text>")
     );
     let bad = dir.path().join("w.jpg");
-    let o = ispkit(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
-        "t",
-        "--y",
-        "w",
-        "--out",
-        bad.to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains(".svg or a .png"));
-    let o = ispkit(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
-        "t",
-        "--y",
-        "w",
-        "--size",
-        "10x10",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
+    let err = ispkit_fails(&plot(&csv, "t", "w", &["--out", bad.to_str().unwrap()]), 2);
+    assert!(err.contains(".svg or a .png"));
+    ispkit_fails(&plot(&csv, "t", "w", &["--size", "10x10"]), 2);
 }
 
 /// A column spanning ±9e307 (whose width overflows to infinity) plots, in
@@ -129,29 +103,17 @@ fn columns_spanning_nearly_the_whole_f64_range_plot() {
     std::fs::write(&q, "a,b\n1,-9e307\n2,9e307\n").unwrap();
     for ext in ["svg", "png"] {
         let out = dir.path().join(format!("q.{ext}"));
-        ispkit_ok(&[
-            "plot",
-            q.to_str().unwrap(),
-            "--x",
-            "b",
-            "--y",
-            "b,a",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        ispkit_ok(&plot(&q, "b", "b,a", &["--out", out.to_str().unwrap()]));
         assert!(std::fs::metadata(&out).unwrap().len() > 0);
     }
     let svg = std::fs::read_to_string(dir.path().join("q.svg")).unwrap();
     assert!(svg.starts_with("<svg"));
 
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let s = dir.path().join("short.toml");
-    std::fs::write(
-        &s,
-        base.replace("duration = 12.0", "duration = 0.5")
-            .replace("settle = 6.0", "settle = 0.25"),
-    )
-    .unwrap();
+    let s = write_file(
+        dir.path(),
+        "short.toml",
+        &shortened("cb1-pa", "0.5", "0.25"),
+    );
     let sweep = dir.path().join("sweep");
     ispkit_ok(&[
         "sweep",
@@ -175,18 +137,12 @@ fn each_y_is_a_panel_with_its_units() {
     let dir = tempfile::tempdir().unwrap();
     let csv = log(dir.path());
     let two = dir.path().join("two.svg");
-    ispkit_ok(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
+    ispkit_ok(&plot(
+        &csv,
         "t",
-        "--y",
         "w",
-        "--y",
-        "w1",
-        "--out",
-        two.to_str().unwrap(),
-    ]);
+        &["--y", "w1", "--out", two.to_str().unwrap()],
+    ));
     let svg = std::fs::read_to_string(&two).unwrap();
     for label in [">\nw (deg/s)\n</text>", ">\nw1 (deg/s)\n</text>"] {
         assert_eq!(svg.matches(label).count(), 1, "{label}");
@@ -199,32 +155,16 @@ fn each_y_is_a_panel_with_its_units() {
     assert!(!svg.contains(">\n-0\n</text>") && !svg.contains(">\n-0.0\n</text>"));
     // One comma list is one panel, with the unit the columns share.
     let one = dir.path().join("one.svg");
-    ispkit_ok(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
+    ispkit_ok(&plot(
+        &csv,
         "t",
-        "--y",
         "w,w1",
-        "--unit",
-        "t=ms",
-        "--out",
-        one.to_str().unwrap(),
-    ]);
+        &["--unit", "t=ms", "--out", one.to_str().unwrap()],
+    ));
     let svg = std::fs::read_to_string(&one).unwrap();
     assert!(svg.contains(">\nw, w1 (deg/s)\n</text>"));
     assert!(svg.contains(">\nt (ms)\n</text>"), "--unit names the unit");
     // A bad --unit is bad input.
-    let o = ispkit(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
-        "t",
-        "--y",
-        "w",
-        "--unit",
-        "t",
-    ]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("COLUMN=UNIT"));
+    let err = ispkit_fails(&plot(&csv, "t", "w", &["--unit", "t"]), 2);
+    assert!(err.contains("COLUMN=UNIT"));
 }

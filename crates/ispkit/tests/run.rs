@@ -82,9 +82,7 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
         whole["isolation_percent"].as_f64().unwrap().to_bits()
     );
     // A missing shard is an error that names it.
-    let o = ispkit(&["merge", a.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = ispkit_fails(&["merge", a.to_str().unwrap()], 2);
     assert!(
         err.contains("shard 1/2 missing: experiments 1, 3, 5"),
         "{err}"
@@ -282,14 +280,10 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
         args.extend(parts.iter().map(|p| p.to_str().unwrap()));
         ispkit(&args)
     };
-    let ok = merge(&[&first, &same]);
-    assert_ok(&ok);
-    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    let v = json_of(&merge(&[&first, &same]));
     assert_eq!(v["experiments"].as_array().unwrap().len(), 4);
 
-    let mixed = merge(&[&first, &other]);
-    assert_eq!(mixed.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&mixed.stderr);
+    let err = assert_exit(&merge(&[&first, &other]), 2);
     assert!(
         err.contains(&format!("{}:", other.display()))
             && err.contains("fingerprint")
@@ -301,16 +295,12 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
     assert!(text.contains("\"index\": 2,"));
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, text.replace("\"index\": 2,", "\"index\": 999,")).unwrap();
-    let out_of_range = merge(&[&bad, &same]);
-    assert_eq!(out_of_range.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out_of_range.stderr);
+    let err = assert_exit(&merge(&[&bad, &same]), 2);
     assert!(
         err.contains(&format!("{}:", bad.display())) && err.contains("999"),
         "{err}"
     );
 
-    let twice = merge(&[&first, &first]);
-    assert_eq!(twice.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&twice.stderr);
+    let err = assert_exit(&merge(&[&first, &first]), 2);
     assert!(err.contains("is also in"), "{err}");
 }

@@ -17,23 +17,9 @@ fn longest_number(text: &str) -> usize {
 
 #[test]
 fn a_forgetting_factor_of_0_prints_a_short_readable_range() {
-    let log = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/data/mrac-log.csv");
+    let log = mrac_log();
     for law in ["pa", "rls"] {
-        let out = ispkit(&[
-            "replay",
-            "adaptive-law",
-            "--law",
-            law,
-            "--lambda",
-            "0",
-            "--b0",
-            "0.9827",
-            "--s0",
-            "0",
-            log.to_str().unwrap(),
-        ]);
-        assert_eq!(out.status.code(), Some(2));
-        let err = String::from_utf8(out.stderr).unwrap();
+        let err = ispkit_fails(&adaptive_law(law, "0", "0.9827", "0", &[arg(&log)]), 2);
         assert!(
             err.contains("`lambda` = 0 is outside the accepted range (0, 1]"),
             "{err}"
@@ -52,9 +38,7 @@ fn an_out_of_range_scenario_value_names_its_line_and_column() {
         "name = \"bad\"\n\n[controller.pi]\nki = 1.0\nkp = -1\n",
     )
     .unwrap();
-    let out = ispkit(&["scenario", "check", file.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8(out.stderr).unwrap();
+    let err = ispkit_fails(&["scenario", "check", file.to_str().unwrap()], 2);
     assert!(
         err.contains("bad.toml: line 5, column 1: `controller.pi.kp`: `kp` = -1 is outside the accepted range [0, inf)"),
         "{err}"
@@ -64,9 +48,7 @@ fn an_out_of_range_scenario_value_names_its_line_and_column() {
         "[plant]\ninertia = 0.0204\nmotor = { torque_constant = 0.3, resistance = 4.5, supply_voltage = -1e300 }\n",
     )
     .unwrap();
-    let out = ispkit(&["run", file.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8(out.stderr).unwrap();
+    let err = ispkit_fails(&["run", file.to_str().unwrap()], 2);
     assert!(
         err.contains("line 3, column 52: `plant.motor.supply_voltage`: -1e300 must be a finite number greater than 0"),
         "{err}"
@@ -93,8 +75,7 @@ fn the_reference_reads_ranges_from_data_and_parses_no_error_text() {
         assert!(!text.contains(probe), "scenario_keys uses {probe:?}");
     }
     // And what it prints is the data's wording.
-    let out = ispkit(&["scenario", "keys"]);
-    assert!(out.status.success());
+    let out = ispkit_ok(&["scenario", "keys"]);
     let keys = String::from_utf8(out.stdout).unwrap();
     let line = |p: &str| {
         keys.lines()

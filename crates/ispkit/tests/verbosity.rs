@@ -38,17 +38,12 @@ fn verbose_names_files_settings_and_timings_and_quiet_silences() {
     assert!(e.contains("report: reading") && e.contains("wrote"), "{e}");
     let csv = out.join("experiment-0000.csv");
     let png = dir.path().join("w.png");
-    let e = stderr(&ispkit(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
+    let e = stderr(&ispkit(&plot(
+        &csv,
         "t",
-        "--y",
         "w1",
-        "--out",
-        png.to_str().unwrap(),
-        "-v",
-    ]));
+        &["--out", png.to_str().unwrap(), "-v"],
+    )));
     assert!(
         e.contains("1000 row(s)") && e.contains("900 x 500 px, 1 series"),
         "{e}"
@@ -63,17 +58,7 @@ fn verbose_names_files_settings_and_timings_and_quiet_silences() {
         vec!["-q", "report", o],
         vec!["report", o, "--quiet"],
         vec!["-q", "-v", "run", s, "--out", o],
-        vec![
-            "plot",
-            csv.to_str().unwrap(),
-            "--x",
-            "t",
-            "--y",
-            "w1",
-            "--out",
-            png.to_str().unwrap(),
-            "-q",
-        ],
+        plot(&csv, "t", "w1", &["--out", png.to_str().unwrap(), "-q"]),
     ] {
         let o = ispkit(&args);
         assert!(stderr(&o).is_empty(), "{args:?}: {}", stderr(&o));

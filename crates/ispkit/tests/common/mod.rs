@@ -174,6 +174,13 @@ pub fn identify<'a>(
     args
 }
 
+/// `plot LOG --x X --y Y` (the columns drawn), then `rest` (options).
+pub fn plot<'a>(log: &'a Path, x: &'a str, y: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["plot", arg(log), "--x", x, "--y", y];
+    args.extend_from_slice(rest);
+    args
+}
+
 /// A CSV's header and rows of numbers.
 pub fn columns(csv: &str) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut lines = csv.lines();
