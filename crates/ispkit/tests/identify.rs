@@ -17,37 +17,22 @@ fn ident1_data() -> PathBuf {
 
 /// `identify` of a rigid body from IDENT-1's columns, with its bounds.
 fn ident1_rigid_body() -> Vec<&'static str> {
-    vec![
-        "identify",
-        "--model",
+    identify(
         "rigid-body",
-        "--input",
         "v",
-        "--input-gain",
-        "0.6",
-        "--output",
         "w",
-        "--bounds",
-        BOUNDS,
-    ]
+        &["--input-gain", "0.6", "--bounds", BOUNDS],
+    )
 }
 
 #[test]
 fn ident1_from_the_command_line_meets_its_targets() {
     let data = ident1_data();
     let dir = tempfile::tempdir().unwrap();
-    let out = ispkit(&[
-        "identify",
-        "--model",
-        "rigid-body",
+    let mut args = ident1_rigid_body();
+    args.extend([
         "--friction",
         "stribeck",
-        "--input",
-        "v",
-        "--input-gain",
-        "0.6",
-        "--output",
-        "w",
         "--output-kind",
         "velocity",
         "--ts",
@@ -56,13 +41,12 @@ fn ident1_from_the_command_line_meets_its_targets() {
         "segmented",
         "--segment",
         "50",
-        "--bounds",
-        BOUNDS,
         data.to_str().unwrap(),
         "--json",
         "--out",
         dir.path().to_str().unwrap(),
     ]);
+    let out = ispkit(&args);
     let v = json_of(&out);
     let p = &v["parameters"];
     let rad = std::f64::consts::PI / 180.0;
@@ -347,6 +331,15 @@ fn the_sample_period_comes_from_the_logs_time_column() {
 
 /// A closed-loop record of the demonstration axis (`t`, `u` N m, `q` deg),
 /// written as CSV or as a MAT-file (compressed or not).
+/// `identify` of a rigid body from the position record `log` of
+/// `demo_record`, with `options`.
+fn axis_fit<'a>(log: &'a Path, options: &[&'a str]) -> Vec<&'a str> {
+    let mut args = identify("rigid-body", "u", "q", &["--output-kind", "position"]);
+    args.extend_from_slice(options);
+    args.push(arg(log));
+    args
+}
+
 fn demo_record(path: &Path, n: usize, seed: u64, compressed: bool) {
     use ispkit_ident::rigid_body::demo;
     let (u, q) = demo::pd_record(&demo::axis(), n, 2e-4, seed);
@@ -387,28 +380,21 @@ fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_cs
     demo_record(&est, 25_000, 1, true);
     demo_record(&val, 15_000, 2, false);
     let out = dir.path().join("fit");
-    let r = report_of(&ispkit(&[
-        "identify",
-        "--out",
-        out.to_str().unwrap(),
-        "--model",
-        "rigid-body",
-        "--friction",
-        "coulomb",
-        "--offset",
-        "--method",
-        "idim-ls",
-        "--input",
-        "u",
-        "--output",
-        "q",
-        "--output-kind",
-        "position",
-        "--validate",
-        val.to_str().unwrap(),
-        "--json",
-        est.to_str().unwrap(),
-    ]));
+    let r = report_of(&ispkit(&axis_fit(
+        &est,
+        &[
+            "--out",
+            arg(&out),
+            "--friction",
+            "coulomb",
+            "--offset",
+            "--method",
+            "idim-ls",
+            "--validate",
+            arg(&val),
+            "--json",
+        ],
+    )));
     // Every parameter of the truth inside its 95 % interval.
     for (name, truth) in [
         ("inertia", 5e-4),
@@ -478,24 +464,17 @@ fn a_simulation_error_fit_with_an_offset_starts_from_idim_ls_and_validates() {
     let val = dir.path().join("second.mat");
     demo_record(&est, 6_000, 3, false);
     demo_record(&val, 4_000, 4, false);
-    let r = report_of(&ispkit(&[
-        "identify",
-        "--model",
-        "rigid-body",
-        "--friction",
-        "coulomb",
-        "--offset",
-        "--input",
-        "u",
-        "--output",
-        "q",
-        "--output-kind",
-        "position",
-        "--validate",
-        val.to_str().unwrap(),
-        "--json",
-        est.to_str().unwrap(),
-    ]));
+    let r = report_of(&ispkit(&axis_fit(
+        &est,
+        &[
+            "--friction",
+            "coulomb",
+            "--offset",
+            "--validate",
+            arg(&val),
+            "--json",
+        ],
+    )));
     assert_eq!(r["stages"][0]["solver"], "idim-ls");
     let offset = r["parameters"]["offset"].as_f64().unwrap();
     assert!((offset / 0.03 - 1.0).abs() < 0.05, "offset {offset}");
@@ -573,25 +552,18 @@ fn rigid_body_options_with_another_model_exit_2() {
     );
     assert!(err.contains("--model rigid-body"), "{err}");
     // An asymmetric law with an offset: unidentifiable, said with the reason.
-    let err = assert_exit(
-        &ispkit(&[
-            "identify",
-            "--model",
-            "rigid-body",
-            "--friction",
-            "coulomb",
-            "--asymmetric",
-            "--offset",
-            "--method",
-            "idim-ls",
-            "--input",
-            "u",
-            "--output",
-            "q",
-            "--output-kind",
-            "position",
-            log.to_str().unwrap(),
-        ]),
+    let err = ispkit_fails(
+        &axis_fit(
+            &log,
+            &[
+                "--friction",
+                "coulomb",
+                "--asymmetric",
+                "--offset",
+                "--method",
+                "idim-ls",
+            ],
+        ),
         2,
     );
     assert!(err.contains("cannot be told apart"), "{err}");
@@ -602,13 +574,7 @@ fn idim_options_where_no_idim_ls_runs_are_refused_not_ignored() {
     let dir = tempfile::tempdir().unwrap();
     let log = dir.path().join("axis.csv");
     demo_record(&log, 3_000, 1, false);
-    let log = log.to_str().unwrap();
-    let rigid = |extra: &[&str]| {
-        let mut args = identify("rigid-body", "u", "q", &["--output-kind", "position"]);
-        args.extend_from_slice(extra);
-        args.push(log);
-        ispkit(&args)
-    };
+    let rigid = |extra: &[&str]| ispkit(&axis_fit(&log, extra));
     // A Stribeck fit starts from the equation error: no idim-ls runs.
     let err = assert_exit(&rigid(&["--friction", "stribeck", "--cutoff", "30"]), 2);
     assert!(err.contains("--cutoff and --decimate"));

@@ -118,6 +118,17 @@ fn refused(args: &[&str], file: &Path, expect: &[&str], what: &str) -> String {
     err
 }
 
+/// Runs every model of `models` on `file`, each refused as `refused`
+/// expects and with a message containing every one of `fragments`.
+fn refused_by_every_model(file: &Path, expect: &[&str], fragments: &[&str]) {
+    for (model, args) in models() {
+        let err = refused(&args, file, expect, model);
+        for fragment in fragments {
+            assert!(err.contains(fragment), "{model}: {err}");
+        }
+    }
+}
+
 #[test]
 fn short_records_are_refused_by_every_model() {
     let dir = tempfile::tempdir().unwrap();
@@ -129,10 +140,7 @@ fn short_records_are_refused_by_every_model() {
             |k| (k as f64).sin() + 0.5,
             |k| k as f64 - 1.0,
         );
-        for (model, args) in models() {
-            let err = refused(&args, &p, &["samples, but at least"], model);
-            assert!(err.contains(&format!("{n} samples")), "{model}: {err}");
-        }
+        refused_by_every_model(&p, &["samples, but at least"], &[&format!("{n} samples")]);
     }
 }
 
@@ -140,9 +148,7 @@ fn short_records_are_refused_by_every_model() {
 fn an_all_zero_record_is_refused_by_every_model() {
     let dir = tempfile::tempdir().unwrap();
     let p = log(dir.path(), "zero.csv", 3000, |_| 0.0, |_| 0.0);
-    for (model, args) in models() {
-        refused(&args, &p, &["is constant (every sample is 0)"], model);
-    }
+    refused_by_every_model(&p, &["is constant (every sample is 0)"], &[]);
 }
 
 #[test]
@@ -156,13 +162,7 @@ fn a_constant_input_is_refused_by_every_model() {
         |_| 0.5,
         |k| 10.0 * (k as f64 * 0.01).sin(),
     );
-    for (model, args) in models() {
-        let err = refused(&args, &p, &["input `"], model);
-        assert!(
-            err.contains("is constant (every sample is 0.5)"),
-            "{model}: {err}"
-        );
-    }
+    refused_by_every_model(&p, &["input `"], &["is constant (every sample is 0.5)"]);
 }
 
 #[test]
@@ -175,14 +175,11 @@ fn a_constant_output_is_refused_by_every_model_with_readable_numbers() {
         |k| (k as f64 * 0.01).sin(),
         |_| 2.0,
     );
-    for (model, args) in models() {
-        let err = refused(&args, &p, &["output `"], model);
-        assert!(
-            err.contains("is constant (every sample is 2)"),
-            "{model}: {err}"
-        );
-        assert!(err.contains("constant-w.csv"), "{model}: {err}");
-    }
+    refused_by_every_model(
+        &p,
+        &["output `"],
+        &["is constant (every sample is 2)", "constant-w.csv"],
+    );
 }
 
 #[test]
