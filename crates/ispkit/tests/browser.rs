@@ -393,14 +393,7 @@ fn run_reports_render_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = short_scenario(dir.path());
     let out = dir.path().join("run");
-    ispkit_ok(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--experiments",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    ispkit_ok(&campaign(&scenario, "3", &out, &[]));
     let (html, page) = rendered_report(&browser, &out, "run report");
     assert_figures(
         &page,

@@ -55,10 +55,7 @@ fn the_summary_of_a_diverged_run_records_when_and_reads_back() {
     let dir = tempfile::tempdir().unwrap();
     let s = platform_with(dir.path(), "inertia", "1e-8");
     let out = dir.path().join("out");
-    ispkit_fails(
-        &["run", arg(&s), "--experiments", "1", "--out", arg(&out)],
-        3,
-    );
+    ispkit_fails(&campaign(&s, "1", &out, &[]), 3);
     let v = read_json(&out.join("summary.json"));
     let e = &v["experiments"][0];
     let t = e["diverged_at_s"].as_f64().unwrap();

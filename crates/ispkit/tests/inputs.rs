@@ -273,17 +273,7 @@ fn a_hostile_total_in_a_part_is_refused_at_once() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let part = dir.path().join("part");
-    ispkit_ok(&[
-        "-q",
-        "run",
-        arg(&sc),
-        "--experiments",
-        "4",
-        "--shard",
-        "0/2",
-        "--out",
-        arg(&part),
-    ]);
+    ispkit_ok(&campaign(&sc, "4", &part, &["-q", "--shard", "0/2"]));
     let summary = part.join("summary.json");
     let text = std::fs::read_to_string(&summary).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();

@@ -56,7 +56,7 @@ fn run_creates_a_missing_out_folder_and_its_parents() {
     let dir = tempfile::tempdir().unwrap();
     let s = scenarios().join("cb1-pa.toml");
     let target = dir.path().join("a/b/c");
-    ispkit_ok(&["run", arg(&s), "--experiments", "1", "--out", arg(&target)]);
+    ispkit_ok(&campaign(&s, "1", &target, &[]));
     assert_eq!(
         listing(&target),
         ["experiment-0000.csv", "scenario.toml", "summary.json"]

@@ -73,16 +73,7 @@ fn record_every_keeps_every_nth_period_and_says_so() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ispkit_ok(&[
-        "run",
-        arg(&sc),
-        "--experiments",
-        "2",
-        "--record-every",
-        "7",
-        "--out",
-        arg(&out),
-    ]);
+    ispkit_ok(&campaign(&sc, "2", &out, &["--record-every", "7"]));
     for k in 0..2 {
         let memory = String::from_utf8(in_memory_csv(&sc, k)).unwrap();
         let lines: Vec<&str> = memory.lines().collect();
@@ -123,12 +114,12 @@ fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ispkit_ok(&["run", arg(&sc), "--experiments", "5", "--out", arg(&out)]);
+    ispkit_ok(&campaign(&sc, "5", &out, &[]));
     assert_eq!(listing(&out).len(), 7);
     // A report added to the folder is of the earlier run too.
     ispkit_ok(&["report", arg(&out)]);
     assert!(out.join("index.html").exists());
-    ispkit_ok(&["run", arg(&sc), "--experiments", "2", "--out", arg(&out)]);
+    ispkit_ok(&campaign(&sc, "2", &out, &[]));
     assert_eq!(
         listing(&out),
         [
@@ -162,9 +153,9 @@ fn run_refuses_to_overwrite_the_users_scenario_in_its_out_folder() {
     assert_eq!(listing(&my), ["scenario.toml"]);
     // Its own scenario.toml a run replaces.
     let out = dir.path().join("o");
-    ispkit_ok(&["run", arg(&mine), "--experiments", "1", "--out", arg(&out)]);
+    ispkit_ok(&campaign(&mine, "1", &out, &[]));
     let copy = out.join("scenario.toml");
-    ispkit_ok(&["run", arg(&copy), "--experiments", "1", "--out", arg(&out)]);
+    ispkit_ok(&campaign(&copy, "1", &out, &[]));
 }
 
 #[test]
@@ -172,7 +163,7 @@ fn single_file_outputs_replace_only_their_own_files() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let out = dir.path().join("o");
-    ispkit_ok(&["run", arg(&sc), "--experiments", "1", "--out", arg(&out)]);
+    ispkit_ok(&campaign(&sc, "1", &out, &[]));
     let csv = out.join("experiment-0000.csv");
     let before = std::fs::read(&csv).unwrap();
     // Replay given its input as --out: refused, the log intact.
@@ -255,25 +246,13 @@ fn a_full_disk_names_the_file_exits_1_and_leaves_no_partial_file() {
     let sc = short_scenario(dir.path());
     // An experiment's CSV is about 250 kB: the 64 KiB disk fills during the first.
     let out = disk.path().join("o");
-    let err = ispkit_fails(
-        &["run", arg(&sc), "--experiments", "2", "--out", arg(&out)],
-        1,
-    );
+    let err = ispkit_fails(&campaign(&sc, "2", &out, &[]), 1);
     assert!(err.contains("experiment-000"), "{err}");
     assert!(err.contains("No space left on device"), "{err}");
     // Only the manifest: no CSV, partial or whole, and no summary.
     assert_eq!(listing(&out), [".ispkit-outputs"]);
     // The folder is still the run's: a run that fits reuses it.
-    ispkit_ok(&[
-        "run",
-        arg(&sc),
-        "--experiments",
-        "1",
-        "--record-every",
-        "100",
-        "--out",
-        arg(&out),
-    ]);
+    ispkit_ok(&campaign(&sc, "1", &out, &["--record-every", "100"]));
     assert_eq!(
         listing(&out),
         ["experiment-0000.csv", "scenario.toml", "summary.json"]

@@ -94,14 +94,7 @@ fn recorded_signals_have_the_documented_columns() {
     let dir = tempfile::tempdir().unwrap();
     let s = noisy_scenario(dir.path());
     let out = dir.path().join("out");
-    let o = ispkit(&[
-        "run",
-        s.to_str().unwrap(),
-        "--experiments",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = ispkit(&campaign(&s, "1", &out, &[]));
     assert!(o.status.success());
     let csv = std::fs::read_to_string(out.join("experiment-0000.csv")).unwrap();
     let header = csv.lines().next().unwrap();
@@ -219,14 +212,7 @@ fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
     let s = dir.path().join("still.toml");
     std::fs::write(&s, text).unwrap();
     let out = dir.path().join("o");
-    ispkit_ok(&[
-        "run",
-        s.to_str().unwrap(),
-        "--experiments",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    ispkit_ok(&campaign(&s, "2", &out, &[]));
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"normalized_std\""), "{summary}");
     for cmd in ["merge", "report"] {
@@ -260,16 +246,7 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
         let s = dir.path().join(format!("{name}.toml"));
         std::fs::write(&s, text).unwrap();
         let out = dir.path().join(name);
-        ispkit_ok(&[
-            "run",
-            s.to_str().unwrap(),
-            "--experiments",
-            "4",
-            "--shard",
-            shard,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        ispkit_ok(&campaign(&s, "4", &out, &["--shard", shard]));
         out.join("summary.json")
     };
     let first = run(&a, "0/2", "a0");

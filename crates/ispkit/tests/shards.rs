@@ -19,17 +19,7 @@ fn short_scenario(dir: &Path) -> PathBuf {
 fn shard(scenario: &Path, dir: &Path, i: u32, n: u32) -> PathBuf {
     let out = dir.join(format!("shard-{i}"));
     let spec = format!("{i}/{n}");
-    ispkit_ok(&[
-        "-q",
-        "run",
-        arg(scenario),
-        "--experiments",
-        "10",
-        "--shard",
-        &spec,
-        "--out",
-        arg(&out),
-    ]);
+    ispkit_ok(&campaign(scenario, "10", &out, &["-q", "--shard", &spec]));
     out
 }
 
@@ -38,15 +28,7 @@ fn merge_names_missing_and_unfinished_shards_and_partial_merges_are_marked() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let whole = dir.path().join("whole");
-    ispkit_ok(&[
-        "-q",
-        "run",
-        arg(&sc),
-        "--experiments",
-        "10",
-        "--out",
-        arg(&whole),
-    ]);
+    ispkit_ok(&campaign(&sc, "10", &whole, &["-q"]));
     let parts: Vec<PathBuf> = (0..4).map(|i| shard(&sc, dir.path(), i, 4)).collect();
     // Shard 2 did not finish: its folder is there, its summary is not.
     std::fs::remove_file(parts[2].join("summary.json")).unwrap();

@@ -174,6 +174,20 @@ pub fn identify<'a>(
     args
 }
 
+/// `run SCENARIO --experiments N`, then `options`, then `--out OUT`: a
+/// campaign of `experiments` recorded in the folder `out`.
+pub fn campaign<'a>(
+    scenario: &'a Path,
+    experiments: &'a str,
+    out: &'a Path,
+    options: &[&'a str],
+) -> Vec<&'a str> {
+    let mut args = vec!["run", arg(scenario), "--experiments", experiments];
+    args.extend_from_slice(options);
+    args.extend(["--out", arg(out)]);
+    args
+}
+
 /// `plot LOG --x X --y Y` (the columns drawn), then `rest` (options).
 pub fn plot<'a>(log: &'a Path, x: &'a str, y: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec!["plot", arg(log), "--x", x, "--y", y];
