@@ -478,20 +478,19 @@ fn sweep_reports_render_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = short_scenario(dir.path());
     let out = dir.path().join("sweep");
-    ispkit_ok(&[
-        "sweep",
-        scenario.to_str().unwrap(),
-        "--key",
+    ispkit_ok(&sweep(
+        &scenario,
         "carrier.yaw.frequency_hz",
-        "--values",
         "0.2:1:log3",
-        "--key",
-        "carrier.yaw.amplitude",
-        "--values",
-        "1,3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &[
+            "--key",
+            "carrier.yaw.amplitude",
+            "--values",
+            "1,3",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    ));
     let (html, page) = rendered_report(&browser, &out, "sweep report");
     assert_eq!(page.outline().get(1).map(String::as_str), Some("p.about"));
     assert_eq!(page.outline().last().map(String::as_str), Some("footer"));
@@ -535,23 +534,21 @@ fn identify_reports_render_in_a_browser() {
     let Some(browser) = chromium() else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ident");
-    let data = repo().join("crates/ispkit-ident/data/ident1.csv");
-    ispkit_ok(&[
-        "identify",
-        "--model",
+    let data = ident1_record();
+    ispkit_ok(&identify(
         "rigid-body",
-        "--friction",
-        "stribeck",
-        "--input",
         "v",
-        "--input-gain",
-        "0.6",
-        "--output",
         "w",
-        data.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &[
+            "--friction",
+            "stribeck",
+            "--input-gain",
+            "0.6",
+            arg(&data),
+            "--out",
+            arg(&out),
+        ],
+    ));
     let (html, page) = rendered_report(&browser, &out, "identify report");
     assert_figures(
         &page,

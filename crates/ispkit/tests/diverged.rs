@@ -97,18 +97,12 @@ fn a_sweep_through_a_diverging_value_writes_its_points_and_exits_3() {
     let s = scenarios().join("paper-platform.toml");
     let out = dir.path().join("sweep");
     let stderr = ispkit_fails(
-        &[
-            "sweep",
-            arg(&s),
-            "--key",
+        &sweep(
+            &s,
             "plant.inertia",
-            "--values",
             "1e-8,0.029",
-            "--experiments",
-            "1",
-            "--out",
-            arg(&out),
-        ],
+            &["--experiments", "1", "--out", arg(&out)],
+        ),
         3,
     );
     let line = stderr

@@ -10,11 +10,6 @@ use std::path::{Path, PathBuf};
 const BOUNDS: &str = "inertia=0.000174533:0.00349066,coulomb=0:0.2,static=0:0.3,\
 stribeck_velocity=0.0572958:5.72958,exponent=0.5:3,viscous=0:0.00174533";
 
-/// IDENT-1's record.
-fn ident1_data() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv")
-}
-
 /// `identify` of a rigid body from IDENT-1's columns, with its bounds.
 fn ident1_rigid_body() -> Vec<&'static str> {
     identify(
@@ -27,7 +22,7 @@ fn ident1_rigid_body() -> Vec<&'static str> {
 
 #[test]
 fn ident1_from_the_command_line_meets_its_targets() {
-    let data = ident1_data();
+    let data = ident1_record();
     let dir = tempfile::tempdir().unwrap();
     let mut args = ident1_rigid_body();
     args.extend([
@@ -259,7 +254,7 @@ fn the_interval_method_is_the_users_choice() {
     // IDENT-1 with the Gauss-Newton segment sandwich instead of the default:
     // the report names it, and its viscous interval is narrower than the
     // default (the secant Hessian's spread along the Coulomb-viscous valley).
-    let data = ident1_data();
+    let data = ident1_record();
     let run = |method: &str| -> serde_json::Value {
         let mut args = ident1_rigid_body();
         args.extend(["--intervals", method, data.to_str().unwrap(), "--json"]);
@@ -287,7 +282,7 @@ fn the_sample_period_comes_from_the_logs_time_column() {
     // IDENT-1's first 3 s with the time column stretched to 2 ms: `--ts
     // 0.001` contradicts it (exit 2, both periods named); without `--ts` the
     // column's 2 ms is used, and the inertia doubles (J w' = torque).
-    let data = ident1_data();
+    let data = ident1_record();
     let text = std::fs::read_to_string(data).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let write = |name: &str, scale: f64| -> PathBuf {

@@ -94,19 +94,14 @@ fn too_many_threads_are_refused() {
 #[test]
 fn a_sweep_grid_too_large_is_refused_before_any_work() {
     // The scenario does not exist: the grid is counted before it is read.
+    let missing = Path::new("no-such-scenario.toml");
     let o = ispkit_within(
-        &[
-            "sweep",
-            "no-such-scenario.toml",
-            "--key",
+        &sweep(
+            missing,
             "controller.pi.kp",
-            "--values",
             "0.1:1:100000",
-            "--key",
-            "controller.pi.ki",
-            "--values",
-            "1:10:100000",
-        ],
+            &["--key", "controller.pi.ki", "--values", "1:10:100000"],
+        ),
         Duration::from_secs(30),
     );
     refused(
@@ -115,22 +110,21 @@ fn a_sweep_grid_too_large_is_refused_before_any_work() {
     );
     // Three keys of 100,000 values: 10^15 points.
     let o = ispkit_within(
-        &[
-            "sweep",
-            "no-such-scenario.toml",
-            "--key",
+        &sweep(
+            missing,
             "a",
-            "--values",
             "0:1:100000",
-            "--key",
-            "b",
-            "--values",
-            "0:1:100000",
-            "--key",
-            "c",
-            "--values",
-            "0:1:100000",
-        ],
+            &[
+                "--key",
+                "b",
+                "--values",
+                "0:1:100000",
+                "--key",
+                "c",
+                "--values",
+                "0:1:100000",
+            ],
+        ),
         Duration::from_secs(30),
     );
     refused(&o, "has 1000000000000000 points");
@@ -140,16 +134,12 @@ fn a_sweep_grid_too_large_is_refused_before_any_work() {
 fn zero_experiments_per_point_are_refused_not_made_one() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
-    let o = ispkit(&[
-        "sweep",
-        arg(&sc),
-        "--key",
+    let o = ispkit(&sweep(
+        &sc,
         "controller.pi.kp",
-        "--values",
         "0.5",
-        "--experiments",
-        "0",
-    ]);
+        &["--experiments", "0"],
+    ));
     refused(&o, "--experiments 0: a point needs at least 1 experiment");
 }
 
@@ -158,17 +148,12 @@ fn range_values_are_exact_at_their_ends_and_read_as_decimals() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let firsts = |spec: &str| -> Vec<String> {
-        let o = ispkit_ok(&[
-            "-q",
-            "sweep",
-            arg(&sc),
-            "--key",
+        let o = ispkit_ok(&sweep(
+            &sc,
             "carrier.yaw.frequency_hz",
-            "--values",
             spec,
-            "--experiments",
-            "1",
-        ]);
+            &["-q", "--experiments", "1"],
+        ));
         stdout_of(&o)
             .lines()
             .skip(1)
@@ -283,23 +268,22 @@ fn a_hostile_total_in_a_part_is_refused_at_once() {
     refused(&o, "the parts hold 2 of 1000000000000000000");
 
     // A sweep part whose values were edited into a grid of 10^15 points.
-    let sweep = dir.path().join("sweep");
-    ispkit_ok(&[
-        "-q",
-        "sweep",
-        arg(&sc),
-        "--key",
+    let sweep_dir = dir.path().join("sweep");
+    ispkit_ok(&sweep(
+        &sc,
         "controller.pi.kp",
-        "--values",
         "0.5,1",
-        "--experiments",
-        "1",
-        "--shard",
-        "0/2",
-        "--out",
-        arg(&sweep),
-    ]);
-    let file = sweep.join("sweep-part.json");
+        &[
+            "-q",
+            "--experiments",
+            "1",
+            "--shard",
+            "0/2",
+            "--out",
+            arg(&sweep_dir),
+        ],
+    ));
+    let file = sweep_dir.join("sweep-part.json");
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     let axis: Vec<f64> = (0..100_000).map(f64::from).collect();
@@ -307,7 +291,7 @@ fn a_hostile_total_in_a_part_is_refused_at_once() {
     v["axes"] = serde_json::json!([axis, axis, axis]);
     v["total_points"] = serde_json::json!(1_000_000_000_000_000u64);
     std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = ispkit_within(&["merge", arg(&sweep)], Duration::from_secs(60));
+    let o = ispkit_within(&["merge", arg(&sweep_dir)], Duration::from_secs(60));
     refused(
         &o,
         "has 1000000000000000 points; a sweep runs at most 1000000",

@@ -10,17 +10,12 @@ fn sweep_values_may_start_with_a_negative_number() {
     let dir = tempfile::tempdir().unwrap();
     let s = write_file(dir.path(), "short.toml", &shortened("cb1-pa", "1.0", "0.5"));
     for values in ["-90,0", "-90:0:2"] {
-        let o = ispkit(&[
-            "sweep",
-            s.to_str().unwrap(),
-            "--key",
+        let o = ispkit(&sweep(
+            &s,
             "carrier.yaw.phase_deg",
-            "--values",
             values,
-            "--experiments",
-            "1",
-            "--json",
-        ]);
+            &["--experiments", "1", "--json"],
+        ));
         assert!(o.status.success(), "--values {values}: {}", stderr_of(&o));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         let firsts: Vec<f64> = v

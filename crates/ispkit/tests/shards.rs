@@ -129,21 +129,13 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
     let sc = short_scenario(dir.path());
     // The sweep over the frequencies `frequencies_hz` and two gains.
     let sweep = |frequencies_hz: &str, extra: &[&str]| {
-        let mut args = vec![
-            "-q",
-            "sweep",
-            arg(&sc),
-            "--key",
+        let mut args = sweep(
+            &sc,
             "carrier.yaw.frequency_hz",
-            "--values",
             frequencies_hz,
-            "--key",
-            "controller.pi.kp",
-            "--values",
-            "0.5,1",
-            "--experiments",
-            "2",
-        ];
+            &["-q", "--key", "controller.pi.kp", "--values", "0.5,1"],
+        );
+        args.extend(["--experiments", "2"]);
         args.extend_from_slice(extra);
         ispkit_ok(&args)
     };

@@ -143,20 +143,21 @@ pub fn adaptive_law<'a>(
     s0: &'a str,
     rest: &[&'a str],
 ) -> Vec<&'a str> {
-    let mut args = vec![
-        "replay",
-        "adaptive-law",
-        "--law",
-        law,
-        "--lambda",
-        lambda,
-        "--b0",
-        b0,
-        "--s0",
-        s0,
-    ];
-    args.extend_from_slice(rest);
-    args
+    followed_by(
+        vec![
+            "replay",
+            "adaptive-law",
+            "--law",
+            law,
+            "--lambda",
+            lambda,
+            "--b0",
+            b0,
+            "--s0",
+            s0,
+        ],
+        rest,
+    )
 }
 
 /// `identify --model MODEL --input INPUT --output OUTPUT` (the columns of
@@ -167,11 +168,12 @@ pub fn identify<'a>(
     output: &'a str,
     rest: &[&'a str],
 ) -> Vec<&'a str> {
-    let mut args = vec![
-        "identify", "--model", model, "--input", input, "--output", output,
-    ];
-    args.extend_from_slice(rest);
-    args
+    followed_by(
+        vec![
+            "identify", "--model", model, "--input", input, "--output", output,
+        ],
+        rest,
+    )
 }
 
 /// `run SCENARIO --experiments N`, then `options`, then `--out OUT`: a
@@ -182,15 +184,40 @@ pub fn campaign<'a>(
     out: &'a Path,
     options: &[&'a str],
 ) -> Vec<&'a str> {
-    let mut args = vec!["run", arg(scenario), "--experiments", experiments];
-    args.extend_from_slice(options);
+    let mut args = followed_by(
+        vec!["run", arg(scenario), "--experiments", experiments],
+        options,
+    );
     args.extend(["--out", arg(out)]);
     args
 }
 
 /// `plot LOG --x X --y Y` (the columns drawn), then `rest` (options).
 pub fn plot<'a>(log: &'a Path, x: &'a str, y: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
-    let mut args = vec!["plot", arg(log), "--x", x, "--y", y];
+    followed_by(vec!["plot", arg(log), "--x", x, "--y", y], rest)
+}
+
+/// `sweep SCENARIO --key KEY --values VALUES` (a sweep of one key), then
+/// `rest` (more keys, options).
+pub fn sweep<'a>(
+    scenario: &'a Path,
+    key: &'a str,
+    values: &'a str,
+    rest: &[&'a str],
+) -> Vec<&'a str> {
+    followed_by(
+        vec!["sweep", arg(scenario), "--key", key, "--values", values],
+        rest,
+    )
+}
+
+/// `ident1.csv`, the IDENT-1 record of `ispkit-ident`.
+pub fn ident1_record() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../ispkit-ident/data/ident1.csv")
+}
+
+/// The arguments `args` followed by `rest`.
+fn followed_by<'a>(mut args: Vec<&'a str>, rest: &[&'a str]) -> Vec<&'a str> {
     args.extend_from_slice(rest);
     args
 }
