@@ -318,12 +318,7 @@ fn assert_figures(page: &Page, html: &Path, expect: &[Expect<'_>]) {
         );
         // Two axes and the grid.
         assert!(f["lines"].as_u64().unwrap() >= 10, "figure {i}: {f}");
-        let texts: Vec<&str> = f["texts"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| t.as_str().unwrap())
-            .collect();
+        let texts: Vec<&str> = strings(&f["texts"]);
         for t in e.texts {
             assert!(texts.contains(t), "figure {i}: no text {t:?} in {texts:?}");
         }

@@ -213,12 +213,11 @@ fn special_files_are_refused_not_read_without_end() {
 #[test]
 fn a_file_that_is_not_a_scenario_is_not_echoed() {
     let dir = tempfile::tempdir().unwrap();
-    let passwd = dir.path().join("passwd");
-    std::fs::write(
-        &passwd,
+    let passwd = write_file(
+        dir.path(),
+        "passwd",
         "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n",
-    )
-    .unwrap();
+    );
     for file in [passwd.as_path(), Path::new("/etc/passwd")] {
         if !file.is_file() {
             continue;

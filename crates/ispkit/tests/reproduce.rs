@@ -162,12 +162,7 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     }
     // No fitted parameter sits silently on a bound.
     let vl = &j["velocity_loop"];
-    let warnings: Vec<&str> = vl["warnings"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|w| w.as_str().unwrap())
-        .collect();
+    let warnings: Vec<&str> = strings(&vl["warnings"]);
     for p in vl["parameters_at_bounds"].as_array().unwrap() {
         let p = p.as_str().unwrap();
         assert!(
@@ -184,12 +179,7 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     // viscous coefficients at 0, in all four sub-movements.
     let fixed = vl["fixed_parameters"].as_array().unwrap();
     assert_eq!(fixed.len(), 12, "{fixed:?}");
-    let at_bounds: Vec<&str> = vl["parameters_at_bounds"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| p.as_str().unwrap())
-        .collect();
+    let at_bounds: Vec<&str> = strings(&vl["parameters_at_bounds"]);
     let parameters = vl["parameters"].as_array().unwrap();
     for x in fixed {
         let name = x["name"].as_str().unwrap();

@@ -203,14 +203,10 @@ fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
 #[test]
 fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("amplitude = 3.141592653589793", "amplitude = 0.0")
-        .replace("duration = 12.0", "duration = 2.0")
-        .replace("settle = 6.0", "settle = 1.0");
+    let text = shortened("cb1-pa", "2.0", "1.0")
+        .replace("amplitude = 3.141592653589793", "amplitude = 0.0");
     assert!(text.contains("amplitude = 0.0"));
-    let s = dir.path().join("still.toml");
-    std::fs::write(&s, text).unwrap();
+    let s = write_file(dir.path(), "still.toml", &text);
     let out = dir.path().join("o");
     ispkit_ok(&campaign(&s, "2", &out, &[]));
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
@@ -236,15 +232,11 @@ fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
 #[test]
 fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let a = base
-        .replace("duration = 12.0", "duration = 1.0")
-        .replace("settle = 6.0", "settle = 0.5");
+    let a = shortened("cb1-pa", "1.0", "0.5");
     let b = a.replace("u_ref = 0.0", "u_ref = 0.1");
     assert_ne!(a, b);
     let run = |text: &str, shard: &str, name: &str| {
-        let s = dir.path().join(format!("{name}.toml"));
-        std::fs::write(&s, text).unwrap();
+        let s = write_file(dir.path(), &format!("{name}.toml"), text);
         let out = dir.path().join(name);
         ispkit_ok(&campaign(&s, "4", &out, &["--shard", shard]));
         out.join("summary.json")

@@ -15,29 +15,31 @@ fn longest_number(text: &str) -> usize {
         .unwrap_or(0)
 }
 
+/// Asserts that the message `err` contains `fragment` and no number longer
+/// than 30 characters.
+fn assert_short_message(err: &str, fragment: &str) {
+    assert!(err.contains(fragment), "{err}");
+    assert!(longest_number(err) <= 30, "{err}");
+}
+
 #[test]
 fn a_forgetting_factor_of_0_prints_a_short_readable_range() {
     let log = mrac_log();
     for law in ["pa", "rls"] {
         let err = ispkit_fails(&adaptive_law(law, "0", "0.9827", "0", &[arg(&log)]), 2);
-        assert!(
-            err.contains("`lambda` = 0 is outside the accepted range (0, 1]"),
-            "{err}"
-        );
-        assert!(longest_number(&err) <= 30, "{err}");
+        assert_short_message(&err, "`lambda` = 0 is outside the accepted range (0, 1]");
     }
 }
 
 #[test]
 fn an_out_of_range_scenario_value_names_its_line_and_column() {
     let dir = tempfile::tempdir().unwrap();
-    let file = dir.path().join("bad.toml");
     // `kp = -1` on line 5, `supply_voltage` on line 3 of another file.
-    std::fs::write(
-        &file,
+    let file = write_file(
+        dir.path(),
+        "bad.toml",
         "name = \"bad\"\n\n[controller.pi]\nki = 1.0\nkp = -1\n",
-    )
-    .unwrap();
+    );
     let err = ispkit_fails(&["scenario", "check", file.to_str().unwrap()], 2);
     assert!(
         err.contains("bad.toml: line 5, column 1: `controller.pi.kp`: `kp` = -1 is outside the accepted range [0, inf)"),
@@ -49,11 +51,10 @@ fn an_out_of_range_scenario_value_names_its_line_and_column() {
     )
     .unwrap();
     let err = ispkit_fails(&["run", file.to_str().unwrap()], 2);
-    assert!(
-        err.contains("line 3, column 52: `plant.motor.supply_voltage`: -1e300 must be a finite number greater than 0"),
-        "{err}"
+    assert_short_message(
+        &err,
+        "line 3, column 52: `plant.motor.supply_voltage`: -1e300 must be a finite number greater than 0",
     );
-    assert!(longest_number(&err) <= 30, "{err}");
 }
 
 #[test]
