@@ -212,9 +212,7 @@ fn special_files_are_refused_not_read_without_end() {
 
 #[test]
 fn a_file_that_is_not_a_scenario_is_not_echoed() {
-    let dir = tempfile::tempdir().unwrap();
-    let passwd = write_file(
-        dir.path(),
+    let (_dir, passwd) = temp_file(
         "passwd",
         "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n",
     );

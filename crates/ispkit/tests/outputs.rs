@@ -15,10 +15,8 @@ use ispkit_sim::scenario::Scenario;
 /// CB-1 PA, 1 s long (1000 periods), with noise and a drawn environment so
 /// that every experiment differs.
 fn short_scenario(dir: &Path) -> PathBuf {
-    let text = shortened("cb1-pa", "1.0", "0.5").replace(
-        "[sensors]",
-        "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
-    ) + "\n[environment]\nfriction_scale_std = 0.1\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 3\nseed = 7\n";
+    let text = with_noisy_gyro(&shortened("cb1-pa", "1.0", "0.5"))
+        + "\n[environment]\nfriction_scale_std = 0.1\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 3\nseed = 7\n";
     assert!(
         text.contains("duration = 1.0"),
         "the scenario's duration moved"

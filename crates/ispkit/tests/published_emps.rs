@@ -65,6 +65,24 @@ fn parameter(r: &serde_json::Value, name: &str) -> f64 {
     r["parameters"][name].as_f64().unwrap()
 }
 
+/// Asserts that each parameter of the report `r` is within `relative` of
+/// its figure in `PUBLISHED` (the offset within `offset` N), the figures
+/// named `against` in the message; each estimate printed if `print`.
+fn assert_figures(r: &serde_json::Value, offset: f64, relative: f64, against: &str, print: bool) {
+    for (name, figure) in PUBLISHED {
+        let got = parameter(r, name);
+        if print {
+            eprintln!("{name}: {got} ({figure}), 95 % {}", r["ci95"][name]);
+        }
+        let ok = if name == "offset" {
+            (got - figure).abs() <= offset
+        } else {
+            ((got - figure) / figure).abs() <= relative
+        };
+        assert!(ok, "{name}: {got} against the {against} {figure}");
+    }
+}
+
 /// The published figures from the benchmark's own record.
 ///
 /// The reference model was identified by IDIM-LS on this record; our filter
@@ -81,15 +99,7 @@ fn published_figures() {
         return;
     };
     let r = identify_emps(Path::new(&record));
-    for (name, published) in PUBLISHED {
-        let got = parameter(&r, name);
-        let ok = if name == "offset" {
-            (got - published).abs() <= 0.2
-        } else {
-            ((got - published) / published).abs() <= 0.02
-        };
-        assert!(ok, "{name}: {got} against the published {published}");
-    }
+    assert_figures(&r, 0.2, 0.02, "published", false);
     let e = r["relative_error_percent"].as_f64().unwrap();
     assert!(e < 10.0, "relative torque error {e} %");
 }
@@ -154,16 +164,7 @@ fn the_same_command_recovers_a_simulated_emps() {
     // reading the force as the mean of successive drive samples moves the
     // estimates the other way. The bounds: 0.5 % relative, 0.05 N on the
     // offset.
-    for (name, truth) in PUBLISHED {
-        let got = parameter(&r, name);
-        eprintln!("{name}: {got} ({truth}), 95 % {}", r["ci95"][name]);
-        let ok = if name == "offset" {
-            (got - truth).abs() <= 0.05
-        } else {
-            ((got - truth) / truth).abs() <= 0.005
-        };
-        assert!(ok, "{name}: {got} against the model's {truth}");
-    }
+    assert_figures(&r, 0.05, 0.005, "model's", true);
     let e = r["relative_error_percent"].as_f64().unwrap();
     assert!(e.is_finite() && e < 10.0, "relative torque error {e} %");
 }

@@ -152,9 +152,7 @@ fn bad_settings_exit_2_and_name_the_setting() {
 
 #[test]
 fn a_log_with_sensor_faults_replays_to_finite_values() {
-    let dir = tempfile::tempdir().unwrap();
-    let log = write_file(
-        dir.path(),
+    let (_dir, log) = temp_file(
         "faults.csv",
         "w2,u\n1,0.5\nNaN,0.4\ninf,0.3\n0.5,-inf\n0.4,0.2\n",
     );

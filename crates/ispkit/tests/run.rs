@@ -9,18 +9,9 @@ use std::path::{Path, PathBuf};
 /// CB-1 PA with noise, drift and a drawn environment, 3 s long: every
 /// experiment differs, so determinism is tested for real.
 fn noisy_scenario(dir: &Path) -> PathBuf {
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("duration = 12.0", "duration = 3.0")
-        .replace("settle = 6.0", "settle = 1.0")
-        .replace(
-            "[sensors]",
-            "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
-        )
+    let text = with_noisy_gyro(&shortened("cb1-pa", "3.0", "1.0"))
         + "\n[environment]\nfriction_scale_std = 0.1\nke_scale_std = 0.05\nfriction_drift_std = 0.01\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 6\nseed = 42\n";
-    let p = dir.join("noisy.toml");
-    std::fs::write(&p, text).unwrap();
-    p
+    write_file(dir, "noisy.toml", &text)
 }
 
 #[test]

@@ -33,10 +33,8 @@ fn a_forgetting_factor_of_0_prints_a_short_readable_range() {
 
 #[test]
 fn an_out_of_range_scenario_value_names_its_line_and_column() {
-    let dir = tempfile::tempdir().unwrap();
     // `kp = -1` on line 5, `supply_voltage` on line 3 of another file.
-    let file = write_file(
-        dir.path(),
+    let (_dir, file) = temp_file(
         "bad.toml",
         "name = \"bad\"\n\n[controller.pi]\nki = 1.0\nkp = -1\n",
     );

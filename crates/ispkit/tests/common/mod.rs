@@ -123,6 +123,23 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> PathBuf {
     p
 }
 
+/// The scenario `text` with a noisy gyro (0.004 deg/s/sqrt(Hz), 200 Hz) in
+/// its `[sensors]`.
+pub fn with_noisy_gyro(text: &str) -> String {
+    text.replace(
+        "[sensors]",
+        "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
+    )
+}
+
+/// A new temporary folder (removed when dropped) holding only the file
+/// `name` with `text`; the folder and the file's path.
+pub fn temp_file(name: &str, text: &str) -> (tempfile::TempDir, PathBuf) {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let p = write_file(dir.path(), name, text);
+    (dir, p)
+}
+
 /// The shipped scenario `scenarios/NAME.toml` with its duration and its
 /// metric's settle time (s, as written in TOML) in place of 12 s and 6 s.
 pub fn shortened(name: &str, duration: &str, settle: &str) -> String {
