@@ -324,8 +324,6 @@ fn the_sample_period_comes_from_the_logs_time_column() {
     assert!((j2 / j1 - 2.0).abs() < 0.05, "{j2} vs {j1}");
 }
 
-/// A closed-loop record of the demonstration axis (`t`, `u` N m, `q` deg),
-/// written as CSV or as a MAT-file (compressed or not).
 /// `identify` of a rigid body from the position record `log` of
 /// `demo_record`, with `options`.
 fn axis_fit<'a>(log: &'a Path, options: &[&'a str]) -> Vec<&'a str> {
@@ -335,7 +333,10 @@ fn axis_fit<'a>(log: &'a Path, options: &[&'a str]) -> Vec<&'a str> {
     args
 }
 
-fn demo_record(path: &Path, n: usize, seed: u64, compressed: bool) {
+/// A closed-loop record of the demonstration axis (`t`, `u` N m, `q` deg),
+/// written as `dir/name`, CSV or a MAT-file (compressed or not); its path.
+fn demo_record(dir: &Path, name: &str, n: usize, seed: u64, compressed: bool) -> PathBuf {
+    let path = dir.join(name);
     use ispkit_ident::rigid_body::demo;
     let (u, q) = demo::pd_record(&demo::axis(), n, 2e-4, seed);
     let mut t = ispkit_sim::Table::with_columns(&["t", "u", "q"]);
@@ -343,11 +344,12 @@ fn demo_record(path: &Path, n: usize, seed: u64, compressed: bool) {
         t.push_row(&[k as f64 * 1e-3, u[k], q[k]]);
     }
     if path.extension().is_some_and(|e| e == "mat") {
-        let f = std::fs::File::create(path).unwrap();
+        let f = std::fs::File::create(&path).unwrap();
         ispkit_data::mat::write_mat(&t, f, compressed).unwrap();
     } else {
-        t.write_csv_file(path).unwrap();
+        t.write_csv_file(&path).unwrap();
     }
+    path
 }
 
 /// A successful `identify --json`'s report, checked to read back as the
@@ -370,10 +372,8 @@ fn typed_round_trip(stdout: &[u8]) -> ispkit_ident::identify::IdentifyReport {
 #[test]
 fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_csv() {
     let dir = tempfile::tempdir().unwrap();
-    let est = dir.path().join("axis.mat");
-    let val = dir.path().join("second.csv");
-    demo_record(&est, 25_000, 1, true);
-    demo_record(&val, 15_000, 2, false);
+    let est = demo_record(dir.path(), "axis.mat", 25_000, 1, true);
+    let val = demo_record(dir.path(), "second.csv", 15_000, 2, false);
     let out = dir.path().join("fit");
     let r = report_of(&ispkit(&axis_fit(
         &est,
@@ -455,10 +455,8 @@ fn idim_ls_recovers_the_axis_and_its_offset_from_a_mat_log_and_validates_on_a_cs
 #[test]
 fn a_simulation_error_fit_with_an_offset_starts_from_idim_ls_and_validates() {
     let dir = tempfile::tempdir().unwrap();
-    let est = dir.path().join("axis.csv");
-    let val = dir.path().join("second.mat");
-    demo_record(&est, 6_000, 3, false);
-    demo_record(&val, 4_000, 4, false);
+    let est = demo_record(dir.path(), "axis.csv", 6_000, 3, false);
+    let val = demo_record(dir.path(), "second.mat", 4_000, 4, false);
     let r = report_of(&ispkit(&axis_fit(
         &est,
         &[
@@ -539,8 +537,7 @@ fn bad_mat_logs_exit_2_naming_the_variable_or_the_version() {
 #[test]
 fn rigid_body_options_with_another_model_exit_2() {
     let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("log.csv");
-    demo_record(&log, 100, 1, false);
+    let log = demo_record(dir.path(), "log.csv", 100, 1, false);
     let err = ispkit_fails(
         &identify("first-order-pm", "u", "q", &["--offset", arg(&log)]),
         2,
@@ -567,8 +564,7 @@ fn rigid_body_options_with_another_model_exit_2() {
 #[test]
 fn idim_options_where_no_idim_ls_runs_are_refused_not_ignored() {
     let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("axis.csv");
-    demo_record(&log, 3_000, 1, false);
+    let log = demo_record(dir.path(), "axis.csv", 3_000, 1, false);
     let rigid = |extra: &[&str]| ispkit(&axis_fit(&log, extra));
     // A Stribeck fit starts from the equation error: no idim-ls runs.
     let err = assert_exit(&rigid(&["--friction", "stribeck", "--cutoff", "30"]), 2);

@@ -235,15 +235,11 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
     let first = run(&a, "0/2", "a0");
     let same = run(&a, "1/2", "a1");
     let other = run(&b, "1/2", "b1");
-    let merge = |parts: &[&Path]| {
-        let mut args = vec!["merge"];
-        args.extend(parts.iter().map(|p| p.to_str().unwrap()));
-        ispkit(&args)
-    };
-    let v = json_of(&merge(&[&first, &same]));
+    let merge_parts = |parts: &[&Path]| ispkit(&merge(parts, &[]));
+    let v = json_of(&merge_parts(&[&first, &same]));
     assert_eq!(v["experiments"].as_array().unwrap().len(), 4);
 
-    let err = assert_exit(&merge(&[&first, &other]), 2);
+    let err = assert_exit(&merge_parts(&[&first, &other]), 2);
     assert!(
         err.contains(&format!("{}:", other.display()))
             && err.contains("fingerprint")
@@ -255,12 +251,12 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
     assert!(text.contains("\"index\": 2,"));
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, text.replace("\"index\": 2,", "\"index\": 999,")).unwrap();
-    let err = assert_exit(&merge(&[&bad, &same]), 2);
+    let err = assert_exit(&merge_parts(&[&bad, &same]), 2);
     assert!(
         err.contains(&format!("{}:", bad.display())) && err.contains("999"),
         "{err}"
     );
 
-    let err = assert_exit(&merge(&[&first, &first]), 2);
+    let err = assert_exit(&merge_parts(&[&first, &first]), 2);
     assert!(err.contains("is also in"), "{err}");
 }

@@ -84,13 +84,7 @@ fn merge_names_missing_and_unfinished_shards_and_partial_merges_are_marked() {
     // the other shards, the merge is the single run byte for byte.
     shard(&sc, dir.path(), 2, 4);
     let merged = dir.path().join("merged.json");
-    ispkit_ok(&[
-        "merge",
-        arg(&partial),
-        arg(&parts[2]),
-        "--out",
-        arg(&merged),
-    ]);
+    ispkit_ok(&merge(&[&partial, &parts[2]], &["--out", arg(&merged)]));
     let single = std::fs::read(whole.join("summary.json")).unwrap();
     assert_eq!(std::fs::read(&merged).unwrap(), single);
     let o = run(args(&[]));
@@ -151,14 +145,10 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
         })
         .collect();
     let merged = dir.path().join("merged");
-    let o = ispkit_ok(&[
-        "merge",
-        arg(&parts[2]),
-        arg(&parts[0]),
-        arg(&parts[1]),
-        "--out",
-        arg(&merged),
-    ]);
+    let o = ispkit_ok(&merge(
+        &[&parts[2], &parts[0], &parts[1]],
+        &["--out", arg(&merged)],
+    ));
     assert_eq!(o.stdout, printed, "the merge prints the sweep's CSV");
     for f in ["sweep.csv", "sweep.json", "sweep.svg"] {
         assert_eq!(
@@ -173,26 +163,16 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
     let err = ispkit_fails(&["merge", arg(&parts[0]), arg(&parts[2])], 2);
     assert!(err.contains("shard 1/3 missing: points 1, 4, 7"), "{err}");
     let partial = dir.path().join("partial");
-    ispkit_ok(&[
-        "merge",
-        arg(&parts[0]),
-        arg(&parts[2]),
-        "--partial",
-        "--out",
-        arg(&partial),
-    ]);
+    ispkit_ok(&merge(
+        &[&parts[0], &parts[2]],
+        &["--partial", "--out", arg(&partial)],
+    ));
     let v = read_json(&partial.join("sweep-part.json"));
     assert_eq!(v["partial"]["missing_shards"], serde_json::json!([1]));
     assert_eq!(v["points"].as_array().unwrap().len(), 5);
     // The partial merge and the missing shard give the whole sweep.
     let completed = dir.path().join("completed");
-    ispkit_ok(&[
-        "merge",
-        arg(&partial),
-        arg(&parts[1]),
-        "--out",
-        arg(&completed),
-    ]);
+    ispkit_ok(&merge(&[&partial, &parts[1]], &["--out", arg(&completed)]));
     for f in ["sweep.csv", "sweep.json", "sweep.svg"] {
         assert_eq!(
             std::fs::read(completed.join(f)).unwrap(),

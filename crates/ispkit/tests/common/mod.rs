@@ -218,6 +218,14 @@ pub fn campaign<'a>(
     args
 }
 
+/// `merge PARTS...` (campaign or sweep parts, folders or summaries), then
+/// `rest` (options).
+pub fn merge<'a>(parts: &[&'a Path], rest: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["merge"];
+    args.extend(parts.iter().map(|p| arg(p)));
+    followed_by(args, rest)
+}
+
 /// `plot LOG --x X --y Y` (the columns drawn), then `rest` (options).
 pub fn plot<'a>(log: &'a Path, x: &'a str, y: &'a str, rest: &[&'a str]) -> Vec<&'a str> {
     followed_by(vec!["plot", arg(log), "--x", x, "--y", y], rest)
