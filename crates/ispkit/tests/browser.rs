@@ -385,9 +385,7 @@ fn the_probe_sees_errors_requests_and_empty_figures() {
 #[test]
 fn run_reports_render_in_a_browser() {
     let Some(browser) = chromium() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = short_scenario(dir.path());
-    let out = dir.path().join("run");
+    let (_dir, scenario, out) = run_folder(short_scenario, "run");
     ispkit_ok(&campaign(&scenario, "3", &out, &[]));
     let (html, page) = rendered_report(&browser, &out, "run report");
     assert_figures(
@@ -470,9 +468,7 @@ fn run_reports_render_in_a_browser() {
 #[test]
 fn sweep_reports_render_in_a_browser() {
     let Some(browser) = chromium() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = short_scenario(dir.path());
-    let out = dir.path().join("sweep");
+    let (dir, scenario, out) = run_folder(short_scenario, "sweep");
     ispkit_ok(&sweep(
         &scenario,
         "carrier.yaw.frequency_hz",

@@ -252,9 +252,7 @@ fn a_report_of_a_folder_that_does_not_exist_says_so() {
 
 #[test]
 fn a_hostile_total_in_a_part_is_refused_at_once() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let part = dir.path().join("part");
+    let (dir, sc, part) = run_folder(short_scenario, "part");
     ispkit_ok(&campaign(&sc, "4", &part, &["-q", "--shard", "0/2"]));
     let summary = part.join("summary.json");
     let text = std::fs::read_to_string(&summary).unwrap();

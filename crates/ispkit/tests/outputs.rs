@@ -36,9 +36,7 @@ fn in_memory_csv(scenario: &Path, index: u64) -> Vec<u8> {
 
 #[test]
 fn streamed_recordings_are_the_in_memory_tables_byte_for_byte() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let out = dir.path().join("o");
+    let (_dir, sc, out) = run_folder(short_scenario, "o");
     // Three experiments: a batch of two lanes and a batch of one.
     let o = ispkit_ok(&["run", arg(&sc), "--json", "--out", arg(&out)]);
     for k in 0..3 {
@@ -68,9 +66,7 @@ fn streamed_recordings_are_the_in_memory_tables_byte_for_byte() {
 
 #[test]
 fn record_every_keeps_every_nth_period_and_says_so() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let out = dir.path().join("o");
+    let (_dir, sc, out) = run_folder(short_scenario, "o");
     ispkit_ok(&campaign(&sc, "2", &out, &["--record-every", "7"]));
     for k in 0..2 {
         let memory = String::from_utf8(in_memory_csv(&sc, k)).unwrap();
@@ -94,9 +90,7 @@ fn record_every_keeps_every_nth_period_and_says_so() {
 
 #[test]
 fn record_every_zero_or_without_out_is_refused_before_any_work() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let out = dir.path().join("o");
+    let (_dir, sc, out) = run_folder(short_scenario, "o");
     for args in [
         vec!["run", arg(&sc), "--record-every", "0", "--out", arg(&out)],
         vec!["run", arg(&sc), "--record-every", "3"],
@@ -109,9 +103,7 @@ fn record_every_zero_or_without_out_is_refused_before_any_work() {
 
 #[test]
 fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let out = dir.path().join("o");
+    let (_dir, sc, out) = run_folder(short_scenario, "o");
     ispkit_ok(&campaign(&sc, "5", &out, &[]));
     assert_eq!(listing(&out).len(), 7);
     // A report added to the folder is of the earlier run too.
@@ -158,9 +150,7 @@ fn run_refuses_to_overwrite_the_users_scenario_in_its_out_folder() {
 
 #[test]
 fn single_file_outputs_replace_only_their_own_files() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let out = dir.path().join("o");
+    let (dir, sc, out) = run_folder(short_scenario, "o");
     ispkit_ok(&campaign(&sc, "1", &out, &[]));
     let csv = out.join("experiment-0000.csv");
     let before = std::fs::read(&csv).unwrap();

@@ -43,9 +43,7 @@ fn decode(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
 
 #[test]
 fn png_figures_have_their_size_series_colours_and_text() {
-    let dir = tempfile::tempdir().unwrap();
-    let csv = log(dir.path());
-    let out = dir.path().join("w.png");
+    let (_dir, csv, out) = run_folder(log, "w.png");
     let o = ispkit_ok(&plot(
         &csv,
         "t",
@@ -134,9 +132,7 @@ fn columns_spanning_nearly_the_whole_f64_range_plot() {
 /// the axes (issue 19: w1, about 1/60 of w, was a flat line beside it).
 #[test]
 fn each_y_is_a_panel_with_its_units() {
-    let dir = tempfile::tempdir().unwrap();
-    let csv = log(dir.path());
-    let two = dir.path().join("two.svg");
+    let (dir, csv, two) = run_folder(log, "two.svg");
     ispkit_ok(&plot(
         &csv,
         "t",

@@ -82,9 +82,7 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
 
 #[test]
 fn recorded_signals_have_the_documented_columns() {
-    let dir = tempfile::tempdir().unwrap();
-    let s = noisy_scenario(dir.path());
-    let out = dir.path().join("out");
+    let (_dir, s, out) = run_folder(noisy_scenario, "out");
     let o = ispkit(&campaign(&s, "1", &out, &[]));
     assert!(o.status.success());
     let csv = std::fs::read_to_string(out.join("experiment-0000.csv")).unwrap();

@@ -25,9 +25,7 @@ fn shard(scenario: &Path, dir: &Path, i: u32, n: u32) -> PathBuf {
 
 #[test]
 fn merge_names_missing_and_unfinished_shards_and_partial_merges_are_marked() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let whole = dir.path().join("whole");
+    let (dir, sc, whole) = run_folder(short_scenario, "whole");
     ispkit_ok(&campaign(&sc, "10", &whole, &["-q"]));
     let parts: Vec<PathBuf> = (0..4).map(|i| shard(&sc, dir.path(), i, 4)).collect();
     // Shard 2 did not finish: its folder is there, its summary is not.

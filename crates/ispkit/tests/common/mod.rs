@@ -140,6 +140,19 @@ pub fn temp_file(name: &str, text: &str) -> (tempfile::TempDir, PathBuf) {
     (dir, p)
 }
 
+/// A temporary run folder: a new temporary folder (removed when dropped),
+/// the scenario that `scenario` writes into it, and the path `dir/out` for
+/// a run to record in.
+pub fn run_folder(
+    scenario: impl FnOnce(&Path) -> PathBuf,
+    out: &str,
+) -> (tempfile::TempDir, PathBuf, PathBuf) {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let scenario = scenario(dir.path());
+    let out = dir.path().join(out);
+    (dir, scenario, out)
+}
+
 /// The shipped scenario `scenarios/NAME.toml` with its duration and its
 /// metric's settle time (s, as written in TOML) in place of 12 s and 6 s.
 pub fn shortened(name: &str, duration: &str, settle: &str) -> String {
