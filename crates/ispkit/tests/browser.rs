@@ -17,8 +17,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test helpers: a failure is the test failing
 
 use std::io::Write as _;
+mod common;
+use common::*;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use serde_json::Value;
@@ -27,19 +29,6 @@ const PROBE: &str = include_str!("browser/probe.js");
 
 /// Everything but inline styles and scripts is refused, and reported.
 const POLICY: &str = "default-src 'none'; style-src 'unsafe-inline'; script-src 'unsafe-inline'";
-
-fn ispkit(args: &[&str]) -> Output {
-    let out = Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
-        .output()
-        .expect("the ispkit binary runs");
-    assert!(
-        out.status.success(),
-        "ispkit {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
 
 fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -329,12 +318,7 @@ fn assert_figures(page: &Page, html: &Path, expect: &[Expect<'_>]) {
         );
         // Two axes and the grid.
         assert!(f["lines"].as_u64().unwrap() >= 10, "figure {i}: {f}");
-        let texts: Vec<&str> = f["texts"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| t.as_str().unwrap())
-            .collect();
+        let texts: Vec<&str> = strings(&f["texts"]);
         for t in e.texts {
             assert!(texts.contains(t), "figure {i}: no text {t:?} in {texts:?}");
         }
@@ -355,13 +339,17 @@ fn assert_figures(page: &Page, html: &Path, expect: &[Expect<'_>]) {
 
 /// A 3 s CB-1 PA-MRAC scenario (the shipped one runs 12 s).
 fn short_scenario(dir: &Path) -> PathBuf {
-    let text = std::fs::read_to_string(repo().join("scenarios/cb1-pa.toml"))
-        .unwrap()
-        .replace("duration = 12.0", "duration = 3.0")
-        .replace("settle = 6.0", "settle = 1.0");
-    let path = dir.join("short.toml");
-    std::fs::write(&path, text).unwrap();
-    path
+    write_file(dir, "short.toml", &shortened("cb1-pa", "3.0", "1.0"))
+}
+
+/// Runs `ispkit report` on the folder `out` and loads its `index.html`,
+/// which must render cleanly (`what` names it in failures).
+fn rendered_report(browser: &Path, out: &Path, what: &str) -> (PathBuf, Page) {
+    ispkit_ok(&["report", arg(out)]);
+    let html = out.join("index.html");
+    let page = load(browser, &html);
+    assert_clean(&page, what);
+    (html, page)
 }
 
 #[test]
@@ -397,21 +385,9 @@ fn the_probe_sees_errors_requests_and_empty_figures() {
 #[test]
 fn run_reports_render_in_a_browser() {
     let Some(browser) = chromium() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = short_scenario(dir.path());
-    let out = dir.path().join("run");
-    ispkit(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--experiments",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    ispkit(&["report", out.to_str().unwrap()]);
-    let html = out.join("index.html");
-    let page = load(&browser, &html);
-    assert_clean(&page, "run report");
+    let (_dir, scenario, out) = run_folder(short_scenario, "run");
+    ispkit_ok(&campaign(&scenario, "3", &out, &[]));
+    let (html, page) = rendered_report(&browser, &out, "run report");
     assert_figures(
         &page,
         &html,
@@ -492,27 +468,21 @@ fn run_reports_render_in_a_browser() {
 #[test]
 fn sweep_reports_render_in_a_browser() {
     let Some(browser) = chromium() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = short_scenario(dir.path());
-    let out = dir.path().join("sweep");
-    ispkit(&[
-        "sweep",
-        scenario.to_str().unwrap(),
-        "--key",
+    let (dir, scenario, out) = run_folder(short_scenario, "sweep");
+    ispkit_ok(&sweep(
+        &scenario,
         "carrier.yaw.frequency_hz",
-        "--values",
         "0.2:1:log3",
-        "--key",
-        "carrier.yaw.amplitude",
-        "--values",
-        "1,3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    ispkit(&["report", out.to_str().unwrap()]);
-    let html = out.join("index.html");
-    let page = load(&browser, &html);
-    assert_clean(&page, "sweep report");
+        &[
+            "--key",
+            "carrier.yaw.amplitude",
+            "--values",
+            "1,3",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    ));
+    let (html, page) = rendered_report(&browser, &out, "sweep report");
     assert_eq!(page.outline().get(1).map(String::as_str), Some("p.about"));
     assert_eq!(page.outline().last().map(String::as_str), Some("footer"));
     // The table reads to four significant digits; sweep.csv keeps them all.
@@ -555,27 +525,22 @@ fn identify_reports_render_in_a_browser() {
     let Some(browser) = chromium() else { return };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ident");
-    let data = repo().join("crates/ispkit-ident/data/ident1.csv");
-    ispkit(&[
-        "identify",
-        "--model",
+    let data = ident1_record();
+    ispkit_ok(&identify(
         "rigid-body",
-        "--friction",
-        "stribeck",
-        "--input",
         "v",
-        "--input-gain",
-        "0.6",
-        "--output",
         "w",
-        data.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    ispkit(&["report", out.to_str().unwrap()]);
-    let html = out.join("index.html");
-    let page = load(&browser, &html);
-    assert_clean(&page, "identify report");
+        &[
+            "--friction",
+            "stribeck",
+            "--input-gain",
+            "0.6",
+            arg(&data),
+            "--out",
+            arg(&out),
+        ],
+    ));
+    let (html, page) = rendered_report(&browser, &out, "identify report");
     assert_figures(
         &page,
         &html,
@@ -633,7 +598,7 @@ fn the_reproduce_report_renders_in_a_browser() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("reproduce");
     let scenario = repo().join("scenarios/paper-platform.toml");
-    ispkit(&[
+    ispkit_ok(&[
         "reproduce",
         "--quick",
         "--scenario",

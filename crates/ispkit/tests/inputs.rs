@@ -12,34 +12,12 @@ use std::time::{Duration, Instant};
 
 /// CB-1 PA, 0.2 s long.
 fn short_scenario(dir: &Path) -> PathBuf {
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("duration = 12.0", "duration = 0.2")
-        .replace("settle = 6.0", "settle = 0.1");
-    let p = dir.join("short.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
+    write_file(dir, "short.toml", &shortened("cb1-pa", "0.2", "0.1"))
 }
 
 fn refused(o: &Output, fragment: &str) {
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(o));
-    assert!(
-        stderr(o).contains(fragment),
-        "expected {fragment:?} in {}",
-        stderr(o)
-    );
+    let err = assert_exit(o, 2);
+    assert!(err.contains(fragment), "expected {fragment:?} in {err}");
 }
 
 /// Runs `ispkit args`, killed (and the test failed) if it takes longer
@@ -69,7 +47,7 @@ fn ten_experiments_of_a_campaign_of_a_billion_run_at_once() {
     let o = ispkit_within(
         &[
             "run",
-            s(&sc),
+            arg(&sc),
             "--experiments",
             "1000000000",
             "--shard",
@@ -78,7 +56,7 @@ fn ten_experiments_of_a_campaign_of_a_billion_run_at_once() {
         ],
         Duration::from_secs(120),
     );
-    assert!(o.status.success(), "{}", stderr(&o));
+    assert_ok(&o);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["total_experiments"], 1_000_000_000u64);
     let indices: Vec<u64> = v["experiments"]
@@ -95,9 +73,8 @@ fn ten_experiments_of_a_campaign_of_a_billion_run_at_once() {
 fn an_empty_shard_says_it_holds_no_experiment() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
-    let o = ispkit(&["run", s(&sc), "--experiments", "3", "--shard", "5/10"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let out = stdout(&o);
+    let o = ispkit_ok(&["run", arg(&sc), "--experiments", "3", "--shard", "5/10"]);
+    let out = stdout_of(&o);
     assert!(
         out.contains("shard 5/10 of a campaign of 3 experiment(s) holds none of them"),
         "{out}"
@@ -109,27 +86,22 @@ fn an_empty_shard_says_it_holds_no_experiment() {
 fn too_many_threads_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
-    let o = ispkit(&["run", s(&sc), "--experiments", "1", "--threads", "100000"]);
+    let o = ispkit(&["run", arg(&sc), "--experiments", "1", "--threads", "100000"]);
     refused(&o, "`--threads`: 100000 threads: at most 1024 are accepted");
-    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    assert!(!stderr_of(&o).contains("panicked"), "{}", stderr_of(&o));
 }
 
 #[test]
 fn a_sweep_grid_too_large_is_refused_before_any_work() {
     // The scenario does not exist: the grid is counted before it is read.
+    let missing = Path::new("no-such-scenario.toml");
     let o = ispkit_within(
-        &[
-            "sweep",
-            "no-such-scenario.toml",
-            "--key",
+        &sweep(
+            missing,
             "controller.pi.kp",
-            "--values",
             "0.1:1:100000",
-            "--key",
-            "controller.pi.ki",
-            "--values",
-            "1:10:100000",
-        ],
+            &["--key", "controller.pi.ki", "--values", "1:10:100000"],
+        ),
         Duration::from_secs(30),
     );
     refused(
@@ -138,22 +110,21 @@ fn a_sweep_grid_too_large_is_refused_before_any_work() {
     );
     // Three keys of 100,000 values: 10^15 points.
     let o = ispkit_within(
-        &[
-            "sweep",
-            "no-such-scenario.toml",
-            "--key",
+        &sweep(
+            missing,
             "a",
-            "--values",
             "0:1:100000",
-            "--key",
-            "b",
-            "--values",
-            "0:1:100000",
-            "--key",
-            "c",
-            "--values",
-            "0:1:100000",
-        ],
+            &[
+                "--key",
+                "b",
+                "--values",
+                "0:1:100000",
+                "--key",
+                "c",
+                "--values",
+                "0:1:100000",
+            ],
+        ),
         Duration::from_secs(30),
     );
     refused(&o, "has 1000000000000000 points");
@@ -163,16 +134,12 @@ fn a_sweep_grid_too_large_is_refused_before_any_work() {
 fn zero_experiments_per_point_are_refused_not_made_one() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
-    let o = ispkit(&[
-        "sweep",
-        s(&sc),
-        "--key",
+    let o = ispkit(&sweep(
+        &sc,
         "controller.pi.kp",
-        "--values",
         "0.5",
-        "--experiments",
-        "0",
-    ]);
+        &["--experiments", "0"],
+    ));
     refused(&o, "--experiments 0: a point needs at least 1 experiment");
 }
 
@@ -181,19 +148,13 @@ fn range_values_are_exact_at_their_ends_and_read_as_decimals() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     let firsts = |spec: &str| -> Vec<String> {
-        let o = ispkit(&[
-            "-q",
-            "sweep",
-            s(&sc),
-            "--key",
+        let o = ispkit_ok(&sweep(
+            &sc,
             "carrier.yaw.frequency_hz",
-            "--values",
             spec,
-            "--experiments",
-            "1",
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        stdout(&o)
+            &["-q", "--experiments", "1"],
+        ));
+        stdout_of(&o)
             .lines()
             .skip(1)
             .map(|l| l.split(',').next().unwrap().to_owned())
@@ -228,43 +189,39 @@ fn special_files_are_refused_not_read_without_end() {
     let fifo = dir.path().join("pipe.toml");
     let made = std::process::Command::new("mkfifo").arg(&fifo).status();
     if made.is_ok_and(|m| m.success()) {
-        let o = ispkit_within(&["scenario", "check", s(&fifo)], Duration::from_secs(30));
+        let o = ispkit_within(&["scenario", "check", arg(&fifo)], Duration::from_secs(30));
         refused(&o, "a FIFO (named pipe), not a regular file");
         let o = ispkit_within(
-            &["plot", s(&fifo), "--x", "t", "--y", "w", "--out", "x.svg"],
+            &plot(&fifo, "t", "w", &["--out", "x.svg"]),
             Duration::from_secs(30),
         );
         refused(&o, "a FIFO (named pipe), not a regular file");
         // A compensator's model file that is a FIFO.
         let sc = dir.path().join("s.toml");
-        std::fs::write(&sc, format!("[compensator]\nfile = {:?}\n", s(&fifo))).unwrap();
-        let o = ispkit_within(&["scenario", "check", s(&sc)], Duration::from_secs(30));
+        std::fs::write(&sc, format!("[compensator]\nfile = {:?}\n", arg(&fifo))).unwrap();
+        let o = ispkit_within(&["scenario", "check", arg(&sc)], Duration::from_secs(30));
         refused(&o, "a FIFO (named pipe), not a regular file");
     }
     // A file larger than the 16 MiB a scenario may be.
     let big = dir.path().join("big.toml");
     let f = std::fs::File::create(&big).unwrap();
     f.set_len(16 * 1024 * 1024 + 1).unwrap();
-    let o = ispkit_within(&["scenario", "check", s(&big)], Duration::from_secs(30));
+    let o = ispkit_within(&["scenario", "check", arg(&big)], Duration::from_secs(30));
     refused(&o, "larger than 16 MiB");
 }
 
 #[test]
 fn a_file_that_is_not_a_scenario_is_not_echoed() {
-    let dir = tempfile::tempdir().unwrap();
-    let passwd = dir.path().join("passwd");
-    std::fs::write(
-        &passwd,
+    let (_dir, passwd) = temp_file(
+        "passwd",
         "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n",
-    )
-    .unwrap();
+    );
     for file in [passwd.as_path(), Path::new("/etc/passwd")] {
         if !file.is_file() {
             continue;
         }
-        let o = ispkit(&["scenario", "check", s(file)]);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        let err = stderr(&o);
+        let o = ispkit(&["scenario", "check", arg(file)]);
+        let err = assert_exit(&o, 2);
         assert!(!err.contains("root:"), "{err}");
         assert!(err.contains("line 1, column"), "{err}");
     }
@@ -282,8 +239,7 @@ fn a_missing_file_says_its_cause_once() {
         "--out",
         "x.svg",
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    let err = stderr(&o);
+    let err = assert_exit(&o, 2);
     assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
     assert!(err.contains("nothere.csv"), "{err}");
 }
@@ -296,48 +252,33 @@ fn a_report_of_a_folder_that_does_not_exist_says_so() {
 
 #[test]
 fn a_hostile_total_in_a_part_is_refused_at_once() {
-    let dir = tempfile::tempdir().unwrap();
-    let sc = short_scenario(dir.path());
-    let part = dir.path().join("part");
-    let o = ispkit(&[
-        "-q",
-        "run",
-        s(&sc),
-        "--experiments",
-        "4",
-        "--shard",
-        "0/2",
-        "--out",
-        s(&part),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    let (dir, sc, part) = run_folder(short_scenario, "part");
+    ispkit_ok(&campaign(&sc, "4", &part, &["-q", "--shard", "0/2"]));
     let summary = part.join("summary.json");
     let text = std::fs::read_to_string(&summary).unwrap();
     let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
     v["total_experiments"] = serde_json::json!(1_000_000_000_000_000_000u64);
     std::fs::write(&summary, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = ispkit_within(&["merge", s(&part), "--partial"], Duration::from_secs(30));
+    let o = ispkit_within(&["merge", arg(&part), "--partial"], Duration::from_secs(30));
     refused(&o, "the parts hold 2 of 1000000000000000000");
 
     // A sweep part whose values were edited into a grid of 10^15 points.
-    let sweep = dir.path().join("sweep");
-    let o = ispkit(&[
-        "-q",
-        "sweep",
-        s(&sc),
-        "--key",
+    let sweep_dir = dir.path().join("sweep");
+    ispkit_ok(&sweep(
+        &sc,
         "controller.pi.kp",
-        "--values",
         "0.5,1",
-        "--experiments",
-        "1",
-        "--shard",
-        "0/2",
-        "--out",
-        s(&sweep),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let file = sweep.join("sweep-part.json");
+        &[
+            "-q",
+            "--experiments",
+            "1",
+            "--shard",
+            "0/2",
+            "--out",
+            arg(&sweep_dir),
+        ],
+    ));
+    let file = sweep_dir.join("sweep-part.json");
     let mut v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     let axis: Vec<f64> = (0..100_000).map(f64::from).collect();
@@ -345,7 +286,7 @@ fn a_hostile_total_in_a_part_is_refused_at_once() {
     v["axes"] = serde_json::json!([axis, axis, axis]);
     v["total_points"] = serde_json::json!(1_000_000_000_000_000u64);
     std::fs::write(&file, serde_json::to_string(&v).unwrap()).unwrap();
-    let o = ispkit_within(&["merge", s(&sweep)], Duration::from_secs(60));
+    let o = ispkit_within(&["merge", arg(&sweep_dir)], Duration::from_secs(60));
     refused(
         &o,
         "has 1000000000000000 points; a sweep runs at most 1000000",

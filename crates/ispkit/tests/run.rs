@@ -5,38 +5,19 @@
 mod common;
 use common::*;
 use std::path::{Path, PathBuf};
-use std::process::Output;
 
 /// CB-1 PA with noise, drift and a drawn environment, 3 s long: every
 /// experiment differs, so determinism is tested for real.
 fn noisy_scenario(dir: &Path) -> PathBuf {
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("duration = 12.0", "duration = 3.0")
-        .replace("settle = 6.0", "settle = 1.0")
-        .replace(
-            "[sensors]",
-            "[sensors]\ngyro = { noise_density = 0.004, bandwidth_hz = 200.0 }",
-        )
+    let text = with_noisy_gyro(&shortened("cb1-pa", "3.0", "1.0"))
         + "\n[environment]\nfriction_scale_std = 0.1\nke_scale_std = 0.05\nfriction_drift_std = 0.01\nrandom_turbulence_phase = true\n\n[experiments]\ncount = 6\nseed = 42\n";
-    let p = dir.join("noisy.toml");
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn json(out: &Output) -> serde_json::Value {
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap()
+    write_file(dir, "noisy.toml", &text)
 }
 
 #[test]
 fn cb1_run_prints_the_reference_isolation() {
     let s = scenarios().join("cb1-nffcs.toml");
-    let v = json(&ispkit(&["run", s.to_str().unwrap(), "--json"]));
+    let v = json_of(&ispkit(&["run", s.to_str().unwrap(), "--json"]));
     let phi = v["isolation_percent"].as_f64().unwrap();
     assert!((phi - 3.456227).abs() < 5e-7, "{phi}");
     let e = &v["experiments"][0];
@@ -55,7 +36,7 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
     let one = ispkit(&["run", s, "--threads", "1", "--json"]);
     let two = ispkit(&["run", s, "--threads", "2", "--json"]);
     assert_eq!(one.stdout, two.stdout, "thread count changed the results");
-    let whole = json(&one);
+    let whole = json_of(&one);
     let exps = whole["experiments"].as_array().unwrap();
     assert_eq!(exps.len(), 6);
     let phis: Vec<f64> = exps
@@ -69,7 +50,7 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
     // Shards 0/2 and 1/2, merged, give the whole campaign's summary exactly.
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
     for (shard, out) in [("0/2", &a), ("1/2", &b)] {
-        let o = ispkit(&[
+        ispkit_ok(&[
             "run",
             s,
             "--shard",
@@ -78,7 +59,6 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
             out.to_str().unwrap(),
             "-q",
         ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         assert!(out.join("summary.json").exists());
         assert!(
             out.join(format!("experiment-000{}.csv", &shard[..1]))
@@ -86,16 +66,14 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
         );
     }
     let merged = ispkit(&["merge", a.to_str().unwrap(), b.to_str().unwrap()]);
-    let merged = json(&merged);
+    let merged = json_of(&merged);
     assert_eq!(merged["experiments"], whole["experiments"]);
     assert_eq!(
         merged["isolation_percent"].as_f64().unwrap().to_bits(),
         whole["isolation_percent"].as_f64().unwrap().to_bits()
     );
     // A missing shard is an error that names it.
-    let o = ispkit(&["merge", a.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&o.stderr);
+    let err = ispkit_fails(&["merge", a.to_str().unwrap()], 2);
     assert!(
         err.contains("shard 1/2 missing: experiments 1, 3, 5"),
         "{err}"
@@ -104,17 +82,8 @@ fn campaigns_are_bitwise_identical_for_any_thread_count_and_shards_merge_back() 
 
 #[test]
 fn recorded_signals_have_the_documented_columns() {
-    let dir = tempfile::tempdir().unwrap();
-    let s = noisy_scenario(dir.path());
-    let out = dir.path().join("out");
-    let o = ispkit(&[
-        "run",
-        s.to_str().unwrap(),
-        "--experiments",
-        "1",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let (_dir, s, out) = run_folder(noisy_scenario, "out");
+    let o = ispkit(&campaign(&s, "1", &out, &[]));
     assert!(o.status.success());
     let csv = std::fs::read_to_string(out.join("experiment-0000.csv")).unwrap();
     let header = csv.lines().next().unwrap();
@@ -132,8 +101,7 @@ fn scenario_default_is_valid_and_check_names_bad_keys() {
     assert!(o.status.success());
     let p = dir.path().join("default.toml");
     std::fs::write(&p, &o.stdout).unwrap();
-    let o = ispkit(&["scenario", "check", p.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = ispkit_ok(&["scenario", "check", p.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stdout).contains("valid (12000 periods"));
     for s in ["cb1-pi", "cb1-nffcs", "cb1-pa", "cb1-rls"] {
         let f = scenarios().join(format!("{s}.toml"));
@@ -195,7 +163,7 @@ fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
     let scenario = src.join("still.toml");
     std::fs::write(&scenario, text).unwrap();
     let out_dir = tmp.path().join("out");
-    let first = json(&ispkit(&[
+    let first = json_of(&ispkit(&[
         "run",
         scenario.to_str().unwrap(),
         "--out",
@@ -203,16 +171,11 @@ fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
         "--json",
     ]));
     assert!(first["isolation_percent"].is_null(), "{first}");
-    let report = ispkit(&["report", out_dir.to_str().unwrap()]);
-    assert!(
-        report.status.success(),
-        "{}",
-        String::from_utf8_lossy(&report.stderr)
-    );
+    ispkit_ok(&["report", out_dir.to_str().unwrap()]);
     let html = std::fs::read_to_string(out_dir.join("index.html")).unwrap();
     assert!(html.contains("still carrier"));
     // The saved copy, run from elsewhere, gives the same experiment.
-    let again = json(&ispkit(&[
+    let again = json_of(&ispkit(&[
         "run",
         out_dir.join("scenario.toml").to_str().unwrap(),
         "--json",
@@ -229,28 +192,12 @@ fn a_still_carrier_run_reports_and_its_saved_scenario_runs_again() {
 #[test]
 fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let text = base
-        .replace("amplitude = 3.141592653589793", "amplitude = 0.0")
-        .replace("duration = 12.0", "duration = 2.0")
-        .replace("settle = 6.0", "settle = 1.0");
+    let text = shortened("cb1-pa", "2.0", "1.0")
+        .replace("amplitude = 3.141592653589793", "amplitude = 0.0");
     assert!(text.contains("amplitude = 0.0"));
-    let s = dir.path().join("still.toml");
-    std::fs::write(&s, text).unwrap();
+    let s = write_file(dir.path(), "still.toml", &text);
     let out = dir.path().join("o");
-    let run = ispkit(&[
-        "run",
-        s.to_str().unwrap(),
-        "--experiments",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    ispkit_ok(&campaign(&s, "2", &out, &[]));
     let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
     assert!(summary.contains("\"normalized_std\""), "{summary}");
     for cmd in ["merge", "report"] {
@@ -274,49 +221,23 @@ fn a_summary_with_non_finite_statistics_reads_back_in_merge_and_report() {
 #[test]
 fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let base = std::fs::read_to_string(scenarios().join("cb1-pa.toml")).unwrap();
-    let a = base
-        .replace("duration = 12.0", "duration = 1.0")
-        .replace("settle = 6.0", "settle = 0.5");
+    let a = shortened("cb1-pa", "1.0", "0.5");
     let b = a.replace("u_ref = 0.0", "u_ref = 0.1");
     assert_ne!(a, b);
     let run = |text: &str, shard: &str, name: &str| {
-        let s = dir.path().join(format!("{name}.toml"));
-        std::fs::write(&s, text).unwrap();
+        let s = write_file(dir.path(), &format!("{name}.toml"), text);
         let out = dir.path().join(name);
-        let o = ispkit(&[
-            "run",
-            s.to_str().unwrap(),
-            "--experiments",
-            "4",
-            "--shard",
-            shard,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        ispkit_ok(&campaign(&s, "4", &out, &["--shard", shard]));
         out.join("summary.json")
     };
     let first = run(&a, "0/2", "a0");
     let same = run(&a, "1/2", "a1");
     let other = run(&b, "1/2", "b1");
-    let merge = |parts: &[&Path]| {
-        let mut args = vec!["merge"];
-        args.extend(parts.iter().map(|p| p.to_str().unwrap()));
-        ispkit(&args)
-    };
-    let ok = merge(&[&first, &same]);
-    assert!(
-        ok.status.success(),
-        "{}",
-        String::from_utf8_lossy(&ok.stderr)
-    );
-    let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
+    let merge_parts = |parts: &[&Path]| ispkit(&merge(parts, &[]));
+    let v = json_of(&merge_parts(&[&first, &same]));
     assert_eq!(v["experiments"].as_array().unwrap().len(), 4);
 
-    let mixed = merge(&[&first, &other]);
-    assert_eq!(mixed.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&mixed.stderr);
+    let err = assert_exit(&merge_parts(&[&first, &other]), 2);
     assert!(
         err.contains(&format!("{}:", other.display()))
             && err.contains("fingerprint")
@@ -328,16 +249,12 @@ fn merge_refuses_parts_of_other_campaigns_naming_the_file() {
     assert!(text.contains("\"index\": 2,"));
     let bad = dir.path().join("bad.json");
     std::fs::write(&bad, text.replace("\"index\": 2,", "\"index\": 999,")).unwrap();
-    let out_of_range = merge(&[&bad, &same]);
-    assert_eq!(out_of_range.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out_of_range.stderr);
+    let err = assert_exit(&merge_parts(&[&bad, &same]), 2);
     assert!(
         err.contains(&format!("{}:", bad.display())) && err.contains("999"),
         "{err}"
     );
 
-    let twice = merge(&[&first, &first]);
-    assert_eq!(twice.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&twice.stderr);
+    let err = assert_exit(&merge_parts(&[&first, &first]), 2);
     assert!(err.contains("is also in"), "{err}");
 }

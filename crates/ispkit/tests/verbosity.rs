@@ -5,27 +5,18 @@
 
 mod common;
 use common::*;
-use std::path::Path;
 use std::process::Output;
 
+/// The standard error of a run that succeeded.
 fn stderr(o: &Output) -> String {
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    assert_ok(o);
+    stderr_of(o)
 }
 
 #[test]
 fn verbose_names_files_settings_and_timings_and_quiet_silences() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     let dir = tempfile::tempdir().unwrap();
-    let scenario = dir.path().join("short.toml");
-    std::fs::write(
-        &scenario,
-        std::fs::read_to_string(root.join("scenarios/cb1-pi.toml"))
-            .unwrap()
-            .replace("duration = 12.0", "duration = 1.0")
-            .replace("settle = 6.0", "settle = 0.5"),
-    )
-    .unwrap();
+    let scenario = write_file(dir.path(), "short.toml", &shortened("cb1-pi", "1.0", "0.5"));
     let s = scenario.to_str().unwrap();
     let out = dir.path().join("run");
     let o = out.to_str().unwrap();
@@ -47,17 +38,12 @@ fn verbose_names_files_settings_and_timings_and_quiet_silences() {
     assert!(e.contains("report: reading") && e.contains("wrote"), "{e}");
     let csv = out.join("experiment-0000.csv");
     let png = dir.path().join("w.png");
-    let e = stderr(&ispkit(&[
-        "plot",
-        csv.to_str().unwrap(),
-        "--x",
+    let e = stderr(&ispkit(&plot(
+        &csv,
         "t",
-        "--y",
         "w1",
-        "--out",
-        png.to_str().unwrap(),
-        "-v",
-    ]));
+        &["--out", png.to_str().unwrap(), "-v"],
+    )));
     assert!(
         e.contains("1000 row(s)") && e.contains("900 x 500 px, 1 series"),
         "{e}"
@@ -72,17 +58,7 @@ fn verbose_names_files_settings_and_timings_and_quiet_silences() {
         vec!["-q", "report", o],
         vec!["report", o, "--quiet"],
         vec!["-q", "-v", "run", s, "--out", o],
-        vec![
-            "plot",
-            csv.to_str().unwrap(),
-            "--x",
-            "t",
-            "--y",
-            "w1",
-            "--out",
-            png.to_str().unwrap(),
-            "-q",
-        ],
+        plot(&csv, "t", "w1", &["--out", png.to_str().unwrap(), "-q"]),
     ] {
         let o = ispkit(&args);
         assert!(stderr(&o).is_empty(), "{args:?}: {}", stderr(&o));
