@@ -65,12 +65,14 @@ pub fn assert_exit(out: &Output, code: i32) -> String {
 
 /// A run's standard output as text.
 pub fn stdout_of(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stdout).into_owned()
+    String::from_utf8(out.stdout.clone())
+        .unwrap_or_else(|e| panic!("standard output is not UTF-8: {e}"))
 }
 
 /// A run's standard error as text.
 pub fn stderr_of(out: &Output) -> String {
-    String::from_utf8_lossy(&out.stderr).into_owned()
+    String::from_utf8(out.stderr.clone())
+        .unwrap_or_else(|e| panic!("standard error is not UTF-8: {e}"))
 }
 
 /// A successful run's standard output read as JSON.
