@@ -23,7 +23,7 @@
 //! and the anti-windup see the whole control voltage.
 
 use crate::adaptive_law::{AdaptiveLaw, Law, LawParams};
-use crate::error::Error;
+use crate::error::{Error, zero_count};
 use crate::feedforward::{Nffcs, NffcsParams};
 use crate::filter::{Notch, NotchParams};
 use crate::friction::FrictionModel;
@@ -125,13 +125,7 @@ impl ControllerParams {
         let observer = Observer::new(self.observer.try_build(ts)?);
         let supervisor = Supervisor::new(self.supervisor.try_build(ts)?);
         if !MRAC_DIVIDER_RANGE.contains(f64::from(self.mrac_divider)) {
-            return Err(Error::OutOfRange {
-                field: "mrac_divider",
-                value: 0.0,
-                min: 1.0,
-                max: u32::MAX as f64,
-                inclusive: true,
-            });
+            return Err(zero_count("mrac_divider", u32::MAX as f64));
         }
         Ok(Controller {
             mode: self.mode,
@@ -369,13 +363,7 @@ mod tests {
     }
 
     fn tf(w: f64) -> f64 {
-        let s = if w > 0.0 {
-            1.0
-        } else if w < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let s = crate::math::signum0(w);
         (0.04 + (0.06 - 0.04) * (-(w.abs() / 0.01).powi(2)).exp()) * s + 0.02 * w
     }
 

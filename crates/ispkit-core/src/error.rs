@@ -57,6 +57,19 @@ impl fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
+impl Error {
+    /// The same error naming its field as `rename` spells it (a block that
+    /// builds a part under another name, such as the observer's filters).
+    pub(crate) fn renamed(mut self, rename: impl FnOnce(&'static str) -> &'static str) -> Error {
+        match &mut self {
+            Error::NonFinite(field)
+            | Error::OutOfRange { field, .. }
+            | Error::Inconsistent { field, .. } => *field = rename(field),
+        }
+        self
+    }
+}
+
 /// A number as a person reads it in a message: at most 24 characters
 /// (`{}` of `f64` writes `1e300` with its 301 digits and the smallest
 /// normal with 300), `f64::MAX` (the largest finite value, "no bound") as
@@ -242,24 +255,30 @@ pub(crate) fn finite(field: &'static str, value: f64) -> Result<f64, Error> {
 
 /// Checks that `value` is finite and lies in the closed interval `[min, max]`.
 pub(crate) fn in_closed(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64, Error> {
-    finite(field, value)?;
-    if value >= min && value <= max {
-        Ok(value)
-    } else {
-        Err(Error::OutOfRange {
-            field,
-            value,
-            min,
-            max,
-            inclusive: true,
-        })
-    }
+    in_interval(field, value, min, max, true)
 }
 
 /// Checks that `value` is finite and lies in the open interval `(min, max)`.
 pub(crate) fn in_open(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64, Error> {
+    in_interval(field, value, min, max, false)
+}
+
+/// Checks that `value` is finite and lies between `min` and `max`, the ends
+/// accepted when `inclusive`.
+fn in_interval(
+    field: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+    inclusive: bool,
+) -> Result<f64, Error> {
     finite(field, value)?;
-    if value > min && value < max {
+    let inside = if inclusive {
+        value >= min && value <= max
+    } else {
+        value > min && value < max
+    };
+    if inside {
         Ok(value)
     } else {
         Err(Error::OutOfRange {
@@ -267,8 +286,20 @@ pub(crate) fn in_open(field: &'static str, value: f64, min: f64, max: f64) -> Re
             value,
             min,
             max,
-            inclusive: false,
+            inclusive,
         })
+    }
+}
+
+/// The error of a count that must be at least 1 (an integer setting whose
+/// largest accepted value is `max`) and is 0.
+pub(crate) fn zero_count(field: &'static str, max: f64) -> Error {
+    Error::OutOfRange {
+        field,
+        value: 0.0,
+        min: 1.0,
+        max,
+        inclusive: true,
     }
 }
 

@@ -213,13 +213,7 @@ mod tests {
         assert!(n.status().is_ok());
         // The same rule written out as CB-1 states it.
         let tf = |w: f64| {
-            let s = if w > 0.0 {
-                1.0
-            } else if w < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
+            let s = crate::math::signum0(w);
             (0.04 + 0.02 * (-(w.abs() / 0.01).powi(2)).exp()) * s + 0.02 * w
         };
         let d2r = core::f64::consts::PI / 180.0;

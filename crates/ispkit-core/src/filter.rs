@@ -165,39 +165,32 @@ pub struct Notch {
     status: Status,
 }
 
-impl Notch {
-    /// A filter at rest.
-    pub fn new(config: BiquadConfig) -> Self {
-        Notch {
-            config,
-            state: BiquadState::default(),
-            status: Status::OK,
+/// `new` (at rest) and the one-sample `update` of a filter wrapper whose
+/// configuration's `update(&mut state, x)` returns the output and its flags.
+macro_rules! filter_wrapper {
+    ($filter:ident, $config:ident, $new_doc:literal) => {
+        #[doc = $new_doc]
+        pub fn new(config: $config) -> Self {
+            $filter {
+                config,
+                state: Default::default(),
+                status: Status::OK,
+            }
         }
-    }
 
-    /// See [`BiquadConfig::update`].
-    #[inline]
-    pub fn update(&mut self, x: f64) -> f64 {
-        let (y, status) = self.config.update(&mut self.state, x);
-        self.status = status;
-        y
-    }
+        #[doc = concat!("See [`", stringify!($config), "::update`].")]
+        #[inline]
+        pub fn update(&mut self, x: f64) -> f64 {
+            let (y, status) = self.config.update(&mut self.state, x);
+            self.status = status;
+            y
+        }
+    };
+}
 
-    /// Back to rest.
-    pub fn reset(&mut self) {
-        self.state = BiquadState::default();
-        self.status = Status::OK;
-    }
-
-    /// The coefficients.
-    pub fn config(&self) -> &BiquadConfig {
-        &self.config
-    }
-
-    /// Flags of the last update.
-    pub fn status(&self) -> Status {
-        self.status
-    }
+impl Notch {
+    filter_wrapper!(Notch, BiquadConfig, "A filter at rest.");
+    wrapper_accessors!(BiquadConfig, "Back to rest.", "The coefficients.");
 }
 
 /// Settings of the first-order smoothing (low-pass) filter
@@ -288,28 +281,8 @@ pub struct Smoothing {
 }
 
 impl Smoothing {
-    /// A filter at rest (output 0).
-    pub fn new(config: SmoothingConfig) -> Self {
-        Smoothing {
-            config,
-            state: 0.0,
-            status: Status::OK,
-        }
-    }
-
-    /// See [`SmoothingConfig::update`].
-    #[inline]
-    pub fn update(&mut self, x: f64) -> f64 {
-        let (y, status) = self.config.update(&mut self.state, x);
-        self.status = status;
-        y
-    }
-
-    /// Back to rest.
-    pub fn reset(&mut self) {
-        self.state = 0.0;
-        self.status = Status::OK;
-    }
+    filter_wrapper!(Smoothing, SmoothingConfig, "A filter at rest (output 0).");
+    wrapper_accessors!(SmoothingConfig, "Back to rest.", "The configuration.");
 
     /// Starts from output `y` instead of 0 (a non-finite `y` is ignored).
     pub fn preset(&mut self, y: f64) {
@@ -321,16 +294,6 @@ impl Smoothing {
     /// The last output.
     pub fn output(&self) -> f64 {
         self.state
-    }
-
-    /// The configuration.
-    pub fn config(&self) -> &SmoothingConfig {
-        &self.config
-    }
-
-    /// Flags of the last update.
-    pub fn status(&self) -> Status {
-        self.status
     }
 }
 

@@ -14,7 +14,7 @@
 //! [`SlidingIsolation`] keeps Eq. (1) over the last `N` samples for online
 //! monitoring.
 
-use crate::error::{Error, Range, finite, sample_time};
+use crate::error::{Error, Range, finite, sample_time, zero_count};
 use crate::math::sqrt;
 use crate::status::Status;
 
@@ -64,13 +64,7 @@ impl IsolationParams {
     /// Validates the window.
     pub fn try_build(&self) -> Result<IsolationConfig, Error> {
         if self.length == Some(0) {
-            return Err(Error::OutOfRange {
-                field: "length",
-                value: 0.0,
-                min: 1.0,
-                max: usize::MAX as f64,
-                inclusive: true,
-            });
+            return Err(zero_count("length", usize::MAX as f64));
         }
         Ok(IsolationConfig {
             settle: self.settle,
@@ -293,21 +287,11 @@ impl IsolationMeter {
         self.state.max_w
     }
 
-    /// Forgets everything measured.
-    pub fn reset(&mut self) {
-        self.state = IsolationState::default();
-        self.status = Status::OK;
-    }
-
-    /// The window.
-    pub fn config(&self) -> &IsolationConfig {
-        &self.config
-    }
-
-    /// Flags of the last update.
-    pub fn status(&self) -> Status {
-        self.status
-    }
+    wrapper_accessors!(
+        IsolationConfig,
+        "Forgets everything measured.",
+        "The window."
+    );
 }
 
 fn ratio(samples: usize, max_w1: f64, max_w: f64) -> Option<f64> {

@@ -3,6 +3,29 @@
 #![forbid(unsafe_code)]
 #![cfg_attr(not(test), warn(missing_docs))]
 
+/// The accessors of a block wrapper that owns a validated `config`, a
+/// `Copy` `state` at rest when `Default`, and the `status` of the last
+/// update: `reset`, `config` and `status`.
+macro_rules! wrapper_accessors {
+    ($config:ty, $reset_doc:literal, $config_doc:literal) => {
+        #[doc = $reset_doc]
+        pub fn reset(&mut self) {
+            self.state = Default::default();
+            self.status = $crate::status::Status::OK;
+        }
+
+        #[doc = $config_doc]
+        pub fn config(&self) -> &$config {
+            &self.config
+        }
+
+        /// Flags of the last update.
+        pub fn status(&self) -> $crate::status::Status {
+            self.status
+        }
+    };
+}
+
 pub mod error;
 pub mod math;
 pub mod status;

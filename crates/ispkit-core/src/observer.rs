@@ -54,26 +54,7 @@ fn build_filter(
         "time_constant" => names.time_constant,
         _ => names.whole,
     };
-    p.try_build(ts).map_err(|e| match e {
-        Error::NonFinite(field) => Error::NonFinite(rename(field)),
-        Error::OutOfRange {
-            field,
-            value,
-            min,
-            max,
-            inclusive,
-        } => Error::OutOfRange {
-            field: rename(field),
-            value,
-            min,
-            max,
-            inclusive,
-        },
-        Error::Inconsistent { field, rule } => Error::Inconsistent {
-            field: rename(field),
-            rule,
-        },
-    })
+    p.try_build(ts).map_err(|e| e.renamed(rename))
 }
 
 /// Settings of the turbulence observer.
