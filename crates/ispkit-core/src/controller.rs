@@ -507,13 +507,7 @@ mod tests {
         assert_eq!(us[4].to_bits(), us[7].to_bits());
         assert!((us[0] - us[4]).abs() > 0.0);
         params.mrac_divider = 0;
-        assert!(matches!(
-            params.try_build(1e-3, model),
-            Err(Error::OutOfRange {
-                field: "mrac_divider",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(params.try_build(1e-3, model), "mrac_divider");
     }
 
     #[test]

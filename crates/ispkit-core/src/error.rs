@@ -177,19 +177,9 @@ impl Range {
     /// `value` if accepted, else the error naming `field`.
     pub fn check(&self, field: &'static str, value: f64) -> Result<f64, Error> {
         if !value.is_finite() {
-            Err(Error::NonFinite(field))
-        } else if self.contains(value) {
-            Ok(value)
-        } else {
-            let (min, max, inclusive) = self.as_error_bounds();
-            Err(Error::OutOfRange {
-                field,
-                value,
-                min,
-                max,
-                inclusive,
-            })
+            return Err(Error::NonFinite(field));
         }
+        accepted(field, value, self.contains(value), self.as_error_bounds())
     }
 
     /// The ends as [`Error::OutOfRange`] holds them: both open, or both
@@ -278,6 +268,17 @@ fn in_interval(
     } else {
         value > min && value < max
     };
+    accepted(field, value, inside, (min, max, inclusive))
+}
+
+/// `value` if it lies `inside` its range, else the [`Error::OutOfRange`]
+/// naming `field` with the range's `(min, max, inclusive)`.
+fn accepted(
+    field: &'static str,
+    value: f64,
+    inside: bool,
+    (min, max, inclusive): (f64, f64, bool),
+) -> Result<f64, Error> {
     if inside {
         Ok(value)
     } else {
@@ -311,6 +312,28 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, Error> {
 /// Checks a sample time in seconds.
 pub(crate) fn sample_time(ts: f64) -> Result<f64, Error> {
     positive("ts", ts)
+}
+
+/// Asserts that `result` is [`Error::OutOfRange`] naming `field` (tests).
+#[cfg(test)]
+#[track_caller]
+pub(crate) fn assert_out_of_range<T>(result: Result<T, Error>, field: &str) {
+    match result {
+        Err(Error::OutOfRange { field: f, .. }) if f == field => {}
+        Err(e) => panic!("expected `{field}` out of range, got {e:?}"),
+        Ok(_) => panic!("expected `{field}` out of range, got Ok"),
+    }
+}
+
+/// Asserts that `result` is [`Error::Inconsistent`] naming `field` (tests).
+#[cfg(test)]
+#[track_caller]
+pub(crate) fn assert_inconsistent<T>(result: Result<T, Error>, field: &str) {
+    match result {
+        Err(Error::Inconsistent { field: f, .. }) if f == field => {}
+        Err(e) => panic!("expected `{field}` inconsistent, got {e:?}"),
+        Ok(_) => panic!("expected `{field}` inconsistent, got Ok"),
+    }
 }
 
 #[cfg(test)]

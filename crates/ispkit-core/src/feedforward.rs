@@ -282,10 +282,7 @@ mod tests {
             ke: 0.0,
             ..NffcsParams::default()
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange { field: "ke", .. })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "ke");
         assert!(NffcsParams::default().try_build(0.0).is_err());
     }
 

@@ -372,25 +372,13 @@ mod tests {
             width_hz: 10.0,
             depth_db: 20.0,
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "center_hz",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "center_hz");
         let p = NotchParams {
             center_hz: 100.0,
             width_hz: -1.0,
             depth_db: 20.0,
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "width_hz",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "width_hz");
         let p = NotchParams {
             center_hz: 100.0,
             width_hz: 10.0,

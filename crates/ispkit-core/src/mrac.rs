@@ -508,18 +508,9 @@ mod tests {
     fn try_build_names_the_field() {
         let bad = |b0, u_bound| MracParams { b0, u_bound }.try_build();
         assert_eq!(bad(f64::NAN, None), Err(Error::NonFinite("b0")));
-        assert!(matches!(
-            bad(1e-9, None),
-            Err(Error::Inconsistent { field: "b0", .. })
-        ));
+        crate::error::assert_inconsistent(bad(1e-9, None), "b0");
         assert!(bad(-0.9, None).is_ok());
-        assert!(matches!(
-            bad(1.0, Some(0.0)),
-            Err(Error::OutOfRange {
-                field: "u_bound",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(bad(1.0, Some(0.0)), "u_bound");
         assert_eq!(bad(1.0, Some(f64::INFINITY)).unwrap().u_bound(), None);
         assert_eq!(bad(1.0, Some(3.0)).unwrap().u_bound(), Some(3.0));
     }

@@ -497,13 +497,7 @@ mod tests {
             w2_filter: SmoothingParams::Alpha(0.0),
             ..ObserverParams::RAW
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "w2_filter.alpha",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "w2_filter.alpha");
         let p = ObserverParams {
             theta_big_e_filter: SmoothingParams::CutoffHz(f64::NAN),
             ..ObserverParams::RAW
@@ -516,24 +510,12 @@ mod tests {
             min_denominator: 0.0,
             ..ObserverParams::RAW
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "min_denominator",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "min_denominator");
         let p = ObserverParams {
             output_bound: -1.0,
             ..ObserverParams::RAW
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "output_bound",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "output_bound");
         assert!(ObserverParams::RAW.try_build(0.0).is_err());
         assert_eq!(
             ObserverParams::default().try_build(TS),

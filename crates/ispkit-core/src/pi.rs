@@ -341,10 +341,7 @@ mod tests {
             v_max: 1.0,
             ..PiParams::default()
         };
-        assert!(matches!(
-            bad.try_build(1e-3),
-            Err(Error::Inconsistent { field: "v_max", .. })
-        ));
+        crate::error::assert_inconsistent(bad.try_build(1e-3), "v_max");
         assert!(PiParams::default().try_build(0.0).is_err());
     }
 

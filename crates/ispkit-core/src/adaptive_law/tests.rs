@@ -360,24 +360,12 @@ fn try_build_names_the_field() {
         lambda: 0.0,
         ..ProjectionParams::default()
     };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "lambda",
-            ..
-        })
-    ));
+    crate::error::assert_out_of_range(bad.try_build(), "lambda");
     let bad = RlsParams {
         lambda: 1.01,
         ..RlsParams::default()
     };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "lambda",
-            ..
-        })
-    ));
+    crate::error::assert_out_of_range(bad.try_build(), "lambda");
     assert!(
         RlsParams {
             lambda: 1.0,
@@ -390,10 +378,7 @@ fn try_build_names_the_field() {
         p0: 1e5,
         ..RlsParams::default()
     };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::Inconsistent { field: "p0", .. })
-    ));
+    crate::error::assert_inconsistent(bad.try_build(), "p0");
     assert!(
         RlsParams {
             p0: 1e5,
@@ -406,21 +391,12 @@ fn try_build_names_the_field() {
         rho0: 0.5,
         ..ProjectionParams::default()
     };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::Inconsistent { field: "rho0", .. })
-    ));
+    crate::error::assert_inconsistent(bad.try_build(), "rho0");
     let bad = ProjectionParams {
         s0_init: 2.0,
         ..ProjectionParams::default()
     };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "s0_init",
-            ..
-        })
-    ));
+    crate::error::assert_out_of_range(bad.try_build(), "s0_init");
     let bad = ProjectionParams {
         safeguards: Safeguards {
             s0_bounds: Some([1.0, -1.0]),
@@ -428,13 +404,7 @@ fn try_build_names_the_field() {
         },
         ..ProjectionParams::default()
     };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::Inconsistent {
-            field: "safeguards.s0_bounds",
-            ..
-        })
-    ));
+    crate::error::assert_inconsistent(bad.try_build(), "safeguards.s0_bounds");
     let bad = RlsParams {
         safeguards: Safeguards {
             dead_zone: -1.0,
@@ -442,13 +412,7 @@ fn try_build_names_the_field() {
         },
         ..RlsParams::default()
     };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "safeguards.dead_zone",
-            ..
-        })
-    ));
+    crate::error::assert_out_of_range(bad.try_build(), "safeguards.dead_zone");
     let off = Safeguards {
         p_max: Some(f64::INFINITY),
         s0_bounds: Some([f64::NEG_INFINITY, 1.0]),

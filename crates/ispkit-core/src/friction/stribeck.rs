@@ -350,13 +350,7 @@ mod tests {
         assert!(StribeckParams { exponent: 0.1, ..d }.try_build().is_ok());
         let mut q = quadrants();
         q.neg_right.exponent = 20.0;
-        assert!(matches!(
-            q.try_build(),
-            Err(Error::OutOfRange {
-                field: "neg_right.exponent",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(q.try_build(), "neg_right.exponent");
         let mut q = quadrants();
         q.bias_right = f64::INFINITY;
         assert_eq!(q.try_build(), Err(Error::NonFinite("bias_right")));

@@ -343,23 +343,14 @@ mod tests {
         // Errors use the array's names.
         let mut bad = p;
         bad[5] = 20.0;
-        assert!(matches!(
+        crate::error::assert_out_of_range(
             VelocityLoopModel::from_array(&bad, 0.6),
-            Err(Error::OutOfRange {
-                field: "pos_left.exponent",
-                ..
-            })
-        ));
+            "pos_left.exponent",
+        );
         let mut bad = p;
         bad[0] = 1.5;
-        assert!(matches!(
-            VelocityLoopModel::from_array(&bad, 0.6),
-            Err(Error::OutOfRange { field: "a", .. })
-        ));
-        assert!(matches!(
-            VelocityLoopModel::from_array(&p, 0.0),
-            Err(Error::OutOfRange { field: "ke", .. })
-        ));
+        crate::error::assert_out_of_range(VelocityLoopModel::from_array(&bad, 0.6), "a");
+        crate::error::assert_out_of_range(VelocityLoopModel::from_array(&p, 0.0), "ke");
         assert!(VelocityLoopParams::default().try_build().is_ok());
     }
 
