@@ -269,6 +269,7 @@ impl<L: AdaptiveLaw> Mrac<L> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::adaptive_law::tests::{Cb1Literal, Rng, pa, rls};
     use crate::adaptive_law::{Law, Projection, ProjectionParams, Rls, RlsParams, Safeguards};
     use proptest::prelude::*;
 
@@ -303,18 +304,6 @@ mod tests {
 
     fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol * b.abs().max(1.0)
-    }
-
-    /// A deterministic generator for test data (xorshift64*), uniform in `[-1, 1)`.
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            let r = self.0.wrapping_mul(0x2545_f491_4f6c_dd1d);
-            (r >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
     }
 
     #[test]
@@ -388,14 +377,10 @@ mod tests {
     fn eq7_adaptation_converges_to_the_matching_controller() {
         let (a1, b0) = (-0.6, 0.9827);
         let laws = [
-            Law::Projection(Projection::new(
-                ProjectionParams::cb1().try_build().unwrap(),
-            )),
-            Law::Projection(Projection::new(
-                ProjectionParams::default().try_build().unwrap(),
-            )),
-            Law::Rls(Rls::new(RlsParams::cb1().try_build().unwrap())),
-            Law::Rls(Rls::new(RlsParams::default().try_build().unwrap())),
+            Law::Projection(pa(ProjectionParams::cb1())),
+            Law::Projection(pa(ProjectionParams::default())),
+            Law::Rls(rls(RlsParams::cb1())),
+            Law::Rls(rls(RlsParams::default())),
         ];
         for law in laws {
             let mut m = mrac(b0, None, law);
@@ -419,15 +404,10 @@ mod tests {
     #[test]
     fn cb1_order_literal_loop_bit_for_bit() {
         for b0 in [1.0, 0.9827] {
-            let mut pa = mrac(
-                b0,
-                None,
-                Projection::new(ProjectionParams::cb1().try_build().unwrap()),
-            );
-            let mut rls = mrac(b0, None, Rls::new(RlsParams::cb1().try_build().unwrap()));
+            let mut pa = mrac(b0, None, pa(ProjectionParams::cb1()));
+            let mut rls = mrac(b0, None, rls(RlsParams::cb1()));
             // CB-1's MRAC, literally.
-            let (lam, mut rho, mut s0_pa) = (0.99f64, 1.0f64, 0.0f64);
-            let (lamr, mut p, mut s0_rls) = (0.95f64, 1000.0f64, 0.0f64);
+            let mut cb1 = Cb1Literal::new();
             let (mut w2_prev_pa, mut u_prev_pa) = (0.0f64, 0.0f64);
             let (mut w2_prev_rls, mut u_prev_rls) = (0.0f64, 0.0f64);
             // A synthetic loop: a nonlinear first-order "velocity loop" driven by u.
@@ -437,15 +417,10 @@ mod tests {
                 let omega = core::f64::consts::PI
                     * crate::math::sin(2.0 * core::f64::consts::PI * k as f64 * 1e-3 / 6.0);
                 if k > 0 {
-                    let err = w2m_pa - b0 * u_prev_pa - w2_prev_pa * s0_pa;
-                    rho = lam * rho + w2_prev_pa * w2_prev_pa;
-                    s0_pa += (w2_prev_pa / rho) * err;
-
-                    let err = w2m_rls - b0 * u_prev_rls - w2_prev_rls * s0_rls;
-                    let den = lamr + p * (w2_prev_rls * w2_prev_rls);
-                    s0_rls += p * w2_prev_rls / den * err;
-                    p = (p - (p * p) * (w2_prev_rls * w2_prev_rls) / den) / lamr;
+                    cb1.pa_step(w2m_pa, b0, u_prev_pa, w2_prev_pa);
+                    cb1.rls_step(w2m_rls, b0, u_prev_rls, w2_prev_rls);
                 }
+                let (s0_pa, s0_rls, p) = (cb1.s_pa, cb1.s_rls, cb1.p);
                 let u_pa = -(1.0 / b0) * (s0_pa * w2m_pa - (0.0 - omega));
                 let u_rls = -(1.0 / b0) * (s0_rls * w2m_rls - (0.0 - omega));
 
@@ -473,7 +448,7 @@ mod tests {
 
     #[test]
     fn non_finite_inputs_hold_and_bound_saturates() {
-        let law = Projection::new(ProjectionParams::default().try_build().unwrap());
+        let law = pa(ProjectionParams::default());
         let mut m = mrac(1.0, Some(2.0), law);
         assert!(close(m.update(0.5, 1.0), 1.0, 1e-15));
         let before = *m.state();
@@ -492,7 +467,7 @@ mod tests {
         assert_eq!(m.update(1e308, -1.7e308).to_bits(), 1.0f64.to_bits());
         assert!(m.status().contains(Status::NON_FINITE_RESULT));
         // The law's flags come through.
-        let law = Rls::new(RlsParams::default().try_build().unwrap());
+        let law = rls(RlsParams::default());
         let mut m = mrac(1.0, None, law);
         m.update(1.0, 0.0);
         m.update(3.0, 0.0); // e = 3: s0 = 3000 / 1000.95 projected onto 1
@@ -535,9 +510,9 @@ mod tests {
             kind in 0..4usize,
         ) {
             let law = match kind {
-                0 => Law::Projection(Projection::new(ProjectionParams::cb1().try_build().unwrap())),
-                1 => Law::Projection(Projection::new(ProjectionParams::default().try_build().unwrap())),
-                2 => Law::Rls(Rls::new(RlsParams::cb1().try_build().unwrap())),
+                0 => Law::Projection(pa(ProjectionParams::cb1())),
+                1 => Law::Projection(pa(ProjectionParams::default())),
+                2 => Law::Rls(rls(RlsParams::cb1())),
                 _ => Law::Rls(Rls::new(RlsParams {
                     safeguards: Safeguards { dead_zone: 0.01, ..Safeguards::default() },
                     ..RlsParams::default()

@@ -372,13 +372,7 @@ mod tests {
     const TS: f64 = 1e-3;
 
     fn input(w1: f64, w2: f64, theta_e: f64, theta_big_e: f64, w2a: f64) -> ObserverInput {
-        ObserverInput {
-            w1,
-            w2,
-            theta_e,
-            theta_big_e,
-            w2a,
-        }
+        ObserverInput::from_array([w1, w2, w2a, theta_e, theta_big_e])
     }
 
     #[test]

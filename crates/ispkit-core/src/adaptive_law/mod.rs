@@ -224,4 +224,4 @@ impl AdaptiveLaw for Law {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

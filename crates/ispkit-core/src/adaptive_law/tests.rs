@@ -9,9 +9,9 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 }
 
 /// A deterministic generator for test data (xorshift64*), uniform in `[-1, 1)`.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 impl Rng {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
@@ -20,12 +20,53 @@ impl Rng {
     }
 }
 
-fn pa(params: ProjectionParams) -> Projection {
+pub(crate) fn pa(params: ProjectionParams) -> Projection {
     Projection::new(params.try_build().unwrap())
 }
 
-fn rls(params: RlsParams) -> Rls {
+pub(crate) fn rls(params: RlsParams) -> Rls {
     Rls::new(params.try_build().unwrap())
+}
+
+/// CB-1's two laws written out as the benchmark states them, with its
+/// settings: the PA of Eqs. (10)-(11) (`lambda = 0.99`, `rho(0) = 1`) and
+/// the RLS of Eq. (13) (`lambda = 0.95`, `P(0) = 1000`), both from `s0 = 0`.
+pub(crate) struct Cb1Literal {
+    pub(crate) rho: f64,
+    pub(crate) s_pa: f64,
+    pub(crate) p: f64,
+    pub(crate) s_rls: f64,
+}
+
+impl Cb1Literal {
+    const LAMBDA_PA: f64 = 0.99;
+    const LAMBDA_RLS: f64 = 0.95;
+
+    pub(crate) fn new() -> Self {
+        Cb1Literal {
+            rho: 1.0,
+            s_pa: 0.0,
+            p: 1000.0,
+            s_rls: 0.0,
+        }
+    }
+
+    /// One PA step on the measurement `w2m` after `w2_prev` and `u_prev`.
+    pub(crate) fn pa_step(&mut self, w2m: f64, b0: f64, u_prev: f64, w2_prev: f64) {
+        let err = w2m - b0 * u_prev - w2_prev * self.s_pa;
+        self.rho = Self::LAMBDA_PA * self.rho + w2_prev * w2_prev;
+        self.s_pa += (w2_prev / self.rho) * err;
+    }
+
+    /// One RLS step on the measurement `w2m` after `w2_prev` and `u_prev`.
+    pub(crate) fn rls_step(&mut self, w2m: f64, b0: f64, u_prev: f64, w2_prev: f64) {
+        let lamr = Self::LAMBDA_RLS;
+        let p = self.p;
+        let err = w2m - b0 * u_prev - w2_prev * self.s_rls;
+        let den = lamr + p * (w2_prev * w2_prev);
+        self.s_rls += p * w2_prev / den * err;
+        self.p = (p - (p * p) * (w2_prev * w2_prev) / den) / lamr;
+    }
 }
 
 /// Safe P form, nothing else on.
@@ -113,8 +154,7 @@ fn eq11_eq13_pure_mode_is_the_literal_cb1_recursion_bit_for_bit() {
     let mut rng = Rng(0x1234_5678);
     let mut pa_law = pa(ProjectionParams::cb1());
     let mut rls_law = rls(RlsParams::cb1());
-    let (lam, mut rho, mut s_pa) = (0.99f64, 1.0f64, 0.0f64);
-    let (lamr, mut p, mut s_rls) = (0.95f64, 1000.0f64, 0.0f64);
+    let mut cb1 = Cb1Literal::new();
     let b0 = 1.0;
     let mut w2_prev = 0.0;
     let mut u_prev = 0.0;
@@ -122,21 +162,14 @@ fn eq11_eq13_pure_mode_is_the_literal_cb1_recursion_bit_for_bit() {
         let w2m = 3.0 * rng.next() + if k % 500 < 50 { 0.0 } else { 1.0 };
         let u = 2.0 * rng.next();
         if k > 0 {
-            // CB-1, PA.
-            let err = w2m - b0 * u_prev - w2_prev * s_pa;
-            rho = lam * rho + w2_prev * w2_prev;
-            s_pa += (w2_prev / rho) * err;
-            // CB-1, RLS.
-            let err = w2m - b0 * u_prev - w2_prev * s_rls;
-            let den = lamr + p * (w2_prev * w2_prev);
-            s_rls += p * w2_prev / den * err;
-            p = (p - (p * p) * (w2_prev * w2_prev) / den) / lamr;
+            cb1.pa_step(w2m, b0, u_prev, w2_prev);
+            cb1.rls_step(w2m, b0, u_prev, w2_prev);
 
             let y = w2m - b0 * u_prev;
-            assert_eq!(pa_law.update(w2_prev, y).to_bits(), s_pa.to_bits());
-            assert_eq!(pa_law.gain().to_bits(), rho.to_bits());
-            assert_eq!(rls_law.update(w2_prev, y).to_bits(), s_rls.to_bits());
-            assert_eq!(rls_law.gain().to_bits(), p.to_bits());
+            assert_eq!(pa_law.update(w2_prev, y).to_bits(), cb1.s_pa.to_bits());
+            assert_eq!(pa_law.gain().to_bits(), cb1.rho.to_bits());
+            assert_eq!(rls_law.update(w2_prev, y).to_bits(), cb1.s_rls.to_bits());
+            assert_eq!(rls_law.gain().to_bits(), cb1.p.to_bits());
         }
         w2_prev = w2m;
         u_prev = u;
