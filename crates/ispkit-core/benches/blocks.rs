@@ -22,6 +22,18 @@ fn signal(k: u64) -> f64 {
     std::f64::consts::PI * (2.0 * std::f64::consts::PI * t / 6.0).sin() + 0.01 * ((k % 7) as f64)
 }
 
+/// One step of an adaptive law, regressor from `next`, `y = 0.3`.
+fn bench_law(
+    c: &mut Criterion,
+    name: &str,
+    mut law: impl AdaptiveLaw,
+    next: &mut impl FnMut() -> f64,
+) {
+    c.bench_function(name, |b| {
+        b.iter(|| black_box(law.update(black_box(next()), black_box(0.3))))
+    });
+}
+
 fn blocks(c: &mut Criterion) {
     let inputs: Vec<f64> = (0..4096).map(signal).collect();
     let mut i = 0usize;
@@ -51,22 +63,14 @@ fn blocks(c: &mut Criterion) {
         b.iter(|| black_box(ff.update(black_box(next()), 1.0)))
     });
 
-    let mut pa = Projection::new(ProjectionParams::default().try_build().unwrap());
-    c.bench_function("adaptive_law_pa_update", |b| {
-        b.iter(|| black_box(pa.update(black_box(next()), black_box(0.3))))
-    });
-    let mut rls = Rls::new(RlsParams::default().try_build().unwrap());
-    c.bench_function("adaptive_law_rls_update", |b| {
-        b.iter(|| black_box(rls.update(black_box(next()), black_box(0.3))))
-    });
-    let mut pa_pure = Projection::new(ProjectionParams::cb1().try_build().unwrap());
-    c.bench_function("adaptive_law_pa_pure_update", |b| {
-        b.iter(|| black_box(pa_pure.update(black_box(next()), black_box(0.3))))
-    });
-    let mut rls_pure = Rls::new(RlsParams::cb1().try_build().unwrap());
-    c.bench_function("adaptive_law_rls_pure_update", |b| {
-        b.iter(|| black_box(rls_pure.update(black_box(next()), black_box(0.3))))
-    });
+    let pa = Projection::new(ProjectionParams::default().try_build().unwrap());
+    bench_law(c, "adaptive_law_pa_update", pa, &mut next);
+    let rls = Rls::new(RlsParams::default().try_build().unwrap());
+    bench_law(c, "adaptive_law_rls_update", rls, &mut next);
+    let pa_pure = Projection::new(ProjectionParams::cb1().try_build().unwrap());
+    bench_law(c, "adaptive_law_pa_pure_update", pa_pure, &mut next);
+    let rls_pure = Rls::new(RlsParams::cb1().try_build().unwrap());
+    bench_law(c, "adaptive_law_rls_pure_update", rls_pure, &mut next);
 
     let obs_params = ObserverParams::uniform(ispkit_core::filter::SmoothingParams::CutoffHz(100.0));
     let mut obs = Observer::new(obs_params.try_build(TS).unwrap());

@@ -53,3 +53,16 @@ pub fn full_controller() -> ControllerParams {
         ..ControllerParams::default()
     }
 }
+
+/// Any rate a faulty sensor may deliver, deg/s: any `f64`, NaN, infinity or
+/// a value within 1000 deg/s (the blocks' property tests feed it).
+#[cfg(test)]
+pub(crate) fn any_rate() -> impl proptest::strategy::Strategy<Value = f64> {
+    use proptest::prelude::*;
+    prop_oneof![
+        any::<f64>(),
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        -1e3..1e3f64
+    ]
+}

@@ -318,37 +318,28 @@ pub(crate) fn sample_time(ts: f64) -> Result<f64, Error> {
 #[cfg(test)]
 #[track_caller]
 pub(crate) fn assert_out_of_range<T>(result: Result<T, Error>, field: &str) {
-    assert_rejected(result, field, "out of range", |e| match e {
-        Error::OutOfRange { field, .. } => Some(field),
-        _ => None,
-    });
+    assert_rejected(result, "out of range", field);
 }
 
 /// Asserts that `result` is [`Error::Inconsistent`] naming `field` (tests).
 #[cfg(test)]
 #[track_caller]
 pub(crate) fn assert_inconsistent<T>(result: Result<T, Error>, field: &str) {
-    assert_rejected(result, field, "inconsistent", |e| match e {
-        Error::Inconsistent { field, .. } => Some(field),
-        _ => None,
-    });
+    assert_rejected(result, "inconsistent", field);
 }
 
-/// Asserts that `result` is the error of the `kind` whose field `field_of`
-/// reads, and that it names `field`; a failure prints the result it got.
+/// Asserts that `result` is an error of `kind` naming `field`; a failure
+/// prints the result it got.
 #[cfg(test)]
 #[track_caller]
-fn assert_rejected<T>(
-    result: Result<T, Error>,
-    field: &str,
-    kind: &str,
-    field_of: fn(Error) -> Option<&'static str>,
-) {
-    match result {
-        Err(e) if field_of(e) == Some(field) => {}
-        Err(e) => panic!("expected `{field}` {kind}, got {e:?}"),
-        Ok(_) => panic!("expected `{field}` {kind}, got Ok"),
-    }
+fn assert_rejected<T>(result: Result<T, Error>, kind: &str, field: &str) {
+    let got = match result {
+        Ok(_) => None,
+        Err(Error::NonFinite(f)) => Some(("non-finite", f)),
+        Err(Error::OutOfRange { field: f, .. }) => Some(("out of range", f)),
+        Err(Error::Inconsistent { field: f, .. }) => Some(("inconsistent", f)),
+    };
+    assert_eq!(got, Some((kind, field)), "expected `{field}` {kind}");
 }
 
 #[cfg(test)]

@@ -306,8 +306,7 @@ mod tests {
         #[test]
         fn output_is_finite_and_bounded(
             inputs in proptest::collection::vec(
-                (prop_oneof![any::<f64>(), Just(f64::NAN), Just(f64::INFINITY), -1e3..1e3f64],
-                 prop_oneof![any::<f64>(), -5.0..5.0f64]), 1..200),
+                (crate::demo::any_rate(), prop_oneof![any::<f64>(), -5.0..5.0f64]), 1..200),
             gamma in 0.01..1.0f64, alpha in 0.01..1.0f64,
         ) {
             let cfg = NffcsParams { gamma, ke: 0.6, smoothing: SmoothingParams::Alpha(alpha) }

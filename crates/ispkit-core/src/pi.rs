@@ -368,8 +368,7 @@ mod tests {
         #[test]
         fn any_input_gives_a_bounded_finite_output(
             inputs in proptest::collection::vec(
-                (prop_oneof![any::<f64>(), Just(f64::NAN), Just(f64::INFINITY), -1e3..1e3f64],
-                 prop_oneof![any::<f64>(), -1.0..1.0f64]), 1..200),
+                (crate::demo::any_rate(), prop_oneof![any::<f64>(), -1.0..1.0f64]), 1..200),
             mode in 0..3usize,
         ) {
             let aw = [AntiWindup::None, AntiWindup::Conditional,

@@ -299,24 +299,38 @@ mod tests {
             s.update(0.0, Status::OK);
         }
         s.update(0.0, Status::SINGULAR); // resets the healthy count
-        for _ in 0..20 {
-            s.update(0.0, Status::OK);
-        }
-        assert_eq!(s.state().choice, Choice::Fallback);
-        s.update(0.0, Status::OK);
-        assert_eq!(s.state().choice, Choice::Adaptive);
+        assert_switch_after(&mut s, 20, Status::OK, Choice::Fallback, Choice::Adaptive);
     }
 
     #[test]
     fn a_parameter_held_at_its_bound_falls_back() {
         let mut s = on();
         // bound_time = 10 periods: tolerated 10 times, the 11th switches.
-        for _ in 0..10 {
-            s.update(0.0, Status::PARAMETER_AT_BOUND);
+        assert_switch_after(
+            &mut s,
+            10,
+            Status::PARAMETER_AT_BOUND,
+            Choice::Adaptive,
+            Choice::Fallback,
+        );
+    }
+
+    /// Feeds `periods` updates flagged `status` (error 0), after which the
+    /// choice is still `before`, then one more, which switches it to `after`.
+    #[track_caller]
+    fn assert_switch_after(
+        s: &mut Supervisor,
+        periods: usize,
+        status: Status,
+        before: Choice,
+        after: Choice,
+    ) {
+        for _ in 0..periods {
+            s.update(0.0, status);
         }
-        assert_eq!(s.state().choice, Choice::Adaptive);
-        s.update(0.0, Status::PARAMETER_AT_BOUND);
-        assert_eq!(s.state().choice, Choice::Fallback);
+        assert_eq!(s.state().choice, before);
+        s.update(0.0, status);
+        assert_eq!(s.state().choice, after);
     }
 
     #[test]
