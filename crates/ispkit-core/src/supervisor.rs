@@ -20,14 +20,10 @@
 use crate::error::{Error, Range};
 use crate::status::Status;
 
+serialized! {
 /// Settings of the supervisor, in seconds and deg/s.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct SupervisorParams {
     /// Whether the supervisor acts (off: MRAC always, as the paper runs it).
     pub enabled: bool,
@@ -41,6 +37,7 @@ pub struct SupervisorParams {
     pub recovery_time: f64,
     /// Duration of the bumpless transfer, s.
     pub blend_time: f64,
+}
 }
 
 impl Default for SupervisorParams {
