@@ -160,28 +160,42 @@ pub struct ImprovedStribeckParams {
 }
 }
 
-impl ImprovedStribeckParams {
-    /// The same curve for all four sub-movements and no bias: the classic model.
-    pub fn uniform(curve: StribeckParams) -> Self {
-        ImprovedStribeckParams {
-            pos_left: curve,
-            pos_right: curve,
-            neg_left: curve,
-            neg_right: curve,
-            bias_left: 0.0,
-            bias_right: 0.0,
+/// `uniform` and `stribeck` of a model that holds one curve per
+/// sub-movement (`pos_left`, ..., `neg_right`) and a bias per half-plane.
+macro_rules! curve_per_sub_movement {
+    ($model:ident, $curve:ty, $uniform_doc:literal, $stribeck_doc:literal) => {
+        #[doc = $uniform_doc]
+        pub fn uniform(curve: $curve) -> Self {
+            $model {
+                pos_left: curve,
+                pos_right: curve,
+                neg_left: curve,
+                neg_right: curve,
+                bias_left: 0.0,
+                bias_right: 0.0,
+            }
         }
-    }
 
-    /// The settings of one sub-movement.
-    pub fn stribeck(&self, sub: SubMovement) -> &StribeckParams {
-        match sub {
-            SubMovement::PosLeft => &self.pos_left,
-            SubMovement::PosRight => &self.pos_right,
-            SubMovement::NegLeft => &self.neg_left,
-            SubMovement::NegRight => &self.neg_right,
+        #[doc = $stribeck_doc]
+        #[inline]
+        pub fn stribeck(&self, sub: SubMovement) -> &$curve {
+            match sub {
+                SubMovement::PosLeft => &self.pos_left,
+                SubMovement::PosRight => &self.pos_right,
+                SubMovement::NegLeft => &self.neg_left,
+                SubMovement::NegRight => &self.neg_right,
+            }
         }
-    }
+    };
+}
+
+impl ImprovedStribeckParams {
+    curve_per_sub_movement!(
+        ImprovedStribeckParams,
+        StribeckParams,
+        "The same curve for all four sub-movements and no bias: the classic model.",
+        "The settings of one sub-movement."
+    );
 
     /// Validates every curve and bias; errors name the field as
     /// `pos_left.coulomb`, ..., `bias_right`.
@@ -213,28 +227,12 @@ pub struct ImprovedStribeckConfig {
 }
 
 impl ImprovedStribeckConfig {
-    /// The classic curve for every sub-movement, no bias.
-    pub fn uniform(curve: StribeckConfig) -> Self {
-        ImprovedStribeckConfig {
-            pos_left: curve,
-            pos_right: curve,
-            neg_left: curve,
-            neg_right: curve,
-            bias_left: 0.0,
-            bias_right: 0.0,
-        }
-    }
-
-    /// The curve of one sub-movement.
-    #[inline]
-    pub fn stribeck(&self, sub: SubMovement) -> &StribeckConfig {
-        match sub {
-            SubMovement::PosLeft => &self.pos_left,
-            SubMovement::PosRight => &self.pos_right,
-            SubMovement::NegLeft => &self.neg_left,
-            SubMovement::NegRight => &self.neg_right,
-        }
-    }
+    curve_per_sub_movement!(
+        ImprovedStribeckConfig,
+        StribeckConfig,
+        "The classic curve for every sub-movement, no bias.",
+        "The curve of one sub-movement."
+    );
 
     /// The curve in force at rate `w` and position `theta`.
     #[inline]
