@@ -387,76 +387,50 @@ fn both_laws_converge_under_persistent_excitation_and_noise() {
     }
 }
 
+/// `base` with one `change`, built.
+fn pa_changed(
+    base: ProjectionParams,
+    change: impl FnOnce(&mut ProjectionParams),
+) -> Result<ProjectionConfig, Error> {
+    let mut p = base;
+    change(&mut p);
+    p.try_build()
+}
+
+/// `base` with one `change`, built.
+fn rls_changed(base: RlsParams, change: impl FnOnce(&mut RlsParams)) -> Result<RlsConfig, Error> {
+    let mut p = base;
+    change(&mut p);
+    p.try_build()
+}
+
 #[test]
 fn try_build_names_the_field() {
-    let bad = ProjectionParams {
-        lambda: 0.0,
-        ..ProjectionParams::default()
-    };
-    crate::error::assert_out_of_range(bad.try_build(), "lambda");
-    let bad = RlsParams {
-        lambda: 1.01,
-        ..RlsParams::default()
-    };
-    crate::error::assert_out_of_range(bad.try_build(), "lambda");
-    assert!(
-        RlsParams {
-            lambda: 1.0,
-            ..RlsParams::default()
-        }
-        .try_build()
-        .is_ok()
+    use crate::error::{assert_inconsistent, assert_out_of_range};
+    let pa_default = ProjectionParams::default();
+    let rls_default = RlsParams::default();
+    assert_out_of_range(pa_changed(pa_default, |p| p.lambda = 0.0), "lambda");
+    assert_out_of_range(rls_changed(rls_default, |p| p.lambda = 1.01), "lambda");
+    assert!(rls_changed(rls_default, |p| p.lambda = 1.0).is_ok());
+    assert_inconsistent(rls_changed(rls_default, |p| p.p0 = 1e5), "p0");
+    assert!(rls_changed(RlsParams::cb1(), |p| p.p0 = 1e5).is_ok());
+    assert_inconsistent(pa_changed(pa_default, |p| p.rho0 = 0.5), "rho0");
+    assert_out_of_range(pa_changed(pa_default, |p| p.s0_init = 2.0), "s0_init");
+    assert_inconsistent(
+        pa_changed(pa_default, |p| {
+            p.safeguards.s0_bounds = Some([1.0, -1.0]);
+        }),
+        "safeguards.s0_bounds",
     );
-    let bad = RlsParams {
-        p0: 1e5,
-        ..RlsParams::default()
-    };
-    crate::error::assert_inconsistent(bad.try_build(), "p0");
-    assert!(
-        RlsParams {
-            p0: 1e5,
-            ..RlsParams::cb1()
-        }
-        .try_build()
-        .is_ok()
+    assert_out_of_range(
+        rls_changed(rls_default, |p| p.safeguards.dead_zone = -1.0),
+        "safeguards.dead_zone",
     );
-    let bad = ProjectionParams {
-        rho0: 0.5,
-        ..ProjectionParams::default()
-    };
-    crate::error::assert_inconsistent(bad.try_build(), "rho0");
-    let bad = ProjectionParams {
-        s0_init: 2.0,
-        ..ProjectionParams::default()
-    };
-    crate::error::assert_out_of_range(bad.try_build(), "s0_init");
-    let bad = ProjectionParams {
-        safeguards: Safeguards {
-            s0_bounds: Some([1.0, -1.0]),
-            ..Safeguards::default()
-        },
-        ..ProjectionParams::default()
-    };
-    crate::error::assert_inconsistent(bad.try_build(), "safeguards.s0_bounds");
-    let bad = RlsParams {
-        safeguards: Safeguards {
-            dead_zone: -1.0,
-            ..Safeguards::default()
-        },
-        ..RlsParams::default()
-    };
-    crate::error::assert_out_of_range(bad.try_build(), "safeguards.dead_zone");
-    let off = Safeguards {
-        p_max: Some(f64::INFINITY),
-        s0_bounds: Some([f64::NEG_INFINITY, 1.0]),
-        ..Safeguards::default()
-    };
     assert!(
-        RlsParams {
-            safeguards: off,
-            ..RlsParams::default()
-        }
-        .try_build()
+        rls_changed(rls_default, |p| {
+            p.safeguards.p_max = Some(f64::INFINITY);
+            p.safeguards.s0_bounds = Some([f64::NEG_INFINITY, 1.0]);
+        })
         .is_ok()
     );
     let law = LawParams::Rls(RlsParams::cb1()).try_build().unwrap();
