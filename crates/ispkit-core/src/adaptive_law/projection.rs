@@ -117,16 +117,12 @@ impl ProjectionConfig {
     /// `rho = lambda rho + x x`, `s0 = s0 + (x / rho) e`.
     #[inline]
     pub fn update(&self, state: &mut ProjectionState, x: f64, y: f64) -> (f64, Status) {
-        if !(x.is_finite() && y.is_finite()) {
-            return (state.s0, Status::NON_FINITE_INPUT);
-        }
-        let e = y - x * state.s0;
         let g = &self.guards;
+        let e = match g.prediction_error(state.s0, x, y, &mut state.error) {
+            Ok(e) => e,
+            Err(held) => return held,
+        };
         let mut status = Status::OK;
-        if !g.pure && e.abs() < g.dead_zone {
-            state.error = e;
-            return (state.s0, Status::DEAD_ZONE);
-        }
         let mut rho = self.lambda * state.rho + x * x;
         if !g.pure && rho < g.rho_min {
             rho = g.rho_min;

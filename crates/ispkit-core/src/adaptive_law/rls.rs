@@ -134,11 +134,11 @@ impl RlsConfig {
     /// value of the inverse-form recursion `1 / P(k) = lambda / P(k-1) + x^2`.
     #[inline]
     pub fn update(&self, state: &mut RlsState, x: f64, y: f64) -> (f64, Status) {
-        if !(x.is_finite() && y.is_finite()) {
-            return (state.s0, Status::NON_FINITE_INPUT);
-        }
-        let e = y - x * state.s0;
         let g = &self.guards;
+        let e = match g.prediction_error(state.s0, x, y, &mut state.error) {
+            Ok(e) => e,
+            Err(held) => return held,
+        };
         let p = state.p;
         let xx = x * x;
         let den = self.lambda + p * xx;
@@ -154,10 +154,6 @@ impl RlsConfig {
                 error: e,
             };
             return (s0, Status::OK);
-        }
-        if e.abs() < g.dead_zone {
-            state.error = e;
-            return (state.s0, Status::DEAD_ZONE);
         }
         let mut status = Status::OK;
         let mut s0 = state.s0 + p * x / den * e;

@@ -156,6 +156,30 @@ impl Resolved {
         Ok(s0_init)
     }
 
+    /// The prediction error `e = y - x s0` that a step of either law
+    /// (Eqs. (10)-(11), Eq. (13)) starts from, or the step's result when it
+    /// ends there: `s0` held with [`Status::NON_FINITE_INPUT`] when `x` or
+    /// `y` is not finite, or, outside pure mode, with [`Status::DEAD_ZONE`]
+    /// when `|e|` lies inside the dead zone (`e` is then stored in `error`).
+    #[inline]
+    pub(super) fn prediction_error(
+        &self,
+        s0: f64,
+        x: f64,
+        y: f64,
+        error: &mut f64,
+    ) -> Result<f64, (f64, Status)> {
+        if !(x.is_finite() && y.is_finite()) {
+            return Err((s0, Status::NON_FINITE_INPUT));
+        }
+        let e = y - x * s0;
+        if !self.pure && e.abs() < self.dead_zone {
+            *error = e;
+            return Err((s0, Status::DEAD_ZONE));
+        }
+        Ok(e)
+    }
+
     /// Projection onto `[s0_min, s0_max]`.
     #[inline]
     pub(super) fn project(&self, s0: f64, status: &mut Status) -> f64 {

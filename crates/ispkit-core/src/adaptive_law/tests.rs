@@ -176,13 +176,20 @@ fn eq11_eq13_pure_mode_is_the_literal_cb1_recursion_bit_for_bit() {
     }
 }
 
-#[test]
-fn eq13_both_covariance_forms_agree_under_excitation() {
-    let mut paper = rls(RlsParams::cb1());
-    let mut safe = rls(RlsParams {
+/// CB-1's RLS with the paper's form of the `P` update, and with the
+/// cancellation-free `P / den` form and no other safeguard.
+fn cb1_rls_both_forms() -> (Rls, Rls) {
+    let paper = rls(RlsParams::cb1());
+    let safe = rls(RlsParams {
         safeguards: safe_form_only(),
         ..RlsParams::cb1()
     });
+    (paper, safe)
+}
+
+#[test]
+fn eq13_both_covariance_forms_agree_under_excitation() {
+    let (mut paper, mut safe) = cb1_rls_both_forms();
     let mut rng = Rng(99);
     let mut worst = 0.0f64;
     for _ in 0..10_000 {
@@ -198,11 +205,7 @@ fn eq13_both_covariance_forms_agree_under_excitation() {
 
 #[test]
 fn eq13_covariance_windup_destroys_the_papers_form_not_the_safe_one() {
-    let mut paper = rls(RlsParams::cb1());
-    let mut safe = rls(RlsParams {
-        safeguards: safe_form_only(),
-        ..RlsParams::cb1()
-    });
+    let (mut paper, mut safe) = cb1_rls_both_forms();
     let mut bounded = rls(RlsParams {
         lambda: 0.95,
         ..RlsParams::default()
