@@ -23,7 +23,7 @@
 //! and the anti-windup see the whole control voltage.
 
 use crate::adaptive_law::{AdaptiveLaw, Law, LawParams};
-use crate::error::Error;
+use crate::error::{Error, zero_count};
 use crate::feedforward::{Nffcs, NffcsParams};
 use crate::filter::{Notch, NotchParams};
 use crate::friction::FrictionModel;
@@ -33,14 +33,10 @@ use crate::pi::{Pi, PiParams};
 use crate::status::Status;
 use crate::supervisor::{Supervisor, SupervisorParams};
 
+serialized! {
 /// Which of the paper's controllers runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case")
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Mode {
     /// The original PI control system (Fig. 1 without compensation).
     Pi,
@@ -50,15 +46,12 @@ pub enum Mode {
     /// PI + NFFCS + discrete-time direct MRAC with the turbulence observer (Fig. 5).
     Mrac,
 }
+}
 
+serialized! {
 /// Settings of the whole controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ControllerParams {
     /// Which controller runs.
     pub mode: Mode,
@@ -81,6 +74,7 @@ pub struct ControllerParams {
     /// Fallback from MRAC to PI + NFFCS when the adaptive loop misbehaves
     /// (used by `Mrac`; off by default).
     pub supervisor: SupervisorParams,
+}
 }
 
 impl Default for ControllerParams {
@@ -125,13 +119,7 @@ impl ControllerParams {
         let observer = Observer::new(self.observer.try_build(ts)?);
         let supervisor = Supervisor::new(self.supervisor.try_build(ts)?);
         if !MRAC_DIVIDER_RANGE.contains(f64::from(self.mrac_divider)) {
-            return Err(Error::OutOfRange {
-                field: "mrac_divider",
-                value: 0.0,
-                min: 1.0,
-                max: u32::MAX as f64,
-                inclusive: true,
-            });
+            return Err(zero_count("mrac_divider", u32::MAX as f64));
         }
         Ok(Controller {
             mode: self.mode,
@@ -369,13 +357,7 @@ mod tests {
     }
 
     fn tf(w: f64) -> f64 {
-        let s = if w > 0.0 {
-            1.0
-        } else if w < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let s = crate::math::signum0(w);
         (0.04 + (0.06 - 0.04) * (-(w.abs() / 0.01).powi(2)).exp()) * s + 0.02 * w
     }
 
@@ -519,13 +501,7 @@ mod tests {
         assert_eq!(us[4].to_bits(), us[7].to_bits());
         assert!((us[0] - us[4]).abs() > 0.0);
         params.mrac_divider = 0;
-        assert!(matches!(
-            params.try_build(1e-3, model),
-            Err(Error::OutOfRange {
-                field: "mrac_divider",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(params.try_build(1e-3, model), "mrac_divider");
     }
 
     #[test]

@@ -57,6 +57,19 @@ impl fmt::Display for Error {
 
 impl core::error::Error for Error {}
 
+impl Error {
+    /// The same error naming its field as `rename` spells it (a block that
+    /// builds a part under another name, such as the observer's filters).
+    pub(crate) fn renamed(mut self, rename: impl FnOnce(&'static str) -> &'static str) -> Error {
+        match &mut self {
+            Error::NonFinite(field)
+            | Error::OutOfRange { field, .. }
+            | Error::Inconsistent { field, .. } => *field = rename(field),
+        }
+        self
+    }
+}
+
 /// A number as a person reads it in a message: at most 24 characters
 /// (`{}` of `f64` writes `1e300` with its 301 digits and the smallest
 /// normal with 300), `f64::MAX` (the largest finite value, "no bound") as
@@ -164,19 +177,9 @@ impl Range {
     /// `value` if accepted, else the error naming `field`.
     pub fn check(&self, field: &'static str, value: f64) -> Result<f64, Error> {
         if !value.is_finite() {
-            Err(Error::NonFinite(field))
-        } else if self.contains(value) {
-            Ok(value)
-        } else {
-            let (min, max, inclusive) = self.as_error_bounds();
-            Err(Error::OutOfRange {
-                field,
-                value,
-                min,
-                max,
-                inclusive,
-            })
+            return Err(Error::NonFinite(field));
         }
+        accepted(field, value, self.contains(value), self.as_error_bounds())
     }
 
     /// The ends as [`Error::OutOfRange`] holds them: both open, or both
@@ -242,24 +245,41 @@ pub(crate) fn finite(field: &'static str, value: f64) -> Result<f64, Error> {
 
 /// Checks that `value` is finite and lies in the closed interval `[min, max]`.
 pub(crate) fn in_closed(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64, Error> {
-    finite(field, value)?;
-    if value >= min && value <= max {
-        Ok(value)
-    } else {
-        Err(Error::OutOfRange {
-            field,
-            value,
-            min,
-            max,
-            inclusive: true,
-        })
-    }
+    in_interval(field, value, min, max, true)
 }
 
 /// Checks that `value` is finite and lies in the open interval `(min, max)`.
 pub(crate) fn in_open(field: &'static str, value: f64, min: f64, max: f64) -> Result<f64, Error> {
+    in_interval(field, value, min, max, false)
+}
+
+/// Checks that `value` is finite and lies between `min` and `max`, the ends
+/// accepted when `inclusive`.
+fn in_interval(
+    field: &'static str,
+    value: f64,
+    min: f64,
+    max: f64,
+    inclusive: bool,
+) -> Result<f64, Error> {
     finite(field, value)?;
-    if value > min && value < max {
+    let inside = if inclusive {
+        value >= min && value <= max
+    } else {
+        value > min && value < max
+    };
+    accepted(field, value, inside, (min, max, inclusive))
+}
+
+/// `value` if it lies `inside` its range, else the [`Error::OutOfRange`]
+/// naming `field` with the range's `(min, max, inclusive)`.
+fn accepted(
+    field: &'static str,
+    value: f64,
+    inside: bool,
+    (min, max, inclusive): (f64, f64, bool),
+) -> Result<f64, Error> {
+    if inside {
         Ok(value)
     } else {
         Err(Error::OutOfRange {
@@ -267,8 +287,20 @@ pub(crate) fn in_open(field: &'static str, value: f64, min: f64, max: f64) -> Re
             value,
             min,
             max,
-            inclusive: false,
+            inclusive,
         })
+    }
+}
+
+/// The error of a count that must be at least 1 (an integer setting whose
+/// largest accepted value is `max`) and is 0.
+pub(crate) fn zero_count(field: &'static str, max: f64) -> Error {
+    Error::OutOfRange {
+        field,
+        value: 0.0,
+        min: 1.0,
+        max,
+        inclusive: true,
     }
 }
 
@@ -280,6 +312,34 @@ pub(crate) fn positive(field: &'static str, value: f64) -> Result<f64, Error> {
 /// Checks a sample time in seconds.
 pub(crate) fn sample_time(ts: f64) -> Result<f64, Error> {
     positive("ts", ts)
+}
+
+/// Asserts that `result` is [`Error::OutOfRange`] naming `field` (tests).
+#[cfg(test)]
+#[track_caller]
+pub(crate) fn assert_out_of_range<T>(result: Result<T, Error>, field: &str) {
+    assert_rejected(result, "out of range", field);
+}
+
+/// Asserts that `result` is [`Error::Inconsistent`] naming `field` (tests).
+#[cfg(test)]
+#[track_caller]
+pub(crate) fn assert_inconsistent<T>(result: Result<T, Error>, field: &str) {
+    assert_rejected(result, "inconsistent", field);
+}
+
+/// Asserts that `result` is an error of `kind` naming `field`; a failure
+/// prints the result it got.
+#[cfg(test)]
+#[track_caller]
+fn assert_rejected<T>(result: Result<T, Error>, kind: &str, field: &str) {
+    let got = match result {
+        Ok(_) => None,
+        Err(Error::NonFinite(f)) => Some(("non-finite", f)),
+        Err(Error::OutOfRange { field: f, .. }) => Some(("out of range", f)),
+        Err(Error::Inconsistent { field: f, .. }) => Some(("inconsistent", f)),
+    };
+    assert_eq!(got, Some((kind, field)), "expected `{field}` {kind}");
 }
 
 #[cfg(test)]

@@ -23,14 +23,10 @@ use crate::friction::FrictionModel;
 use crate::math::deg_to_rad;
 use crate::status::Status;
 
+serialized! {
 /// Settings of the NFFCS.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct NffcsParams {
     /// Attenuation factor `gamma`, in `(0, 1]` (the paper's simulation of
     /// Section III.D halves the compensation: 0.5).
@@ -39,6 +35,7 @@ pub struct NffcsParams {
     pub ke: f64,
     /// Smoothing of the compensation voltage.
     pub smoothing: SmoothingParams,
+}
 }
 
 impl Default for NffcsParams {
@@ -213,13 +210,7 @@ mod tests {
         assert!(n.status().is_ok());
         // The same rule written out as CB-1 states it.
         let tf = |w: f64| {
-            let s = if w > 0.0 {
-                1.0
-            } else if w < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
+            let s = crate::math::signum0(w);
             (0.04 + 0.02 * (-(w.abs() / 0.01).powi(2)).exp()) * s + 0.02 * w
         };
         let d2r = core::f64::consts::PI / 180.0;
@@ -288,10 +279,7 @@ mod tests {
             ke: 0.0,
             ..NffcsParams::default()
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange { field: "ke", .. })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "ke");
         assert!(NffcsParams::default().try_build(0.0).is_err());
     }
 
@@ -315,8 +303,7 @@ mod tests {
         #[test]
         fn output_is_finite_and_bounded(
             inputs in proptest::collection::vec(
-                (prop_oneof![any::<f64>(), Just(f64::NAN), Just(f64::INFINITY), -1e3..1e3f64],
-                 prop_oneof![any::<f64>(), -5.0..5.0f64]), 1..200),
+                (crate::demo::any_rate(), prop_oneof![any::<f64>(), -5.0..5.0f64]), 1..200),
             gamma in 0.01..1.0f64, alpha in 0.01..1.0f64,
         ) {
             let cfg = NffcsParams { gamma, ke: 0.6, smoothing: SmoothingParams::Alpha(alpha) }

@@ -8,6 +8,7 @@ use crate::status::Status;
 
 const TWO_PI: f64 = 2.0 * core::f64::consts::PI;
 
+serialized! {
 /// Settings of a notch filter.
 ///
 /// Analog prototype, with `w0 = 2 pi center_hz`:
@@ -22,12 +23,7 @@ const TWO_PI: f64 = 2.0 * core::f64::consts::PI;
 /// bilinear transform pre-warped at `center_hz`, so the digital filter has its
 /// centre and depth exactly where the prototype has them.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct NotchParams {
     /// Centre frequency, Hz; below the Nyquist frequency `1 / (2 ts)`.
     pub center_hz: f64,
@@ -35,6 +31,7 @@ pub struct NotchParams {
     pub width_hz: f64,
     /// Attenuation at the centre, dB; in `[0, 120]`.
     pub depth_db: f64,
+}
 }
 
 /// Accepted notch `center_hz`: above 0 and below the Nyquist frequency.
@@ -165,50 +162,39 @@ pub struct Notch {
     status: Status,
 }
 
-impl Notch {
-    /// A filter at rest.
-    pub fn new(config: BiquadConfig) -> Self {
-        Notch {
-            config,
-            state: BiquadState::default(),
-            status: Status::OK,
+/// `new` (at rest) and the one-sample `update` of a filter wrapper whose
+/// configuration's `update(&mut state, x)` returns the output and its flags.
+macro_rules! filter_wrapper {
+    ($filter:ident, $config:ident, $new_doc:literal) => {
+        #[doc = $new_doc]
+        pub fn new(config: $config) -> Self {
+            $filter {
+                config,
+                state: Default::default(),
+                status: Status::OK,
+            }
         }
-    }
 
-    /// See [`BiquadConfig::update`].
-    #[inline]
-    pub fn update(&mut self, x: f64) -> f64 {
-        let (y, status) = self.config.update(&mut self.state, x);
-        self.status = status;
-        y
-    }
-
-    /// Back to rest.
-    pub fn reset(&mut self) {
-        self.state = BiquadState::default();
-        self.status = Status::OK;
-    }
-
-    /// The coefficients.
-    pub fn config(&self) -> &BiquadConfig {
-        &self.config
-    }
-
-    /// Flags of the last update.
-    pub fn status(&self) -> Status {
-        self.status
-    }
+        #[doc = concat!("See [`", stringify!($config), "::update`].")]
+        #[inline]
+        pub fn update(&mut self, x: f64) -> f64 {
+            let (y, status) = self.config.update(&mut self.state, x);
+            self.status = status;
+            y
+        }
+    };
 }
 
+impl Notch {
+    filter_wrapper!(Notch, BiquadConfig, "A filter at rest.");
+    wrapper_accessors!(BiquadConfig, "Back to rest.", "The coefficients.");
+}
+
+serialized! {
 /// Settings of the first-order smoothing (low-pass) filter
 /// `y(k) = y(k-1) + alpha (x(k) - y(k-1))`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case", deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case", deny_unknown_fields))]
 pub enum SmoothingParams {
     /// The smoothing factor itself, in `(0, 1]` (1 = no smoothing).
     Alpha(f64),
@@ -217,6 +203,7 @@ pub enum SmoothingParams {
     CutoffHz(f64),
     /// Time constant, s: `alpha = 1 - exp(-ts / tau)`.
     TimeConstant(f64),
+}
 }
 
 impl Default for SmoothingParams {
@@ -288,28 +275,8 @@ pub struct Smoothing {
 }
 
 impl Smoothing {
-    /// A filter at rest (output 0).
-    pub fn new(config: SmoothingConfig) -> Self {
-        Smoothing {
-            config,
-            state: 0.0,
-            status: Status::OK,
-        }
-    }
-
-    /// See [`SmoothingConfig::update`].
-    #[inline]
-    pub fn update(&mut self, x: f64) -> f64 {
-        let (y, status) = self.config.update(&mut self.state, x);
-        self.status = status;
-        y
-    }
-
-    /// Back to rest.
-    pub fn reset(&mut self) {
-        self.state = 0.0;
-        self.status = Status::OK;
-    }
+    filter_wrapper!(Smoothing, SmoothingConfig, "A filter at rest (output 0).");
+    wrapper_accessors!(SmoothingConfig, "Back to rest.", "The configuration.");
 
     /// Starts from output `y` instead of 0 (a non-finite `y` is ignored).
     pub fn preset(&mut self, y: f64) {
@@ -321,16 +288,6 @@ impl Smoothing {
     /// The last output.
     pub fn output(&self) -> f64 {
         self.state
-    }
-
-    /// The configuration.
-    pub fn config(&self) -> &SmoothingConfig {
-        &self.config
-    }
-
-    /// Flags of the last update.
-    pub fn status(&self) -> Status {
-        self.status
     }
 }
 
@@ -409,25 +366,13 @@ mod tests {
             width_hz: 10.0,
             depth_db: 20.0,
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "center_hz",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "center_hz");
         let p = NotchParams {
             center_hz: 100.0,
             width_hz: -1.0,
             depth_db: 20.0,
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "width_hz",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "width_hz");
         let p = NotchParams {
             center_hz: 100.0,
             width_hz: 10.0,

@@ -14,25 +14,24 @@
 //! [`SlidingIsolation`] keeps Eq. (1) over the last `N` samples for online
 //! monitoring.
 
-use crate::error::{Error, Range, finite, sample_time};
+use crate::error::{Error, Range, finite, sample_time, zero_count};
 use crate::math::sqrt;
 use crate::status::Status;
 
+serialized! {
+without_schema;
 /// Which samples of a run Eq. (1) is measured over, counted in samples.
 ///
 /// Sample `k` (the `k`-th call of `update`, from 0) is measured when
 /// `settle <= k < settle + length`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct IsolationParams {
     /// Samples skipped before measuring (the transient), samples.
     pub settle: usize,
     /// Samples measured, at least 1; `None` = until the end of the run.
     pub length: Option<usize>,
+}
 }
 
 /// Largest span accepted by [`IsolationParams::from_seconds`], samples (exact in f64).
@@ -64,13 +63,7 @@ impl IsolationParams {
     /// Validates the window.
     pub fn try_build(&self) -> Result<IsolationConfig, Error> {
         if self.length == Some(0) {
-            return Err(Error::OutOfRange {
-                field: "length",
-                value: 0.0,
-                min: 1.0,
-                max: usize::MAX as f64,
-                inclusive: true,
-            });
+            return Err(zero_count("length", usize::MAX as f64));
         }
         Ok(IsolationConfig {
             settle: self.settle,
@@ -293,21 +286,11 @@ impl IsolationMeter {
         self.state.max_w
     }
 
-    /// Forgets everything measured.
-    pub fn reset(&mut self) {
-        self.state = IsolationState::default();
-        self.status = Status::OK;
-    }
-
-    /// The window.
-    pub fn config(&self) -> &IsolationConfig {
-        &self.config
-    }
-
-    /// Flags of the last update.
-    pub fn status(&self) -> Status {
-        self.status
-    }
+    wrapper_accessors!(
+        IsolationConfig,
+        "Forgets everything measured.",
+        "The window."
+    );
 }
 
 fn ratio(samples: usize, max_w1: f64, max_w: f64) -> Option<f64> {

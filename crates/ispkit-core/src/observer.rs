@@ -54,36 +54,13 @@ fn build_filter(
         "time_constant" => names.time_constant,
         _ => names.whole,
     };
-    p.try_build(ts).map_err(|e| match e {
-        Error::NonFinite(field) => Error::NonFinite(rename(field)),
-        Error::OutOfRange {
-            field,
-            value,
-            min,
-            max,
-            inclusive,
-        } => Error::OutOfRange {
-            field: rename(field),
-            value,
-            min,
-            max,
-            inclusive,
-        },
-        Error::Inconsistent { field, rule } => Error::Inconsistent {
-            field: rename(field),
-            rule,
-        },
-    })
+    p.try_build(ts).map_err(|e| e.renamed(rename))
 }
 
+serialized! {
 /// Settings of the turbulence observer.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ObserverParams {
     /// Filter on the gyro rate `w1`.
     pub w1_filter: SmoothingParams,
@@ -102,6 +79,7 @@ pub struct ObserverParams {
     /// Bound of `|w_obs|`, deg/s; beyond it the output is clipped and
     /// [`Status::SATURATED`] raised.
     pub output_bound: f64,
+}
 }
 
 /// Accepted `min_denominator`.
@@ -391,13 +369,7 @@ mod tests {
     const TS: f64 = 1e-3;
 
     fn input(w1: f64, w2: f64, theta_e: f64, theta_big_e: f64, w2a: f64) -> ObserverInput {
-        ObserverInput {
-            w1,
-            w2,
-            theta_e,
-            theta_big_e,
-            w2a,
-        }
+        ObserverInput::from_array([w1, w2, w2a, theta_e, theta_big_e])
     }
 
     #[test]
@@ -516,13 +488,7 @@ mod tests {
             w2_filter: SmoothingParams::Alpha(0.0),
             ..ObserverParams::RAW
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "w2_filter.alpha",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "w2_filter.alpha");
         let p = ObserverParams {
             theta_big_e_filter: SmoothingParams::CutoffHz(f64::NAN),
             ..ObserverParams::RAW
@@ -535,24 +501,12 @@ mod tests {
             min_denominator: 0.0,
             ..ObserverParams::RAW
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "min_denominator",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "min_denominator");
         let p = ObserverParams {
             output_bound: -1.0,
             ..ObserverParams::RAW
         };
-        assert!(matches!(
-            p.try_build(TS),
-            Err(Error::OutOfRange {
-                field: "output_bound",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(p.try_build(TS), "output_bound");
         assert!(ObserverParams::RAW.try_build(0.0).is_err());
         assert_eq!(
             ObserverParams::default().try_build(TS),

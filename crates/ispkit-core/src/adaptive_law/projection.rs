@@ -4,14 +4,10 @@ use super::{Resolved, Safeguards, forgetting_factor};
 use crate::error::Error;
 use crate::status::Status;
 
+serialized! {
 /// Settings of the improved projection algorithm, Eqs. (10)-(11).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct ProjectionParams {
     /// Forgetting factor `lambda_PA`, in `(0, 1]`; the paper recommends
     /// `[0.9, 0.999]` and uses 0.99.
@@ -23,6 +19,7 @@ pub struct ProjectionParams {
     pub s0_init: f64,
     /// Safeguards; see [`Safeguards`].
     pub safeguards: Safeguards,
+}
 }
 
 impl Default for ProjectionParams {
@@ -120,16 +117,12 @@ impl ProjectionConfig {
     /// `rho = lambda rho + x x`, `s0 = s0 + (x / rho) e`.
     #[inline]
     pub fn update(&self, state: &mut ProjectionState, x: f64, y: f64) -> (f64, Status) {
-        if !(x.is_finite() && y.is_finite()) {
-            return (state.s0, Status::NON_FINITE_INPUT);
-        }
-        let e = y - x * state.s0;
         let g = &self.guards;
+        let e = match g.prediction_error(state.s0, x, y, &mut state.error) {
+            Ok(e) => e,
+            Err(held) => return held,
+        };
         let mut status = Status::OK;
-        if !g.pure && e.abs() < g.dead_zone {
-            state.error = e;
-            return (state.s0, Status::DEAD_ZONE);
-        }
         let mut rho = self.lambda * state.rho + x * x;
         if !g.pure && rho < g.rho_min {
             rho = g.rho_min;

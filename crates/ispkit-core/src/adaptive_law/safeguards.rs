@@ -4,18 +4,14 @@
 use crate::error::{Error, finite};
 use crate::status::Status;
 
+serialized! {
 /// Protections against the known failure modes of the adaptive laws.
 ///
 /// Serialized, a written-out `safeguards` table lists exactly the safeguards
 /// that are on: a missing `Option` field is off. A `*Params` struct without a
 /// `safeguards` table gets [`Safeguards::default`] (all deployment defaults on).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
 pub struct Safeguards {
     /// Run exactly the paper's recursion (its `P` update form included) and
     /// ignore every other field; only non-finite inputs and results are held.
@@ -66,6 +62,7 @@ pub struct Safeguards {
     /// zone to the noise level. `0` (the default) is off.
     #[cfg_attr(feature = "serde", serde(default))]
     pub dead_zone: f64,
+}
 }
 
 impl Default for Safeguards {
@@ -157,6 +154,30 @@ impl Resolved {
             });
         }
         Ok(s0_init)
+    }
+
+    /// The prediction error `e = y - x s0` that a step of either law
+    /// (Eqs. (10)-(11), Eq. (13)) starts from, or the step's result when it
+    /// ends there: `s0` held with [`Status::NON_FINITE_INPUT`] when `x` or
+    /// `y` is not finite, or, outside pure mode, with [`Status::DEAD_ZONE`]
+    /// when `|e|` lies inside the dead zone (`e` is then stored in `error`).
+    #[inline]
+    pub(super) fn prediction_error(
+        &self,
+        s0: f64,
+        x: f64,
+        y: f64,
+        error: &mut f64,
+    ) -> Result<f64, (f64, Status)> {
+        if !(x.is_finite() && y.is_finite()) {
+            return Err((s0, Status::NON_FINITE_INPUT));
+        }
+        let e = y - x * s0;
+        if !self.pure && e.abs() < self.dead_zone {
+            *error = e;
+            return Err((s0, Status::DEAD_ZONE));
+        }
+        Ok(e)
     }
 
     /// Projection onto `[s0_min, s0_max]`.

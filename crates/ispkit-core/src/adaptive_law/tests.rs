@@ -9,9 +9,9 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 }
 
 /// A deterministic generator for test data (xorshift64*), uniform in `[-1, 1)`.
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 impl Rng {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;
         self.0 ^= self.0 >> 27;
@@ -20,12 +20,53 @@ impl Rng {
     }
 }
 
-fn pa(params: ProjectionParams) -> Projection {
+pub(crate) fn pa(params: ProjectionParams) -> Projection {
     Projection::new(params.try_build().unwrap())
 }
 
-fn rls(params: RlsParams) -> Rls {
+pub(crate) fn rls(params: RlsParams) -> Rls {
     Rls::new(params.try_build().unwrap())
+}
+
+/// CB-1's two laws written out as the benchmark states them, with its
+/// settings: the PA of Eqs. (10)-(11) (`lambda = 0.99`, `rho(0) = 1`) and
+/// the RLS of Eq. (13) (`lambda = 0.95`, `P(0) = 1000`), both from `s0 = 0`.
+pub(crate) struct Cb1Literal {
+    pub(crate) rho: f64,
+    pub(crate) s_pa: f64,
+    pub(crate) p: f64,
+    pub(crate) s_rls: f64,
+}
+
+impl Cb1Literal {
+    const LAMBDA_PA: f64 = 0.99;
+    const LAMBDA_RLS: f64 = 0.95;
+
+    pub(crate) fn new() -> Self {
+        Cb1Literal {
+            rho: 1.0,
+            s_pa: 0.0,
+            p: 1000.0,
+            s_rls: 0.0,
+        }
+    }
+
+    /// One PA step on the measurement `w2m` after `w2_prev` and `u_prev`.
+    pub(crate) fn pa_step(&mut self, w2m: f64, b0: f64, u_prev: f64, w2_prev: f64) {
+        let err = w2m - b0 * u_prev - w2_prev * self.s_pa;
+        self.rho = Self::LAMBDA_PA * self.rho + w2_prev * w2_prev;
+        self.s_pa += (w2_prev / self.rho) * err;
+    }
+
+    /// One RLS step on the measurement `w2m` after `w2_prev` and `u_prev`.
+    pub(crate) fn rls_step(&mut self, w2m: f64, b0: f64, u_prev: f64, w2_prev: f64) {
+        let lamr = Self::LAMBDA_RLS;
+        let p = self.p;
+        let err = w2m - b0 * u_prev - w2_prev * self.s_rls;
+        let den = lamr + p * (w2_prev * w2_prev);
+        self.s_rls += p * w2_prev / den * err;
+        self.p = (p - (p * p) * (w2_prev * w2_prev) / den) / lamr;
+    }
 }
 
 /// Safe P form, nothing else on.
@@ -113,8 +154,7 @@ fn eq11_eq13_pure_mode_is_the_literal_cb1_recursion_bit_for_bit() {
     let mut rng = Rng(0x1234_5678);
     let mut pa_law = pa(ProjectionParams::cb1());
     let mut rls_law = rls(RlsParams::cb1());
-    let (lam, mut rho, mut s_pa) = (0.99f64, 1.0f64, 0.0f64);
-    let (lamr, mut p, mut s_rls) = (0.95f64, 1000.0f64, 0.0f64);
+    let mut cb1 = Cb1Literal::new();
     let b0 = 1.0;
     let mut w2_prev = 0.0;
     let mut u_prev = 0.0;
@@ -122,34 +162,34 @@ fn eq11_eq13_pure_mode_is_the_literal_cb1_recursion_bit_for_bit() {
         let w2m = 3.0 * rng.next() + if k % 500 < 50 { 0.0 } else { 1.0 };
         let u = 2.0 * rng.next();
         if k > 0 {
-            // CB-1, PA.
-            let err = w2m - b0 * u_prev - w2_prev * s_pa;
-            rho = lam * rho + w2_prev * w2_prev;
-            s_pa += (w2_prev / rho) * err;
-            // CB-1, RLS.
-            let err = w2m - b0 * u_prev - w2_prev * s_rls;
-            let den = lamr + p * (w2_prev * w2_prev);
-            s_rls += p * w2_prev / den * err;
-            p = (p - (p * p) * (w2_prev * w2_prev) / den) / lamr;
+            cb1.pa_step(w2m, b0, u_prev, w2_prev);
+            cb1.rls_step(w2m, b0, u_prev, w2_prev);
 
             let y = w2m - b0 * u_prev;
-            assert_eq!(pa_law.update(w2_prev, y).to_bits(), s_pa.to_bits());
-            assert_eq!(pa_law.gain().to_bits(), rho.to_bits());
-            assert_eq!(rls_law.update(w2_prev, y).to_bits(), s_rls.to_bits());
-            assert_eq!(rls_law.gain().to_bits(), p.to_bits());
+            assert_eq!(pa_law.update(w2_prev, y).to_bits(), cb1.s_pa.to_bits());
+            assert_eq!(pa_law.gain().to_bits(), cb1.rho.to_bits());
+            assert_eq!(rls_law.update(w2_prev, y).to_bits(), cb1.s_rls.to_bits());
+            assert_eq!(rls_law.gain().to_bits(), cb1.p.to_bits());
         }
         w2_prev = w2m;
         u_prev = u;
     }
 }
 
-#[test]
-fn eq13_both_covariance_forms_agree_under_excitation() {
-    let mut paper = rls(RlsParams::cb1());
-    let mut safe = rls(RlsParams {
+/// CB-1's RLS with the paper's form of the `P` update, and with the
+/// cancellation-free `P / den` form and no other safeguard.
+fn cb1_rls_both_forms() -> (Rls, Rls) {
+    let paper = rls(RlsParams::cb1());
+    let safe = rls(RlsParams {
         safeguards: safe_form_only(),
         ..RlsParams::cb1()
     });
+    (paper, safe)
+}
+
+#[test]
+fn eq13_both_covariance_forms_agree_under_excitation() {
+    let (mut paper, mut safe) = cb1_rls_both_forms();
     let mut rng = Rng(99);
     let mut worst = 0.0f64;
     for _ in 0..10_000 {
@@ -165,11 +205,7 @@ fn eq13_both_covariance_forms_agree_under_excitation() {
 
 #[test]
 fn eq13_covariance_windup_destroys_the_papers_form_not_the_safe_one() {
-    let mut paper = rls(RlsParams::cb1());
-    let mut safe = rls(RlsParams {
-        safeguards: safe_form_only(),
-        ..RlsParams::cb1()
-    });
+    let (mut paper, mut safe) = cb1_rls_both_forms();
     let mut bounded = rls(RlsParams {
         lambda: 0.95,
         ..RlsParams::default()
@@ -354,112 +390,50 @@ fn both_laws_converge_under_persistent_excitation_and_noise() {
     }
 }
 
+/// `base` with one `change`, built.
+fn pa_changed(
+    base: ProjectionParams,
+    change: impl FnOnce(&mut ProjectionParams),
+) -> Result<ProjectionConfig, Error> {
+    let mut p = base;
+    change(&mut p);
+    p.try_build()
+}
+
+/// `base` with one `change`, built.
+fn rls_changed(base: RlsParams, change: impl FnOnce(&mut RlsParams)) -> Result<RlsConfig, Error> {
+    let mut p = base;
+    change(&mut p);
+    p.try_build()
+}
+
 #[test]
 fn try_build_names_the_field() {
-    let bad = ProjectionParams {
-        lambda: 0.0,
-        ..ProjectionParams::default()
-    };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "lambda",
-            ..
-        })
-    ));
-    let bad = RlsParams {
-        lambda: 1.01,
-        ..RlsParams::default()
-    };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "lambda",
-            ..
-        })
-    ));
-    assert!(
-        RlsParams {
-            lambda: 1.0,
-            ..RlsParams::default()
-        }
-        .try_build()
-        .is_ok()
+    use crate::error::{assert_inconsistent, assert_out_of_range};
+    let pa_default = ProjectionParams::default();
+    let rls_default = RlsParams::default();
+    assert_out_of_range(pa_changed(pa_default, |p| p.lambda = 0.0), "lambda");
+    assert_out_of_range(rls_changed(rls_default, |p| p.lambda = 1.01), "lambda");
+    assert!(rls_changed(rls_default, |p| p.lambda = 1.0).is_ok());
+    assert_inconsistent(rls_changed(rls_default, |p| p.p0 = 1e5), "p0");
+    assert!(rls_changed(RlsParams::cb1(), |p| p.p0 = 1e5).is_ok());
+    assert_inconsistent(pa_changed(pa_default, |p| p.rho0 = 0.5), "rho0");
+    assert_out_of_range(pa_changed(pa_default, |p| p.s0_init = 2.0), "s0_init");
+    assert_inconsistent(
+        pa_changed(pa_default, |p| {
+            p.safeguards.s0_bounds = Some([1.0, -1.0]);
+        }),
+        "safeguards.s0_bounds",
     );
-    let bad = RlsParams {
-        p0: 1e5,
-        ..RlsParams::default()
-    };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::Inconsistent { field: "p0", .. })
-    ));
-    assert!(
-        RlsParams {
-            p0: 1e5,
-            ..RlsParams::cb1()
-        }
-        .try_build()
-        .is_ok()
+    assert_out_of_range(
+        rls_changed(rls_default, |p| p.safeguards.dead_zone = -1.0),
+        "safeguards.dead_zone",
     );
-    let bad = ProjectionParams {
-        rho0: 0.5,
-        ..ProjectionParams::default()
-    };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::Inconsistent { field: "rho0", .. })
-    ));
-    let bad = ProjectionParams {
-        s0_init: 2.0,
-        ..ProjectionParams::default()
-    };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "s0_init",
-            ..
-        })
-    ));
-    let bad = ProjectionParams {
-        safeguards: Safeguards {
-            s0_bounds: Some([1.0, -1.0]),
-            ..Safeguards::default()
-        },
-        ..ProjectionParams::default()
-    };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::Inconsistent {
-            field: "safeguards.s0_bounds",
-            ..
-        })
-    ));
-    let bad = RlsParams {
-        safeguards: Safeguards {
-            dead_zone: -1.0,
-            ..Safeguards::default()
-        },
-        ..RlsParams::default()
-    };
-    assert!(matches!(
-        bad.try_build(),
-        Err(Error::OutOfRange {
-            field: "safeguards.dead_zone",
-            ..
-        })
-    ));
-    let off = Safeguards {
-        p_max: Some(f64::INFINITY),
-        s0_bounds: Some([f64::NEG_INFINITY, 1.0]),
-        ..Safeguards::default()
-    };
     assert!(
-        RlsParams {
-            safeguards: off,
-            ..RlsParams::default()
-        }
-        .try_build()
+        rls_changed(rls_default, |p| {
+            p.safeguards.p_max = Some(f64::INFINITY);
+            p.safeguards.s0_bounds = Some([f64::NEG_INFINITY, 1.0]);
+        })
         .is_ok()
     );
     let law = LawParams::Rls(RlsParams::cb1()).try_build().unwrap();

@@ -14,6 +14,7 @@ pub(super) const STRIBECK_FIELDS: [&str; 5] = [
     "viscous",
 ];
 
+serialized! {
 /// Settings of the classic Stribeck curve
 ///
 /// ```text
@@ -24,12 +25,7 @@ pub(super) const STRIBECK_FIELDS: [&str; 5] = [
 /// `Ts < Tc` is accepted: the curve then rises from `Ts` at rest to `Tc` in
 /// sliding (no Stribeck dip), which an identification may legitimately find.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct StribeckParams {
     /// Coulomb friction `Tc`, N m; `>= 0`.
     pub coulomb: f64,
@@ -43,6 +39,7 @@ pub struct StribeckParams {
     pub exponent: f64,
     /// Viscous coefficient `B`, N m s/rad; `>= 0`.
     pub viscous: f64,
+}
 }
 
 impl Default for StribeckParams {
@@ -350,13 +347,7 @@ mod tests {
         assert!(StribeckParams { exponent: 0.1, ..d }.try_build().is_ok());
         let mut q = quadrants();
         q.neg_right.exponent = 20.0;
-        assert!(matches!(
-            q.try_build(),
-            Err(Error::OutOfRange {
-                field: "neg_right.exponent",
-                ..
-            })
-        ));
+        crate::error::assert_out_of_range(q.try_build(), "neg_right.exponent");
         let mut q = quadrants();
         q.bias_right = f64::INFINITY;
         assert_eq!(q.try_build(), Err(Error::NonFinite("bias_right")));

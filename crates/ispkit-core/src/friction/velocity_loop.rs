@@ -9,16 +9,12 @@ use super::{
 use crate::error::{Error, finite, in_closed, positive};
 use crate::math::deg_to_rad;
 
+serialized! {
 /// Settings of the nonlinear model of the velocity-stabilized loop
 /// (Section II.A): a first-order linear part plus improved Stribeck friction.
 /// See [`VelocityLoopModel`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
 pub struct VelocityLoopParams {
     /// Pole of the linear part, in `[-1, 1]` (1: a pure integrator).
     pub a: f64,
@@ -28,6 +24,7 @@ pub struct VelocityLoopParams {
     pub ke: f64,
     /// The friction, in SI units.
     pub friction: ImprovedStribeckParams,
+}
 }
 
 impl Default for VelocityLoopParams {
@@ -343,23 +340,14 @@ mod tests {
         // Errors use the array's names.
         let mut bad = p;
         bad[5] = 20.0;
-        assert!(matches!(
+        crate::error::assert_out_of_range(
             VelocityLoopModel::from_array(&bad, 0.6),
-            Err(Error::OutOfRange {
-                field: "pos_left.exponent",
-                ..
-            })
-        ));
+            "pos_left.exponent",
+        );
         let mut bad = p;
         bad[0] = 1.5;
-        assert!(matches!(
-            VelocityLoopModel::from_array(&bad, 0.6),
-            Err(Error::OutOfRange { field: "a", .. })
-        ));
-        assert!(matches!(
-            VelocityLoopModel::from_array(&p, 0.0),
-            Err(Error::OutOfRange { field: "ke", .. })
-        ));
+        crate::error::assert_out_of_range(VelocityLoopModel::from_array(&bad, 0.6), "a");
+        crate::error::assert_out_of_range(VelocityLoopModel::from_array(&p, 0.0), "ke");
         assert!(VelocityLoopParams::default().try_build().is_ok());
     }
 
