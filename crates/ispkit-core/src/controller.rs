@@ -33,10 +33,14 @@ use crate::pi::{Pi, PiParams};
 use crate::status::Status;
 use crate::supervisor::{Supervisor, SupervisorParams};
 
-serialized! {
 /// Which of the paper's controllers runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum Mode {
     /// The original PI control system (Fig. 1 without compensation).
     Pi,
@@ -46,12 +50,15 @@ pub enum Mode {
     /// PI + NFFCS + discrete-time direct MRAC with the turbulence observer (Fig. 5).
     Mrac,
 }
-}
 
-serialized! {
 /// Settings of the whole controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ControllerParams {
     /// Which controller runs.
     pub mode: Mode,
@@ -74,7 +81,6 @@ pub struct ControllerParams {
     /// Fallback from MRAC to PI + NFFCS when the adaptive loop misbehaves
     /// (used by `Mrac`; off by default).
     pub supervisor: SupervisorParams,
-}
 }
 
 impl Default for ControllerParams {

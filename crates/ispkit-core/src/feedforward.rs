@@ -23,10 +23,14 @@ use crate::friction::FrictionModel;
 use crate::math::deg_to_rad;
 use crate::status::Status;
 
-serialized! {
 /// Settings of the NFFCS.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct NffcsParams {
     /// Attenuation factor `gamma`, in `(0, 1]` (the paper's simulation of
     /// Section III.D halves the compensation: 0.5).
@@ -35,7 +39,6 @@ pub struct NffcsParams {
     pub ke: f64,
     /// Smoothing of the compensation voltage.
     pub smoothing: SmoothingParams,
-}
 }
 
 impl Default for NffcsParams {

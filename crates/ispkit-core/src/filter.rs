@@ -8,7 +8,6 @@ use crate::status::Status;
 
 const TWO_PI: f64 = 2.0 * core::f64::consts::PI;
 
-serialized! {
 /// Settings of a notch filter.
 ///
 /// Analog prototype, with `w0 = 2 pi center_hz`:
@@ -23,7 +22,12 @@ serialized! {
 /// bilinear transform pre-warped at `center_hz`, so the digital filter has its
 /// centre and depth exactly where the prototype has them.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct NotchParams {
     /// Centre frequency, Hz; below the Nyquist frequency `1 / (2 ts)`.
     pub center_hz: f64,
@@ -31,7 +35,6 @@ pub struct NotchParams {
     pub width_hz: f64,
     /// Attenuation at the centre, dB; in `[0, 120]`.
     pub depth_db: f64,
-}
 }
 
 /// Accepted notch `center_hz`: above 0 and below the Nyquist frequency.
@@ -190,11 +193,15 @@ impl Notch {
     wrapper_accessors!(BiquadConfig, "Back to rest.", "The coefficients.");
 }
 
-serialized! {
 /// Settings of the first-order smoothing (low-pass) filter
 /// `y(k) = y(k-1) + alpha (x(k) - y(k-1))`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case", deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum SmoothingParams {
     /// The smoothing factor itself, in `(0, 1]` (1 = no smoothing).
     Alpha(f64),
@@ -203,7 +210,6 @@ pub enum SmoothingParams {
     CutoffHz(f64),
     /// Time constant, s: `alpha = 1 - exp(-ts / tau)`.
     TimeConstant(f64),
-}
 }
 
 impl Default for SmoothingParams {

@@ -18,20 +18,21 @@ use crate::error::{Error, Range, finite, sample_time, zero_count};
 use crate::math::sqrt;
 use crate::status::Status;
 
-serialized! {
-without_schema;
 /// Which samples of a run Eq. (1) is measured over, counted in samples.
 ///
 /// Sample `k` (the `k`-th call of `update`, from 0) is measured when
 /// `settle <= k < settle + length`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct IsolationParams {
     /// Samples skipped before measuring (the transient), samples.
     pub settle: usize,
     /// Samples measured, at least 1; `None` = until the end of the run.
     pub length: Option<usize>,
-}
 }
 
 /// Largest span accepted by [`IsolationParams::from_seconds`], samples (exact in f64).

@@ -95,11 +95,13 @@ pub fn t_ea(theta_a: f64) -> Mat3 {
     frame_z(theta_a)
 }
 
-serialized! {
-without_schema;
 /// Gimbal angles, rad: each gimbal relative to the next one outward.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct GimbalAngles {
     /// θA, outer azimuth gimbal about `z_B`, rad.
     pub oag: f64,
@@ -110,13 +112,14 @@ pub struct GimbalAngles {
     /// θa, inner azimuth gimbal about `z_e`, rad.
     pub iag: f64,
 }
-}
 
-serialized! {
-without_schema;
 /// Gimbal rates (time derivatives of [`GimbalAngles`]), in the unit of the carrier rate.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
 pub struct GimbalRates {
     /// dθA/dt, outer azimuth gimbal relative to the carrier.
     pub oag: f64,
@@ -126,7 +129,6 @@ pub struct GimbalRates {
     pub ieg: f64,
     /// dθa/dt, inner azimuth gimbal relative to the IEG (the resolver rate ŵ2).
     pub iag: f64,
-}
 }
 
 /// Inertial angular velocity of every body, each in its own frame (Eq. (14)).

@@ -3,27 +3,6 @@
 #![forbid(unsafe_code)]
 #![cfg_attr(not(test), warn(missing_docs))]
 
-/// Settings and choices as scenario files and the C interface read them:
-/// `serde`'s (de)serialization and a `schemars` schema, each behind its
-/// feature. Each item states its own `derive` list and `serde` container
-/// attributes (`deny_unknown_fields`, `rename_all`, `default`); the
-/// `without_schema` items have no schema.
-macro_rules! serialized {
-    (without_schema; $($item:item)*) => {
-        $(
-            #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-            $item
-        )*
-    };
-    ($($item:item)*) => {
-        $(
-            #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
-            #[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
-            $item
-        )*
-    };
-}
-
 /// The accessors of a block wrapper that owns a validated `config`, a
 /// `Copy` `state` at rest when `Default`, and the `status` of the last
 /// update: `reset`, `config` and `status`.

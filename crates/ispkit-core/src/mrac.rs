@@ -57,10 +57,14 @@ pub fn isolation_reference(u_ref: f64, w_obs: f64) -> f64 {
     u_ref - w_obs
 }
 
-serialized! {
 /// Settings of the MRAC.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct MracParams {
     /// Input gain `b0 = r0` of the first-order process, (deg/s)/(deg/s);
     /// finite, `|b0| >= B0_MIN`. The paper identifies 0.9827; CB-1 uses 1.
@@ -72,7 +76,6 @@ pub struct MracParams {
         serde(default, skip_serializing_if = "Option::is_none")
     )]
     pub u_bound: Option<f64>,
-}
 }
 
 impl Default for MracParams {

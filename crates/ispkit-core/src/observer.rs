@@ -57,10 +57,14 @@ fn build_filter(
     p.try_build(ts).map_err(|e| e.renamed(rename))
 }
 
-serialized! {
 /// Settings of the turbulence observer.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ObserverParams {
     /// Filter on the gyro rate `w1`.
     pub w1_filter: SmoothingParams,
@@ -79,7 +83,6 @@ pub struct ObserverParams {
     /// Bound of `|w_obs|`, deg/s; beyond it the output is clipped and
     /// [`Status::SATURATED`] raised.
     pub output_bound: f64,
-}
 }
 
 /// Accepted `min_denominator`.

@@ -17,10 +17,14 @@ use crate::error::{Error, Range, finite, sample_time};
 use crate::math::clamp;
 use crate::status::Status;
 
-serialized! {
 /// How the integrator is kept from winding up while the output is bounded.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case", deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum AntiWindup {
     /// The integrator always integrates (the paper's and CB-1's plain PI).
     None,
@@ -34,12 +38,15 @@ pub enum AntiWindup {
         tracking_time: f64,
     },
 }
-}
 
-serialized! {
 /// Physical settings of the PI controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct PiParams {
     /// Proportional gain, V/(deg/s).
     pub kp: f64,
@@ -52,7 +59,6 @@ pub struct PiParams {
     /// Anti-windup scheme.
     #[cfg_attr(feature = "serde", serde(default))]
     pub anti_windup: AntiWindup,
-}
 }
 
 impl Default for PiParams {

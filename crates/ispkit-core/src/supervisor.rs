@@ -20,10 +20,14 @@
 use crate::error::{Error, Range};
 use crate::status::Status;
 
-serialized! {
 /// Settings of the supervisor, in seconds and deg/s.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct SupervisorParams {
     /// Whether the supervisor acts (off: MRAC always, as the paper runs it).
     pub enabled: bool,
@@ -37,7 +41,6 @@ pub struct SupervisorParams {
     pub recovery_time: f64,
     /// Duration of the bumpless transfer, s.
     pub blend_time: f64,
-}
 }
 
 impl Default for SupervisorParams {

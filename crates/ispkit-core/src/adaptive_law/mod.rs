@@ -144,17 +144,20 @@ pub use safeguards::{
 };
 use safeguards::{Resolved, forgetting_factor};
 
-serialized! {
 /// Settings of either law, for scenarios that choose the law at run time
 /// (serialized as `{ projection = { ... } }` or `{ rls = { ... } }`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case", deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case", deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum LawParams {
     /// The improved projection algorithm, Eqs. (10)-(11).
     Projection(ProjectionParams),
     /// The fading-memory RLS, Eq. (13).
     Rls(RlsParams),
-}
 }
 
 impl LawParams {

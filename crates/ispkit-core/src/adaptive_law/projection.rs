@@ -4,10 +4,14 @@ use super::{Resolved, Safeguards, forgetting_factor};
 use crate::error::Error;
 use crate::status::Status;
 
-serialized! {
 /// Settings of the improved projection algorithm, Eqs. (10)-(11).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ProjectionParams {
     /// Forgetting factor `lambda_PA`, in `(0, 1]`; the paper recommends
     /// `[0.9, 0.999]` and uses 0.99.
@@ -19,7 +23,6 @@ pub struct ProjectionParams {
     pub s0_init: f64,
     /// Safeguards; see [`Safeguards`].
     pub safeguards: Safeguards,
-}
 }
 
 impl Default for ProjectionParams {

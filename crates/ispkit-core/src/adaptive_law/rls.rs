@@ -4,10 +4,14 @@ use super::{Resolved, Safeguards, forgetting_factor};
 use crate::error::Error;
 use crate::status::Status;
 
-serialized! {
 /// Settings of the fading-memory recursive least squares, Eq. (13).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct RlsParams {
     /// Forgetting factor `lambda_RLS`, in `(0, 1]`; the paper recommends
     /// `[0.9, 0.999]` and uses 0.95.
@@ -18,7 +22,6 @@ pub struct RlsParams {
     pub s0_init: f64,
     /// Safeguards; see [`Safeguards`].
     pub safeguards: Safeguards,
-}
 }
 
 impl Default for RlsParams {

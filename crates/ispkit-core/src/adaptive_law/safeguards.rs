@@ -4,14 +4,18 @@
 use crate::error::{Error, finite};
 use crate::status::Status;
 
-serialized! {
 /// Protections against the known failure modes of the adaptive laws.
 ///
 /// Serialized, a written-out `safeguards` table lists exactly the safeguards
 /// that are on: a missing `Option` field is off. A `*Params` struct without a
 /// `safeguards` table gets [`Safeguards::default`] (all deployment defaults on).
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct Safeguards {
     /// Run exactly the paper's recursion (its `P` update form included) and
     /// ignore every other field; only non-finite inputs and results are held.
@@ -62,7 +66,6 @@ pub struct Safeguards {
     /// zone to the noise level. `0` (the default) is off.
     #[cfg_attr(feature = "serde", serde(default))]
     pub dead_zone: f64,
-}
 }
 
 impl Default for Safeguards {

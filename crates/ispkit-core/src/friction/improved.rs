@@ -7,17 +7,20 @@ use super::{
 };
 use crate::error::Error;
 
-serialized! {
 /// Half-plane of the gimbal position (Section IV.C): `theta <= 0` is the left
 /// half-plane, `theta > 0` the right one. A NaN position counts as left.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum HalfPlane {
     /// `theta <= 0`.
     Left,
     /// `theta > 0`.
     Right,
-}
 }
 
 impl HalfPlane {
@@ -32,7 +35,6 @@ impl HalfPlane {
     }
 }
 
-serialized! {
 /// One of the four sub-movements of the improved Stribeck model (Section II.A):
 /// direction of motion × half-plane of gimbal position.
 ///
@@ -41,7 +43,12 @@ serialized! {
 /// there and the bias depends on the half-plane only), it only decides which
 /// curve reports `g(0)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "snake_case")
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub enum SubMovement {
     /// Positive direction (left to right, `w >= 0`), left half-plane.
     PosLeft,
@@ -51,7 +58,6 @@ pub enum SubMovement {
     NegLeft,
     /// Negative direction, right half-plane.
     NegRight,
-}
 }
 
 impl SubMovement {
@@ -129,7 +135,6 @@ const POS_RIGHT_FIELDS: [&str; 5] = five(7);
 const NEG_LEFT_FIELDS: [&str; 5] = five(12);
 const NEG_RIGHT_FIELDS: [&str; 5] = five(17);
 
-serialized! {
 /// Settings of the improved Stribeck model (Section II.A):
 ///
 /// ```text
@@ -143,7 +148,12 @@ serialized! {
 /// DESIGN.md §2a). The bias is a torque opposing the drive like friction: a
 /// positive bias pushes towards negative rates.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct ImprovedStribeckParams {
     /// Positive direction, left half-plane.
     pub pos_left: StribeckParams,
@@ -157,7 +167,6 @@ pub struct ImprovedStribeckParams {
     pub bias_left: f64,
     /// Torque bias in the right half-plane (`theta > 0`), N m; finite, any sign.
     pub bias_right: f64,
-}
 }
 
 /// `uniform` and `stribeck` of a model that holds one curve per

@@ -32,7 +32,6 @@ impl StribeckCurve for ImprovedStribeckConfig {
     }
 }
 
-serialized! {
 /// Settings of the LuGre dynamic friction model (Canudas de Wit et al. 1995;
 /// Astrom & Canudas de Wit 2008), with bristle deflection `z` (rad):
 ///
@@ -57,13 +56,17 @@ serialized! {
 /// a large `sigma1` can make the model generate energy and cause spurious
 /// oscillations. `sigma1 = 0` is always safe.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct LuGreParams {
     /// Bristle stiffness `sigma0`, N m/rad; `> 0`.
     pub stiffness: f64,
     /// Bristle (micro-)damping `sigma1`, N m s/rad; `>= 0`.
     pub damping: f64,
-}
 }
 
 impl Default for LuGreParams {

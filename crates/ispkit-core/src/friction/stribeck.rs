@@ -14,7 +14,6 @@ pub(super) const STRIBECK_FIELDS: [&str; 5] = [
     "viscous",
 ];
 
-serialized! {
 /// Settings of the classic Stribeck curve
 ///
 /// ```text
@@ -25,7 +24,12 @@ serialized! {
 /// `Ts < Tc` is accepted: the curve then rises from `Ts` at rest to `Tc` in
 /// sliding (no Stribeck dip), which an identification may legitimately find.
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct StribeckParams {
     /// Coulomb friction `Tc`, N m; `>= 0`.
     pub coulomb: f64,
@@ -39,7 +43,6 @@ pub struct StribeckParams {
     pub exponent: f64,
     /// Viscous coefficient `B`, N m s/rad; `>= 0`.
     pub viscous: f64,
-}
 }
 
 impl Default for StribeckParams {

@@ -9,12 +9,16 @@ use super::{
 use crate::error::{Error, finite, in_closed, positive};
 use crate::math::deg_to_rad;
 
-serialized! {
 /// Settings of the nonlinear model of the velocity-stabilized loop
 /// (Section II.A): a first-order linear part plus improved Stribeck friction.
 /// See [`VelocityLoopModel`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
+#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct VelocityLoopParams {
     /// Pole of the linear part, in `[-1, 1]` (1: a pure integrator).
     pub a: f64,
@@ -24,7 +28,6 @@ pub struct VelocityLoopParams {
     pub ke: f64,
     /// The friction, in SI units.
     pub friction: ImprovedStribeckParams,
-}
 }
 
 impl Default for VelocityLoopParams {
