@@ -79,19 +79,14 @@ pub struct CalibrationSettings {
 
 /// Scales every Coulomb and static level and both biases by `f`.
 pub fn scale_curve(c: &ImprovedStribeckParams, f: f64) -> ImprovedStribeckParams {
-    let s = |p: &StribeckParams| StribeckParams {
-        coulomb: p.coulomb * f,
-        static_friction: p.static_friction * f,
-        ..*p
-    };
-    ImprovedStribeckParams {
-        pos_left: s(&c.pos_left),
-        pos_right: s(&c.pos_right),
-        neg_left: s(&c.neg_left),
-        neg_right: s(&c.neg_right),
-        bias_left: c.bias_left * f,
-        bias_right: c.bias_right * f,
-    }
+    c.map(
+        |p| StribeckParams {
+            coulomb: p.coulomb * f,
+            static_friction: p.static_friction * f,
+            ..*p
+        },
+        |b| b * f,
+    )
 }
 
 /// The platform with `kp` (and `ki = ratio kp`) and the friction level `f`.

@@ -281,23 +281,15 @@ mod tests {
         // the torque: the error is the curve's RMS torque over its static
         // level, computed here by hand.
         let c = curve.try_build().unwrap();
-        let scaled = {
-            let s =
-                |p: &ispkit_core::friction::StribeckParams| ispkit_core::friction::StribeckParams {
-                    coulomb: 2.0 * p.coulomb,
-                    static_friction: 2.0 * p.static_friction,
-                    viscous: 2.0 * p.viscous,
-                    ..*p
-                };
-            ImprovedStribeckParams {
-                pos_left: s(&curve.pos_left),
-                pos_right: s(&curve.pos_right),
-                neg_left: s(&curve.neg_left),
-                neg_right: s(&curve.neg_right),
-                bias_left: 2.0 * curve.bias_left,
-                bias_right: 2.0 * curve.bias_right,
-            }
-        };
+        let scaled = curve.map(
+            |p| ispkit_core::friction::StribeckParams {
+                coulomb: 2.0 * p.coulomb,
+                static_friction: 2.0 * p.static_friction,
+                viscous: 2.0 * p.viscous,
+                ..*p
+            },
+            |b| 2.0 * b,
+        );
         let rms = (w
             .iter()
             .map(|x| c.torque(x * RAD_PER_DEG, 0.0).powi(2))

@@ -206,6 +206,23 @@ impl ImprovedStribeckParams {
         "The settings of one sub-movement."
     );
 
+    /// The model with each sub-movement's curve passed through `curve` and
+    /// each half-plane's bias through `bias` (a friction level scaled, say).
+    pub fn map(
+        &self,
+        curve: impl Fn(&StribeckParams) -> StribeckParams,
+        bias: impl Fn(f64) -> f64,
+    ) -> Self {
+        ImprovedStribeckParams {
+            pos_left: curve(&self.pos_left),
+            pos_right: curve(&self.pos_right),
+            neg_left: curve(&self.neg_left),
+            neg_right: curve(&self.neg_right),
+            bias_left: bias(self.bias_left),
+            bias_right: bias(self.bias_right),
+        }
+    }
+
     /// Validates every curve and bias; errors name the field as
     /// `pos_left.coulomb`, ..., `bias_right`.
     pub fn try_build(&self) -> Result<ImprovedStribeckConfig, Error> {
@@ -292,6 +309,37 @@ impl FrictionModel for ImprovedStribeckConfig {
 mod tests {
     use super::*;
     use crate::friction::fixtures::*;
+
+    #[test]
+    fn map_passes_each_sub_movement_and_each_bias_through_once() {
+        let p = ImprovedStribeckParams {
+            bias_left: 0.25,
+            bias_right: -0.5,
+            ..quadrants()
+        };
+        let m = p.map(
+            |c| StribeckParams {
+                coulomb: c.coulomb + 1.0,
+                ..*c
+            },
+            |b| 2.0 * b,
+        );
+        for sub in [
+            SubMovement::PosLeft,
+            SubMovement::PosRight,
+            SubMovement::NegLeft,
+            SubMovement::NegRight,
+        ] {
+            let (before, after) = (p.stribeck(sub), m.stribeck(sub));
+            assert_eq!(after.coulomb.to_bits(), (before.coulomb + 1.0).to_bits());
+            assert_eq!(
+                after.static_friction.to_bits(),
+                before.static_friction.to_bits()
+            );
+        }
+        assert_eq!(m.bias_left.to_bits(), 0.5f64.to_bits());
+        assert_eq!(m.bias_right.to_bits(), (-1.0f64).to_bits());
+    }
 
     #[test]
     fn section2a_improved_stribeck_picks_the_sub_movement_of_each_quadrant() {
