@@ -8,6 +8,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::kernel;
+use super::model::stated_deadband;
 use super::{Friction, ModelForm, RigidBodyData, RigidBodyParams};
 use crate::conditioning::zero_phase_lowpass;
 use crate::error::IdentError;
@@ -273,17 +274,9 @@ impl Design {
     fn new(data: &RigidBodyData, s: &LinearSettings) -> Result<Self, IdentError> {
         let ts = data.ts;
         let n = data.len();
-        let deadband = match s.deadband {
-            Some(d) if d.is_finite() && d >= 0.0 => d,
-            Some(d) => {
-                return Err(IdentError::setting(
-                    "deadband",
-                    crate::error::Num(d),
-                    "must be a finite number >= 0",
-                ));
-            }
-            None => 3.0 * crate::conditioning::noise_std(&data.velocity),
-        };
+        let deadband = stated_deadband(s.deadband, || {
+            3.0 * crate::conditioning::noise_std(&data.velocity)
+        })?;
         let step = s.decimate.max(1);
         match s.method {
             EquationError::FilteredDerivative => {

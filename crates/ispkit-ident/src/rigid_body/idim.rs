@@ -48,6 +48,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::equation_error::Column;
+use super::model::stated_deadband;
 use super::{Friction, ModelForm, OutputKind, RigidBodyParams};
 use crate::conditioning::{central_difference, zero_phase_lowpass};
 use crate::error::{IdentError, check_finite, check_same_length, check_ts};
@@ -188,20 +189,10 @@ impl Regression {
         };
         let mid: Vec<f64> = (0..n - 1).map(|k| 0.5 * (w[k] + w[k + 1])).collect();
         let acc: Vec<f64> = (0..n - 1).map(|k| (w[k + 1] - w[k]) / ts).collect();
-        let deadband = match s.deadband {
-            Some(d) if d.is_finite() && d >= 0.0 => d,
-            Some(d) => {
-                return Err(IdentError::setting(
-                    "deadband",
-                    crate::error::Num(d),
-                    "must be a finite number >= 0",
-                ));
-            }
-            None => {
-                let peak = mid.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-                (3.0 * crate::conditioning::noise_std(&mid)).max(0.02 * peak)
-            }
-        };
+        let deadband = stated_deadband(s.deadband, || {
+            let peak = mid.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            (3.0 * crate::conditioning::noise_std(&mid)).max(0.02 * peak)
+        })?;
         let mut raw = vec![acc];
         raw.extend(cols.iter().map(|c| {
             mid.iter()
@@ -394,19 +385,46 @@ mod tests {
         }
     }
 
+    /// `fit_idim` on a position record sampled at 1 kHz, default settings.
+    fn fit_position(u: &[f64], q: &[f64], form: ModelForm) -> Result<IdimFit, IdentError> {
+        fit_position_with(u, q, form, &IdimSettings::default())
+    }
+
+    /// `fit_idim` on a position record sampled at 1 kHz.
+    fn fit_position_with(
+        u: &[f64],
+        q: &[f64],
+        form: ModelForm,
+        settings: &IdimSettings,
+    ) -> Result<IdimFit, IdentError> {
+        fit_idim(u, q, OutputKind::Position, 1e-3, form, settings)
+    }
+
+    /// The inverse model's relative error of `params` on a second position
+    /// record, with the filter and decimation of `fit`.
+    fn relative_error_on(
+        params: &RigidBodyParams,
+        form: ModelForm,
+        fit: &IdimFit,
+        u: &[f64],
+        q: &[f64],
+    ) -> Result<f64, IdentError> {
+        idim_relative_error(
+            params,
+            form,
+            &fit.settings(),
+            u,
+            q,
+            OutputKind::Position,
+            1e-3,
+        )
+    }
+
     #[test]
     fn idim_ls_recovers_a_noise_free_axis_with_its_offset() {
         let p = axis();
         let (u, q) = super::super::demo::pd_record(&p, 20_000, 0.0, 1);
-        let r = fit_idim(
-            &u,
-            &q,
-            OutputKind::Position,
-            1e-3,
-            coulomb_offset(),
-            &IdimSettings::default(),
-        )
-        .unwrap();
+        let r = fit_position(&u, &q, coulomb_offset()).unwrap();
         let truth = p.to_vector(coulomb_offset());
         for ((name, v), t) in r.report.parameters.iter().zip(&truth) {
             assert!((v / t - 1.0).abs() < 0.01, "{name}: {v} vs {t}");
@@ -434,15 +452,7 @@ mod tests {
         let reps = 40;
         for seed in 1..=reps {
             let (u, q) = super::super::demo::pd_record(&p, 10_000, 2e-4, seed);
-            let r = fit_idim(
-                &u,
-                &q,
-                OutputKind::Position,
-                1e-3,
-                form,
-                &IdimSettings::default(),
-            )
-            .unwrap();
+            let r = fit_position(&u, &q, form).unwrap();
             for (i, (_, [lo, hi])) in r.report.ci95.iter().enumerate() {
                 if (*lo..=*hi).contains(&truth[i]) {
                     hits[i] += 1;
@@ -488,14 +498,7 @@ mod tests {
             decimate: Some(1),
             deadband: None,
         };
-        let r = fit_idim(
-            &u,
-            &q,
-            OutputKind::Position,
-            1e-3,
-            coulomb_offset(),
-            &settings,
-        );
+        let r = fit_position_with(&u, &q, coulomb_offset(), &settings);
         assert!(r.is_err(), "{:?}", r.map(|f| f.params));
     }
 
@@ -504,26 +507,9 @@ mod tests {
         let p = axis();
         let form = coulomb_offset();
         let (u, q) = super::super::demo::pd_record(&p, 10_000, 2e-4, 3);
-        let r = fit_idim(
-            &u,
-            &q,
-            OutputKind::Position,
-            1e-3,
-            form,
-            &IdimSettings::default(),
-        )
-        .unwrap();
+        let r = fit_position(&u, &q, form).unwrap();
         let (u2, q2) = super::super::demo::pd_record(&p, 8_000, 2e-4, 4);
-        let e = idim_relative_error(
-            &r.params,
-            form,
-            &r.settings(),
-            &u2,
-            &q2,
-            OutputKind::Position,
-            1e-3,
-        )
-        .unwrap();
+        let e = relative_error_on(&r.params, form, &r, &u2, &q2).unwrap();
         // As good on the second record as on the first, within a factor 1.5.
         assert!(
             e < 1.5 * r.relative_error && e > r.relative_error / 1.5,
@@ -535,16 +521,7 @@ mod tests {
             offset: 0.0,
             ..r.params
         };
-        let worse = idim_relative_error(
-            &biased,
-            form,
-            &r.settings(),
-            &u2,
-            &q2,
-            OutputKind::Position,
-            1e-3,
-        )
-        .unwrap();
+        let worse = relative_error_on(&biased, form, &r, &u2, &q2).unwrap();
         assert!(worse > 2.0 * e, "{worse} vs {e}");
     }
 
@@ -559,36 +536,18 @@ mod tests {
         };
         let form = ModelForm::new(Friction::AsymmetricCoulomb);
         let (u, q) = super::super::demo::pd_record(&p, 20_000, 0.0, 1);
-        let r = fit_idim(
-            &u,
-            &q,
-            OutputKind::Position,
-            1e-3,
-            form,
-            &IdimSettings::default(),
-        )
-        .unwrap();
+        let r = fit_position(&u, &q, form).unwrap();
         for ((name, v), t) in r.report.parameters.iter().zip(p.to_vector(form)) {
             assert!((v / t - 1.0).abs() < 0.01, "{name}: {v} vs {t}");
         }
-        let e = fit_idim(
-            &u,
-            &q,
-            OutputKind::Position,
-            1e-3,
-            ModelForm::new(Friction::Stribeck),
-            &IdimSettings::default(),
-        )
-        .unwrap_err();
+        let e = fit_position(&u, &q, ModelForm::new(Friction::Stribeck)).unwrap_err();
         assert!(
             matches!(&e, IdentError::InvalidSetting { name, .. } if name == "friction"),
             "{e}"
         );
-        let e = fit_idim(
+        let e = fit_position_with(
             &u,
             &q,
-            OutputKind::Position,
-            1e-3,
             form,
             &IdimSettings {
                 decimate: Some(0),

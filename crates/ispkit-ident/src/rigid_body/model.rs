@@ -448,6 +448,24 @@ impl RigidBodyData {
     }
 }
 
+/// The dead band of an equation-error fit: the rate at or below which a
+/// sample counts as rest. A stated one must be finite and non-negative;
+/// without one, `estimate` gives it from the record.
+pub(crate) fn stated_deadband(
+    deadband: Option<f64>,
+    estimate: impl FnOnce() -> f64,
+) -> Result<f64, IdentError> {
+    match deadband {
+        Some(d) if d.is_finite() && d >= 0.0 => Ok(d),
+        Some(d) => Err(IdentError::setting(
+            "deadband",
+            crate::error::Num(d),
+            "must be a finite number >= 0",
+        )),
+        None => Ok(estimate()),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
