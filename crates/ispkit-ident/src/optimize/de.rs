@@ -235,23 +235,18 @@ impl<P: Problem + ?Sized> Solver<P> for DifferentialEvolution {
 
 #[cfg(test)]
 mod tests {
+    use super::super::Executor;
     use super::super::test_problems::*;
-    use super::super::{Budget, Executor};
     use super::*;
 
     #[test]
     fn de_finds_the_rastrigin_minimum() {
         let p = Rastrigin::new(3);
-        let r = Executor::new(
-            &p,
-            DifferentialEvolution {
-                seed: 3,
-                ..Default::default()
-            },
-        )
-        .budget(Budget::iterations(300))
-        .run()
-        .unwrap();
+        let de = DifferentialEvolution {
+            seed: 3,
+            ..Default::default()
+        };
+        let r = run_iterations(&p, de, 300);
         assert!(r.cost < 1e-6, "{r:?}");
         for v in &r.x {
             assert!((v - 0.5).abs() < 1e-3);
@@ -267,32 +262,19 @@ mod tests {
             tolerance: 0.0,
             ..Default::default()
         };
-        let r = Executor::new(&p, de)
-            .budget(Budget::iterations(400))
-            .run()
-            .unwrap();
+        let r = run_iterations(&p, de, 400);
         assert!(r.cost < 1e-8, "{r:?}");
     }
 
     #[test]
     fn de_is_identical_for_any_thread_count() {
         let p = Rastrigin::new(4);
-        let run = || {
-            Executor::new(
-                &p,
-                DifferentialEvolution {
-                    seed: 9,
-                    ..Default::default()
-                },
-            )
-            .budget(Budget::iterations(40))
-            .run()
-            .unwrap()
+        let de = DifferentialEvolution {
+            seed: 9,
+            ..Default::default()
         };
-        let a = in_pool(1, run);
-        let b = in_pool(2, run);
-        assert_eq!(a.cost.to_bits(), b.cost.to_bits());
-        assert_eq!(a.x, b.x);
+        let (a, b) = on_one_and_two_threads(|| run_iterations(&p, de.clone(), 40));
+        assert_same_bits(&a, &b);
         assert_eq!(a.evaluations, b.evaluations);
     }
 

@@ -168,32 +168,37 @@ impl<P: Problem + ?Sized> Solver<P> for EvolutionStrategy {
 
 #[cfg(test)]
 mod tests {
+    use super::super::Executor;
     use super::super::test_problems::*;
-    use super::super::{Budget, Executor};
     use super::*;
+
+    /// Asserts that `e` refuses the setting `name` of value `value` by `rule`.
+    fn assert_invalid_setting(e: &IdentError, name: &str, value: &str, rule: &str) {
+        match e {
+            IdentError::InvalidSetting {
+                name: n,
+                value: v,
+                rule: r,
+            } => {
+                assert_eq!(n, name);
+                assert_eq!(v, value);
+                assert_eq!(r, rule);
+            }
+            other => panic!("expected InvalidSetting, got {other:?}"),
+        }
+    }
 
     #[test]
     fn es_minimizes_rosenbrock_and_is_thread_independent() {
         let p = Rosenbrock::new(2);
-        let run = || {
-            Executor::new(
-                &p,
-                EvolutionStrategy {
-                    seed: 4,
-                    sigma: 0.02,
-                    ..Default::default()
-                },
-            )
-            .start(vec![0.0, 0.0])
-            .budget(Budget::iterations(1500))
-            .run()
-            .unwrap()
+        let es = EvolutionStrategy {
+            seed: 4,
+            sigma: 0.02,
+            ..Default::default()
         };
-        let a = in_pool(1, run);
-        let b = in_pool(2, run);
+        let (a, b) = on_one_and_two_threads(|| run_from(&p, es.clone(), vec![0.0, 0.0], 1500));
         assert!(a.cost < 1e-4, "{a:?}");
-        assert_eq!(a.x, b.x);
-        assert_eq!(a.cost.to_bits(), b.cost.to_bits());
+        assert_same_bits(&a, &b);
     }
 
     #[test]
@@ -206,27 +211,18 @@ mod tests {
         // [[1, 2], [2, 1]] has eigenvalues 3 and -1: not positive definite,
         // refused before any evaluation, naming the setting.
         let e = Executor::new(&p, es).run().unwrap_err();
-        match &e {
-            IdentError::InvalidSetting { name, value, rule } => {
-                assert_eq!(name, "es.covariance");
-                assert_eq!(value, "matrix");
-                assert_eq!(rule, "must be symmetric positive definite");
-            }
-            other => panic!("expected InvalidSetting, got {other:?}"),
-        }
+        assert_invalid_setting(
+            &e,
+            "es.covariance",
+            "matrix",
+            "must be symmetric positive definite",
+        );
         // A covariance of the wrong size names the size it needs.
         let es = EvolutionStrategy {
             covariance: Some(vec![1.0, 0.0, 1.0]),
             ..Default::default()
         };
         let e = Executor::new(&p, es).run().unwrap_err();
-        match &e {
-            IdentError::InvalidSetting { name, value, rule } => {
-                assert_eq!(name, "es.covariance");
-                assert_eq!(value, "3");
-                assert_eq!(rule, "needs 4 entries");
-            }
-            other => panic!("expected InvalidSetting, got {other:?}"),
-        }
+        assert_invalid_setting(&e, "es.covariance", "3", "needs 4 entries");
     }
 }

@@ -379,43 +379,28 @@ mod tests {
     #[test]
     fn ga_finds_the_rastrigin_minimum() {
         let p = Rastrigin::new(2);
-        let r = Executor::new(
-            &p,
-            GeneticAlgorithm {
-                seed: 5,
-                stall_generations: 0,
-                ..Default::default()
-            },
-        )
-        .budget(Budget::iterations(300))
-        .run()
-        .unwrap();
+        let ga = GeneticAlgorithm {
+            seed: 5,
+            stall_generations: 0,
+            ..Default::default()
+        };
+        let r = run_iterations(&p, ga, 300);
         assert!(r.cost < 1e-3, "{r:?}");
     }
 
     #[test]
     fn ga_with_blend_and_gaussian_converges_on_a_bowl() {
-        struct Bowl(Bounds);
-        impl Problem for Bowl {
-            fn bounds(&self) -> &Bounds {
-                &self.0
-            }
-            fn cost(&self, x: &[f64]) -> f64 {
-                assert!(self.0.contains(x));
-                x.iter().map(|v| (v - 0.3) * (v - 0.3)).sum()
-            }
-        }
-        let p = Bowl(Bounds::new(&[("a", 0.0, 1.0), ("b", 0.0, 1.0), ("c", 0.0, 1.0)]).unwrap());
+        let p = CostFn(
+            Bounds::new(&[("a", 0.0, 1.0), ("b", 0.0, 1.0), ("c", 0.0, 1.0)]).unwrap(),
+            |x: &[f64]| x.iter().map(|v| (v - 0.3) * (v - 0.3)).sum(),
+        );
         let ga = GeneticAlgorithm {
             crossover: Crossover::Blend { alpha: 0.5 },
             mutation: Mutation::Gaussian { sigma: 0.05 },
             seed: 2,
             ..Default::default()
         };
-        let r = Executor::new(&p, ga)
-            .budget(Budget::iterations(200))
-            .run()
-            .unwrap();
+        let r = run_iterations(&p, ga, 200);
         assert!(r.cost < 1e-5, "{r:?}");
     }
 
@@ -440,10 +425,8 @@ mod tests {
             .unwrap();
             (r, best)
         };
-        let (a, best) = in_pool(1, run);
-        let (b, _) = in_pool(2, run);
-        assert_eq!(a.cost.to_bits(), b.cost.to_bits());
-        assert_eq!(a.x, b.x);
+        let ((a, best), (b, _)) = on_one_and_two_threads(run);
+        assert_same_bits(&a, &b);
         assert!(best.windows(2).all(|w| w[1] <= w[0]));
     }
 

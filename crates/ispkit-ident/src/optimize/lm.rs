@@ -273,17 +273,13 @@ impl<P: LeastSquaresProblem + ?Sized> Solver<P> for LevenbergMarquardt {
 #[cfg(test)]
 mod tests {
     use super::super::test_problems::*;
-    use super::super::{Budget, Executor, Problem};
+    use super::super::{Executor, Problem};
     use super::*;
 
     #[test]
     fn lm_solves_rosenbrock_from_the_classic_start() {
         let p = Rosenbrock::new(2);
-        let r = Executor::new(&p, LevenbergMarquardt::default())
-            .start(vec![-1.2, 1.0])
-            .budget(Budget::iterations(200))
-            .run()
-            .unwrap();
+        let r = run_from(&p, LevenbergMarquardt::default(), vec![-1.2, 1.0], 200);
         assert!(r.cost < 1e-20, "{r:?}");
         assert!((r.x[0] - 1.0).abs() < 1e-10 && (r.x[1] - 1.0).abs() < 1e-10);
         assert!(r.termination.is_converged());

@@ -226,38 +226,23 @@ impl<P: Problem + ?Sized> Solver<P> for NelderMead {
 #[cfg(test)]
 mod tests {
     use super::super::test_problems::*;
-    use super::super::{Budget, Executor};
     use super::*;
 
     #[test]
     fn nelder_mead_solves_rosenbrock() {
         let p = Rosenbrock::new(2);
-        let r = Executor::new(&p, NelderMead::default())
-            .start(vec![-1.2, 1.0])
-            .budget(Budget::iterations(2000))
-            .run()
-            .unwrap();
+        let r = run_from(&p, NelderMead::default(), vec![-1.2, 1.0], 2000);
         assert!(r.cost < 1e-12, "{r:?}");
         assert!(r.termination.is_converged(), "{r:?}");
     }
 
     #[test]
     fn nelder_mead_finds_a_minimum_on_the_bound() {
-        struct Slope(Bounds);
-        impl Problem for Slope {
-            fn bounds(&self) -> &Bounds {
-                &self.0
-            }
-            fn cost(&self, x: &[f64]) -> f64 {
-                assert!(self.0.contains(x), "{x:?}");
-                x[0] + (x[1] - 0.25).powi(2)
-            }
-        }
-        let p = Slope(Bounds::new(&[("a", 0.0, 1.0), ("b", 0.0, 1.0)]).unwrap());
-        let r = Executor::new(&p, NelderMead::default())
-            .budget(Budget::iterations(500))
-            .run()
-            .unwrap();
+        let p = CostFn(
+            Bounds::new(&[("a", 0.0, 1.0), ("b", 0.0, 1.0)]).unwrap(),
+            |x: &[f64]| x[0] + (x[1] - 0.25).powi(2),
+        );
+        let r = run_iterations(&p, NelderMead::default(), 500);
         assert!(r.x[0] < 1e-6 && (r.x[1] - 0.25).abs() < 1e-4, "{r:?}");
     }
 
