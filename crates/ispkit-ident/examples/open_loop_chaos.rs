@@ -5,7 +5,7 @@
 
 use ispkit_ident::ident1;
 use ispkit_ident::optimize::Problem;
-use ispkit_ident::rigid_body::{Objective, RigidBodyData, RigidBodyParams, SimulationError};
+use ispkit_ident::rigid_body::{Objective, RigidBodyData};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let data = ident1::record()?;
@@ -16,15 +16,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             data.velocity()[..n].to_vec(),
             ident1::TS,
         )?;
-        let p = SimulationError::new(
+        let p = ident1::problem(
             &d,
-            ident1::form(),
             Objective::OpenLoop {
                 start_at_rest: true,
             },
-            ident1::bounds(),
-            10,
-            RigidBodyParams::default(),
         )?;
         let base = p.cost(&x);
         let worst = (0..6)

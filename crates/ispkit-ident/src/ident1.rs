@@ -174,11 +174,7 @@ pub fn simulate(plant_si: &[f64; 6], noise_std: f64, noise_seed: u64) -> (Vec<f6
         ws_out.push(w1m + noise_std * z);
         let f = |w: f64| (KE * v - tf(w)) / j;
         for _ in 0..SUBSTEPS {
-            let k1 = f(w);
-            let k2 = f(w + 0.5 * h * k1);
-            let k3 = f(w + 0.5 * h * k2);
-            let k4 = f(w + h * k3);
-            w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            w = rigid_body::kernel::rk4_step(f, w, h);
         }
     }
     (vs, ws_out)
@@ -208,15 +204,24 @@ pub fn fit(data: &RigidBodyData) -> Result<RigidBodyFit, IdentError> {
     rigid_body::fit(data, form(), &bounds(), &settings())
 }
 
-/// The segmented RMSE (deg/s) of `data` at parameters `x` (columns' units).
-pub fn rmse(data: &RigidBodyData, x: &[f64]) -> Result<f64, IdentError> {
-    let p = rigid_body::SimulationError::new(
+/// The simulation-error problem of IDENT-1 on `data` scored by `objective`:
+/// its form and bounds, RK4 with its substeps, no other parameters.
+pub fn problem(
+    data: &RigidBodyData,
+    objective: Objective,
+) -> Result<rigid_body::SimulationError, IdentError> {
+    rigid_body::SimulationError::new(
         data,
         form(),
-        objective(),
+        objective,
         bounds(),
         SUBSTEPS,
         RigidBodyParams::default(),
-    )?;
+    )
+}
+
+/// The segmented RMSE (deg/s) of `data` at parameters `x` (columns' units).
+pub fn rmse(data: &RigidBodyData, x: &[f64]) -> Result<f64, IdentError> {
+    let p = problem(data, objective())?;
     Ok(crate::optimize::Problem::cost(&p, x))
 }

@@ -103,7 +103,7 @@ fn open_loop_replay_is_chaotic_in_the_parameters() {
     // deg/s at the truth times (1 ± 1e-12); the segmented objective moves by
     // less than 1e-9 for the same change.
     use ispkit_ident::optimize::Problem;
-    use ispkit_ident::rigid_body::{Objective, RigidBodyData, RigidBodyParams, SimulationError};
+    use ispkit_ident::rigid_body::{Objective, RigidBodyData};
     let data = ident1::record().unwrap();
     let n = 3000;
     let d = RigidBodyData::new(
@@ -113,26 +113,14 @@ fn open_loop_replay_is_chaotic_in_the_parameters() {
     )
     .unwrap();
     let x = ident1::from_si(&ident1::TRUTH_SI);
-    let open = SimulationError::new(
+    let open = ident1::problem(
         &d,
-        ident1::form(),
         Objective::OpenLoop {
             start_at_rest: true,
         },
-        ident1::bounds(),
-        10,
-        RigidBodyParams::default(),
     )
     .unwrap();
-    let seg = SimulationError::new(
-        &d,
-        ident1::form(),
-        ident1::objective(),
-        ident1::bounds(),
-        10,
-        RigidBodyParams::default(),
-    )
-    .unwrap();
+    let seg = ident1::problem(&d, ident1::objective()).unwrap();
     let (o0, s0) = (open.cost(&x), seg.cost(&x));
     assert!(o0 < 0.02, "{o0}");
     let (mut o_worst, mut s_worst) = (0.0f64, 0.0f64);

@@ -96,7 +96,6 @@ pub(crate) fn reset_noise_bias(
 mod tests {
     use super::*;
     use crate::ident1;
-    use crate::rigid_body::RigidBodyParams;
 
     #[test]
     fn reset_noise_bias_predicts_the_replicates_mean_step() {
@@ -108,15 +107,7 @@ mod tests {
         let mut formula = [0.0; 6];
         for seed in 1..=n {
             let data = ident1::replicate(seed).unwrap();
-            let sim = SimulationError::new(
-                &data,
-                ident1::form(),
-                ident1::objective(),
-                ident1::bounds(),
-                10,
-                RigidBodyParams::default(),
-            )
-            .unwrap();
+            let sim = ident1::problem(&data, ident1::objective()).unwrap();
             let r = sim.residuals_vec(&truth);
             let jac = jacobian(
                 &sim,

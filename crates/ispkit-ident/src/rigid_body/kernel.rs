@@ -450,6 +450,15 @@ fn accel<const STRIBECK: bool, const ASYM: bool>(
     }
 }
 
+/// One classic fourth-order Runge–Kutta step of `w' = f(w)` over `h`.
+pub(crate) fn rk4_step(f: impl Fn(f64) -> f64, w: f64, h: f64) -> f64 {
+    let k1 = f(w);
+    let k2 = f(w + 0.5 * h * k1);
+    let k3 = f(w + 0.5 * h * k2);
+    let k4 = f(w + h * k3);
+    w + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+}
+
 /// The same model with the platform's `powf` and `exp`, one segment at a
 /// time, literally as IDENT-1 states it: the reference the kernel is tested
 /// against.
@@ -482,11 +491,7 @@ pub(crate) fn reference_residuals(
             let k = s.start + p;
             let f = |w: f64| ((u[k] - c.offset) - tf(w)) * c.inv_j;
             for _ in 0..substeps {
-                let k1 = f(w);
-                let k2 = f(w + 0.5 * h * k1);
-                let k3 = f(w + 0.5 * h * k2);
-                let k4 = f(w + h * k3);
-                w += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+                w = rk4_step(f, w, h);
             }
             out[k + 1] = w - y[k + 1];
         }
