@@ -342,6 +342,15 @@ fn class_fit(data: &FirstOrderData, rows: &[usize], class: Class) -> Result<Clas
     })
 }
 
+/// A class parameter combined over the classes (Eqs. (5)-(6)): their
+/// [`geometric_mean`], or `pooled` (the pooled fit's value) where it has none.
+fn combined(values: &[f64], strict: bool, pooled: f64) -> (f64, Combination) {
+    match geometric_mean(values, strict) {
+        Some(g) => (g, Combination::GeometricMean),
+        None => (pooled, Combination::PooledFallback),
+    }
+}
+
 /// Geometric mean keeping the common sign; `None` if the signs differ (or,
 /// with `strict`, any value is 0).
 fn geometric_mean(v: &[f64], strict: bool) -> Option<f64> {
@@ -408,26 +417,20 @@ fn finish(
     let mut warnings = Vec::new();
     let a: Vec<f64> = fits.iter().map(|f| f.a).collect();
     let b: Vec<f64> = fits.iter().map(|f| f.b).collect();
-    let (b0, b0_from) = match geometric_mean(&b, true) {
-        Some(g) => (g, Combination::GeometricMean),
-        None => {
-            warnings.push(format!(
-                "the input gains {b:?} do not share a sign (b+ b- <= 0): b0 is the pooled fit's b = {}",
-                pooled.b
-            ));
-            (pooled.b, Combination::PooledFallback)
-        }
-    };
-    let (s0, s0_from) = match geometric_mean(&a, false) {
-        Some(g) => (g, Combination::GeometricMean),
-        None => {
-            warnings.push(format!(
-                "the poles {a:?} do not share a sign (a+ a- < 0): s0(0) is the pooled fit's a = {}",
-                pooled.a
-            ));
-            (pooled.a, Combination::PooledFallback)
-        }
-    };
+    let (b0, b0_from) = combined(&b, true, pooled.b);
+    if b0_from == Combination::PooledFallback {
+        warnings.push(format!(
+            "the input gains {b:?} do not share a sign (b+ b- <= 0): b0 is the pooled fit's b = {}",
+            pooled.b
+        ));
+    }
+    let (s0, s0_from) = combined(&a, false, pooled.a);
+    if s0_from == Combination::PooledFallback {
+        warnings.push(format!(
+            "the poles {a:?} do not share a sign (a+ a- < 0): s0(0) is the pooled fit's a = {}",
+            pooled.a
+        ));
+    }
     // Intervals: per class from its covariance; b0, s0 by the delta method
     // (classes are disjoint, so independent).
     let mut parameters = Vec::new();

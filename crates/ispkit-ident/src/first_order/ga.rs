@@ -309,14 +309,8 @@ pub fn fit_ga_simulation(
     // split), the delta method over the full covariance.
     let a: Vec<f64> = classes.iter().map(|f| f.a).collect();
     let bs: Vec<f64> = classes.iter().map(|f| f.b).collect();
-    let (b0, b0_from) = match geometric_mean(&bs, true) {
-        Some(g) => (g, Combination::GeometricMean),
-        None => (ls.pooled.b, Combination::PooledFallback),
-    };
-    let (s0, s0_from) = match geometric_mean(&a, false) {
-        Some(g) => (g, Combination::GeometricMean),
-        None => (ls.pooled.a, Combination::PooledFallback),
-    };
+    let (b0, b0_from) = combined(&bs, true, ls.pooled.b);
+    let (s0, s0_from) = combined(&a, false, ls.pooled.a);
     let delta = |g: f64, offset: usize, vals: &[f64]| -> f64 {
         let n = vals.len() as f64;
         let grad: Vec<(usize, f64)> = vals
