@@ -65,6 +65,24 @@ fn truth() -> VelocityLoopModel {
     model_from(1.0, 0.6 * 1e-3 / 0.05 * 57.29577951308232, 0.6, f).unwrap()
 }
 
+/// The largest difference of the two models' friction torques, N m,
+/// where the record went (rates above 0.2 deg/s).
+fn worst_friction_gap(
+    model: &VelocityLoopModel,
+    truth: &VelocityLoopModel,
+    data: &VelocityLoopData,
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for k in 0..data.w.len() {
+        let (w, th) = (data.w[k] * RAD_PER_DEG, data.theta[k] * RAD_PER_DEG);
+        if w.abs() > 0.2 * RAD_PER_DEG {
+            let d = model.friction().torque(w, th) - truth.friction().torque(w, th);
+            worst = worst.max(d.abs());
+        }
+    }
+    worst
+}
+
 #[test]
 fn section2a_recovers_the_24_parameters_of_a_noise_free_record() {
     let m = truth();
@@ -128,14 +146,7 @@ fn section2a_closed_loop_fit_of_a_noisy_record_recovers_the_curve_and_the_delay(
     let rmse = closed_loop_rmse(model, &known, &data.w, 1e-3, f.delay);
     assert!((rmse - f.rmse).abs() < 1e-12);
     // The friction curve where the record went, within 10 % of its level.
-    let mut worst: f64 = 0.0;
-    for k in 0..data.w.len() {
-        let (w, th) = (data.w[k] * RAD_PER_DEG, data.theta[k] * RAD_PER_DEG);
-        if w.abs() > 0.2 * RAD_PER_DEG {
-            let d = model.friction().torque(w, th) - m.friction().torque(w, th);
-            worst = worst.max(d.abs());
-        }
-    }
+    let worst = worst_friction_gap(model, &m, &data);
     assert!(worst < 0.1 * 0.06, "friction curves differ by {worst} N m");
     for (ci, (name, v)) in f.fit.ci95.iter().zip(&f.fit.parameters) {
         assert!(ci[0] <= *v && *v <= ci[1], "{name}: {v} outside {ci:?}");
@@ -206,14 +217,7 @@ fn a_closed_loop_fit_with_fixed_exponents_and_viscous_recovers_the_free_paramete
         m.b()
     );
     let model = fit.fit.model.as_ref().unwrap();
-    let mut worst: f64 = 0.0;
-    for k in 0..data.w.len() {
-        let (w, th) = (data.w[k] * RAD_PER_DEG, data.theta[k] * RAD_PER_DEG);
-        if w.abs() > 0.2 * RAD_PER_DEG {
-            let d = model.friction().torque(w, th) - m.friction().torque(w, th);
-            worst = worst.max(d.abs());
-        }
-    }
+    let worst = worst_friction_gap(model, &m, &data);
     assert!(worst < 0.03 * 0.06, "friction curves differ by {worst} N m");
     // The record crosses zero in both half-planes at every level: the
     // static levels are placed within 3 % of the truth's.

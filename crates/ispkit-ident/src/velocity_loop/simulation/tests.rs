@@ -1,6 +1,17 @@
 use super::coordinates::map_jacobian;
 use super::*;
 
+/// A record of two periods whose first rate is `w0` deg/s (then -1).
+fn two_periods(w0: f64) -> VelocityLoopData {
+    VelocityLoopData {
+        v: vec![1.0, -1.0],
+        w: vec![w0, -1.0],
+        theta: vec![1.0, -1.0],
+        ke: 0.5,
+        ts: 1e-3,
+    }
+}
+
 #[test]
 fn input_delay_returns_the_voltage_d_periods_old() {
     let mut d = InputDelay::new(2);
@@ -105,13 +116,7 @@ fn fixed_coordinates_hold_their_values_and_the_reduced_map_is_its_derivative() {
         }
     }
     // The names of the 21 coordinates match the search box's.
-    let data = VelocityLoopData {
-        v: vec![1.0, -1.0],
-        w: vec![1.0, -1.0],
-        theta: vec![1.0, -1.0],
-        ke: 0.5,
-        ts: 1e-3,
-    };
+    let data = two_periods(1.0);
     let all = Reduced::new(&[None; DIM]);
     let b = search_bounds(&data, &SimulationSettings::default(), &all).unwrap();
     assert_eq!(b.names(), coordinate_names().as_slice());
@@ -122,13 +127,7 @@ fn fixed_coordinates_hold_their_values_and_the_reduced_map_is_its_derivative() {
 #[test]
 fn the_stribeck_bound_is_the_reach_times_the_largest_rate() {
     // Largest rate 2 deg/s = 0.0349 rad/s.
-    let data = VelocityLoopData {
-        v: vec![1.0, -1.0],
-        w: vec![2.0, -1.0],
-        theta: vec![1.0, -1.0],
-        ke: 0.5,
-        ts: 1e-3,
-    };
+    let data = two_periods(2.0);
     let all = Reduced::new(&[None; DIM]);
     let wmax = 2.0 * RAD_PER_DEG;
     let at = |reach: f64| {
