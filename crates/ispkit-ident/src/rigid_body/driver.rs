@@ -15,8 +15,8 @@ use crate::conditioning::{central_difference, zero_phase_lowpass};
 use crate::error::IdentError;
 use crate::fit_report::{FitReport, Stage};
 use crate::optimize::{
-    Bounds, Budget, DifferentialEvolution, EvolutionStrategy, Executor, GeneticAlgorithm,
-    JacobianMethod, LevenbergMarquardt, NelderMead, OptimResult, Problem, Termination,
+    Bounds, Budget, Counting, DifferentialEvolution, EvolutionStrategy, Executor, GeneticAlgorithm,
+    JacobianMethod, LevenbergMarquardt, NelderMead, OptimResult, Problem, Solver, Termination,
 };
 use crate::uncertainty::{self, CiMethod};
 
@@ -275,10 +275,32 @@ fn surrogate_polish(
     Ok((x, cost, stages, full_equivalents))
 }
 
-fn record(stages: &mut Vec<Stage>, evaluations: &mut u64, r: &OptimResult, x: &mut Vec<f64>) {
-    stages.push(Stage::from(r));
-    *evaluations += r.evaluations;
-    x.clone_from(&r.x);
+/// The fit so far: the stages done, the evaluations they spent and the
+/// point they reached.
+struct FitSoFar {
+    stages: Vec<Stage>,
+    evaluations: u64,
+    x: Vec<f64>,
+}
+
+impl FitSoFar {
+    /// Runs one stage (`solver` from the point so far, within `budget`)
+    /// and records it: its stage, its evaluations, its point.
+    fn run<'p, S: Solver<Counting<'p, SimulationError>>>(
+        &mut self,
+        problem: &'p SimulationError,
+        solver: S,
+        budget: Budget,
+    ) -> Result<OptimResult, IdentError> {
+        let r = Executor::new(problem, solver)
+            .start(self.x.clone())
+            .budget(budget)
+            .run()?;
+        self.stages.push(Stage::from(&r));
+        self.evaluations += r.evaluations;
+        self.x.clone_from(&r.x);
+        Ok(r)
+    }
 }
 
 /// Simulation-error fit of `form` to `data` (see the module docs): the
@@ -317,8 +339,6 @@ pub fn fit(
         problem.scored(),
         2 * form.names().len(),
     )?;
-    let mut stages: Vec<Stage> = Vec::new();
-    let mut evaluations = 0u64;
     // 1. The start (equation error, or IDIM-LS), clamped into the bounds.
     let mut start_warnings = Vec::new();
     let idim = match &settings.start {
@@ -357,52 +377,40 @@ pub fn fit(
     };
     let mut x = start_params.to_vector(form);
     bounds.clamp(&mut x);
-    stages.extend(start_stages);
+    let mut so_far = FitSoFar {
+        stages: start_stages,
+        evaluations: 0,
+        x,
+    };
     // 2. Global search.
     match &settings.global {
         GlobalSearch::None => {}
         GlobalSearch::DifferentialEvolution { solver, budget } => {
-            let r = Executor::new(&problem, solver.clone())
-                .start(x.clone())
-                .budget(*budget)
-                .run()?;
-            record(&mut stages, &mut evaluations, &r, &mut x);
+            so_far.run(&problem, solver.clone(), *budget)?;
         }
         GlobalSearch::Genetic { solver, budget } => {
-            let r = Executor::new(&problem, solver.clone())
-                .start(x.clone())
-                .budget(*budget)
-                .run()?;
-            record(&mut stages, &mut evaluations, &r, &mut x);
+            so_far.run(&problem, solver.clone(), *budget)?;
         }
     }
     // 3. Levenberg–Marquardt.
     let mut termination = Termination::ClosedForm;
     let mut cost = f64::NAN;
     if let Some(lm) = &settings.local {
-        let r = Executor::new(&problem, lm.clone())
-            .start(x.clone())
-            .budget(settings.local_budget)
-            .run()?;
+        let r = so_far.run(&problem, lm.clone(), settings.local_budget)?;
         termination = r.termination;
         cost = r.cost;
-        record(&mut stages, &mut evaluations, &r, &mut x);
     }
     if !cost.is_finite() {
-        cost = problem.cost(&x);
-        evaluations += 1;
+        cost = problem.cost(&so_far.x);
+        so_far.evaluations += 1;
     }
     // 4. Polish.
     match &settings.polish {
         Polish::None => {}
         Polish::NelderMead { solver, budget } => {
-            let r = Executor::new(&problem, solver.clone())
-                .start(x.clone())
-                .budget(*budget)
-                .run()?;
+            let r = so_far.run(&problem, solver.clone(), *budget)?;
             termination = r.termination;
             cost = r.cost;
-            record(&mut stages, &mut evaluations, &r, &mut x);
         }
         Polish::Surrogate {
             solver,
@@ -417,7 +425,7 @@ pub fn fit(
             };
             let (xp, cp, st, ev) = surrogate_polish(
                 &problem,
-                &x,
+                &so_far.x,
                 cost,
                 solver,
                 *budget,
@@ -428,12 +436,17 @@ pub fn fit(
             if let Some(last) = st.last() {
                 termination = last.termination;
             }
-            stages.extend(st);
-            evaluations += ev;
-            x = xp;
+            so_far.stages.extend(st);
+            so_far.evaluations += ev;
+            so_far.x = xp;
             cost = cp;
         }
     }
+    let FitSoFar {
+        stages,
+        mut evaluations,
+        x,
+    } = so_far;
     // 5. Intervals.
     let rel = match &settings.local {
         Some(LevenbergMarquardt {
