@@ -4,26 +4,56 @@
 
 use super::*;
 
-/// The one-step RMSE of Eq. (19) over the class parameters `[a_1, b_1, a_2, b_2, ...]`.
-struct GaProblem<'a> {
+/// Eq. (19) over the class parameters `[a_1, b_1, a_2, b_2, ...]`, scored
+/// by `score` (an RMSE of the record at those parameters).
+struct ClassProblem<'a> {
     data: &'a FirstOrderData,
     split: Split,
     bounds: Bounds,
+    score: fn(&FirstOrderData, Split, &[f64]) -> f64,
 }
 
-impl Problem for GaProblem<'_> {
+impl<'a> ClassProblem<'a> {
+    /// `a` in `[a_lo, a_hi]` and `b` in `[b_lo, b_hi]` for every class of `split`.
+    fn new(
+        data: &'a FirstOrderData,
+        split: Split,
+        (a_lo, a_hi): (f64, f64),
+        (b_lo, b_hi): (f64, f64),
+        score: fn(&FirstOrderData, Split, &[f64]) -> f64,
+    ) -> Result<Self, IdentError> {
+        let mut spec = Vec::new();
+        for c in Class::all(split) {
+            spec.push((format!("a_{}", c.name()), a_lo, a_hi));
+            spec.push((format!("b_{}", c.name()), b_lo, b_hi));
+        }
+        Ok(ClassProblem {
+            data,
+            split,
+            bounds: Bounds::new(&spec)?,
+            score,
+        })
+    }
+}
+
+impl Problem for ClassProblem<'_> {
     fn bounds(&self) -> &Bounds {
         &self.bounds
     }
 
     fn cost(&self, x: &[f64]) -> f64 {
-        let models: Vec<(Class, f64, f64)> = Class::all(self.split)
-            .iter()
-            .enumerate()
-            .map(|(i, c)| (*c, x[2 * i], x[2 * i + 1]))
-            .collect();
-        self.data.rmse(self.split, &models).unwrap_or(f64::INFINITY)
+        (self.score)(self.data, self.split, x)
     }
+}
+
+/// The one-step RMSE of Eq. (19) at the class parameters `x`.
+fn one_step_rmse(data: &FirstOrderData, split: Split, x: &[f64]) -> f64 {
+    let models: Vec<(Class, f64, f64)> = Class::all(split)
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (*c, x[2 * i], x[2 * i + 1]))
+        .collect();
+    data.rmse(split, &models).unwrap_or(f64::INFINITY)
 }
 
 /// The paper's way: Eq. (19) fitted by the GA minimizing the one-step RMSE
@@ -41,16 +71,7 @@ pub fn fit_ga(
 ) -> Result<FirstOrderFit, IdentError> {
     let t0 = Instant::now();
     let ls = fit_least_squares(data, split)?;
-    let mut spec = Vec::new();
-    for c in Class::all(split) {
-        spec.push((format!("a_{}", c.name()), a_bounds.0, a_bounds.1));
-        spec.push((format!("b_{}", c.name()), b_bounds.0, b_bounds.1));
-    }
-    let problem = GaProblem {
-        data,
-        split,
-        bounds: Bounds::new(&spec)?,
-    };
+    let problem = ClassProblem::new(data, split, a_bounds, b_bounds, one_step_rmse)?;
     let r = Executor::new(&problem, ga.clone()).budget(budget).run()?;
     let fits: Vec<ClassFit> = ls
         .classes
@@ -104,21 +125,9 @@ fn rms(r: &[f64]) -> f64 {
     if v.is_finite() { v } else { f64::INFINITY }
 }
 
-/// The output-error RMSE of Eq. (19) over `[a_1, b_1, ...]`.
-struct SimulationProblem<'a> {
-    data: &'a FirstOrderData,
-    split: Split,
-    bounds: Bounds,
-}
-
-impl Problem for SimulationProblem<'_> {
-    fn bounds(&self) -> &Bounds {
-        &self.bounds
-    }
-
-    fn cost(&self, x: &[f64]) -> f64 {
-        rms(&simulation_residuals(self.data, self.split, x))
-    }
+/// The output-error RMSE of Eq. (19) at the class parameters `x`.
+fn output_error_rmse(data: &FirstOrderData, split: Split, x: &[f64]) -> f64 {
+    rms(&simulation_residuals(data, split, x))
 }
 
 /// Settings of [`fit_ga_simulation`].
@@ -180,18 +189,13 @@ pub fn fit_ga_simulation(
 ) -> Result<FirstOrderFit, IdentError> {
     let t0 = Instant::now();
     let ls = fit_least_squares(data, split)?;
-    let (a_lo, a_hi) = settings.a_bounds;
-    let (b_lo, b_hi) = settings.b_bounds;
-    let mut spec = Vec::new();
-    for c in Class::all(split) {
-        spec.push((format!("a_{}", c.name()), a_lo, a_hi));
-        spec.push((format!("b_{}", c.name()), b_lo, b_hi));
-    }
-    let problem = SimulationProblem {
+    let problem = ClassProblem::new(
         data,
         split,
-        bounds: Bounds::new(&spec)?,
-    };
+        settings.a_bounds,
+        settings.b_bounds,
+        output_error_rmse,
+    )?;
     let g = Executor::new(&problem, settings.ga.clone())
         .budget(settings.budget)
         .run()?;

@@ -23,20 +23,38 @@ fn synthetic_from(u: Vec<f64>, ap: f64, bp: f64, an: f64, bn: f64, noise: f64) -
     FirstOrderData::new(w, u, None).unwrap()
 }
 
+/// Asserts that a class's fitted `a` and `b` are within `tolerance` of the
+/// given values, printing the class on failure.
+fn assert_class_near(c: &ClassFit, a: f64, b: f64, tolerance: f64) {
+    assert!(
+        (c.a - a).abs() < tolerance && (c.b - b).abs() < tolerance,
+        "{c:?}"
+    );
+}
+
+/// `n` samples at 1 kHz of Eq. (20) plus a unit PRBS of band `band_hz`.
+fn eq20_with_prbs(band_hz: f64, seed: u64, n: usize) -> Vec<f64> {
+    let prbs = crate::signal::Excitation::Prbs {
+        amplitude: 1.0,
+        band_hz,
+        seed,
+    }
+    .samples(1e-3, n)
+    .unwrap();
+    prbs.iter()
+        .enumerate()
+        .map(|(k, p)| crate::signal::eq20(k as f64 * 1e-3) + p)
+        .collect()
+}
+
 #[test]
 fn eq19_least_squares_recovers_a_split_model_exactly() {
     let d = synthetic(0.3, 0.69, 0.25, 0.74, 0.0);
     let f = fit_least_squares(&d, Split::Direction).unwrap();
     let p = f.class(Class::Pos).unwrap();
     let m = f.class(Class::Neg).unwrap();
-    assert!(
-        (p.a - 0.3).abs() < 1e-12 && (p.b - 0.69).abs() < 1e-12,
-        "{p:?}"
-    );
-    assert!(
-        (m.a - 0.25).abs() < 1e-12 && (m.b - 0.74).abs() < 1e-12,
-        "{m:?}"
-    );
+    assert_class_near(p, 0.3, 0.69, 1e-12);
+    assert_class_near(m, 0.25, 0.74, 1e-12);
     assert!(f.rmse < 1e-12);
     // b0 = sqrt(b+ b-), s0 = sqrt(a+ a-) (Eqs. (5)-(6) as in Section IV.C).
     assert!((f.b0 - (0.69f64 * 0.74).sqrt()).abs() < 1e-12);
@@ -156,18 +174,7 @@ fn the_papers_ga_agrees_with_least_squares() {
     // A PRBS on top of Eq. (20) keeps w2(k-1) and u(k-1) apart, so that
     // a and b are separately well determined (with Eq. (20) alone at
     // 1 kHz they are nearly collinear and only a + b is sharp).
-    let prbs = crate::signal::Excitation::Prbs {
-        amplitude: 1.0,
-        band_hz: 200.0,
-        seed: 5,
-    }
-    .samples(1e-3, 3000)
-    .unwrap();
-    let u: Vec<f64> = prbs
-        .iter()
-        .enumerate()
-        .map(|(k, p)| crate::signal::eq20(k as f64 * 1e-3) + p)
-        .collect();
+    let u = eq20_with_prbs(200.0, 5, 3000);
     let d = synthetic_from(u, 0.3, 0.69, 0.25, 0.74, 0.02);
     let ls = fit_least_squares(&d, Split::Direction).unwrap();
     let ga = GeneticAlgorithm {
@@ -201,29 +208,12 @@ fn the_papers_ga_agrees_with_least_squares() {
 fn eq19_simulated_output_error_fit_recovers_a_split_model() {
     // A PRBS on Eq. (20) excites the pole; noise-free, the output error
     // is zero at the truth, so the GA + polish must land on it.
-    let prbs = crate::signal::Excitation::Prbs {
-        amplitude: 1.0,
-        band_hz: 100.0,
-        seed: 9,
-    }
-    .samples(1e-3, 4000)
-    .unwrap();
-    let u: Vec<f64> = prbs
-        .iter()
-        .enumerate()
-        .map(|(k, p)| crate::signal::eq20(k as f64 * 1e-3) + p)
-        .collect();
+    let u = eq20_with_prbs(100.0, 9, 4000);
     let d = synthetic_from(u, 0.6, 0.41, 0.5, 0.48, 0.0);
     let f = fit_ga_simulation(&d, Split::Direction, &SimulationFitSettings::default()).unwrap();
     let (p, m) = (f.class(Class::Pos).unwrap(), f.class(Class::Neg).unwrap());
-    assert!(
-        (p.a - 0.6).abs() < 1e-3 && (p.b - 0.41).abs() < 1e-3,
-        "{p:?}"
-    );
-    assert!(
-        (m.a - 0.5).abs() < 1e-3 && (m.b - 0.48).abs() < 1e-3,
-        "{m:?}"
-    );
+    assert_class_near(p, 0.6, 0.41, 1e-3);
+    assert_class_near(m, 0.5, 0.48, 1e-3);
     assert!(f.rmse < 1e-3, "{}", f.rmse);
     assert_eq!(f.report.objective, "simulation");
     // b0 = sqrt(b+ b-), s0(0) = sqrt(a+ a-) (Section IV.C).
