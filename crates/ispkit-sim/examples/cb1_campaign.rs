@@ -1,23 +1,13 @@
 //! Times a CB-1 campaign on 1 and 2 threads (for profiling; the criterion
 //! bench `cb1` is the reference measurement).
 #![allow(clippy::unwrap_used)]
-use std::path::Path;
+mod cb1_args;
 
 use ispkit_sim::campaign::{Shard, run_campaign};
 
 fn main() {
-    let mode = std::env::args().nth(1).unwrap_or_else(|| "pa".into());
-    let n: u64 = std::env::args()
-        .nth(2)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(100);
-    let repeats: usize = std::env::args()
-        .nth(3)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(3);
-    let path = Path::new("scenarios").join(format!("cb1-{mode}.toml"));
-    let s = ispkit_sim::scenario::Scenario::read(&path).unwrap();
-    let e = ispkit_sim::experiment::Experiment::new(&s, Path::new("scenarios")).unwrap();
+    let (mode, n, e) = cb1_args::cb1_experiment();
+    let repeats: usize = cb1_args::arg(3, 3);
     for threads in [1usize, 2] {
         let mut best = f64::INFINITY;
         let mut iso = 0.0;

@@ -204,29 +204,41 @@ pub enum FaultParams {
 impl FaultParams {
     /// The fault's start, s.
     pub fn start(&self) -> f64 {
-        match self {
-            FaultParams::GyroDropout { start, .. }
-            | FaultParams::GyroSpikes { start, .. }
-            | FaultParams::StuckGyro { start, .. }
-            | FaultParams::ResolverGlitch { start, .. }
-            | FaultParams::LossOfExcitation { start, .. }
-            | FaultParams::PlantChange { start, .. }
-            | FaultParams::LongSaturation { start, .. }
-            | FaultParams::ObserverSingularity { start, .. } => *start,
-        }
+        self.timing().0
     }
 
     /// The fault's length, s (`None`: to the end of the run).
     pub fn duration(&self) -> Option<f64> {
+        self.timing().1
+    }
+
+    /// The start and the length every kind of fault has.
+    fn timing(&self) -> (f64, Option<f64>) {
         match self {
-            FaultParams::GyroDropout { duration, .. }
-            | FaultParams::GyroSpikes { duration, .. }
-            | FaultParams::StuckGyro { duration, .. }
-            | FaultParams::ResolverGlitch { duration, .. }
-            | FaultParams::LossOfExcitation { duration, .. }
-            | FaultParams::PlantChange { duration, .. }
-            | FaultParams::LongSaturation { duration, .. }
-            | FaultParams::ObserverSingularity { duration, .. } => *duration,
+            FaultParams::GyroDropout {
+                start, duration, ..
+            }
+            | FaultParams::GyroSpikes {
+                start, duration, ..
+            }
+            | FaultParams::StuckGyro {
+                start, duration, ..
+            }
+            | FaultParams::ResolverGlitch {
+                start, duration, ..
+            }
+            | FaultParams::LossOfExcitation {
+                start, duration, ..
+            }
+            | FaultParams::PlantChange {
+                start, duration, ..
+            }
+            | FaultParams::LongSaturation {
+                start, duration, ..
+            }
+            | FaultParams::ObserverSingularity {
+                start, duration, ..
+            } => (*start, *duration),
         }
     }
 
@@ -486,6 +498,7 @@ impl GyroFault {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::fixtures::toml_error;
 
     fn parse(text: &str) -> Result<Vec<FaultParams>, String> {
         #[derive(Deserialize)]
@@ -599,9 +612,7 @@ mod tests {
         );
         // Without faults the scenario's TOML has no `faults` at all.
         assert!(!Scenario::default().to_toml().unwrap().contains("faults"));
-        let e = Scenario::from_toml("[[faults]]\nstart = 1.0\n", Path::new("f.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = toml_error("[[faults]]\nstart = 1.0\n", "f.toml");
         assert!(e.starts_with("f.toml: ") && e.contains("kind"), "{e}");
     }
 

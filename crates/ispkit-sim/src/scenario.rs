@@ -527,8 +527,24 @@ fn set_number(node: &mut toml::Value, key: &str, value: f64) -> Result<(), SimEr
     Ok(())
 }
 
+/// What the tests of the scenario's parts share.
+#[cfg(test)]
+pub(crate) mod fixtures {
+    use std::path::Path;
+
+    use super::Scenario;
+
+    /// The message of the error of reading `text` as scenario file `file`.
+    pub(crate) fn toml_error(text: &str, file: &str) -> String {
+        Scenario::from_toml(text, Path::new(file))
+            .unwrap_err()
+            .to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::fixtures::toml_error;
     use super::*;
 
     #[test]
@@ -589,25 +605,19 @@ mod tests {
         // The parser points at the table; the message names the key's line,
         // in a plain table and in an inline table of a sub-table.
         let text = "[carrier.yaw]\nkind = \"sine\"\n\namplitude = 1.0\nfrequncy_hz = 0.5\n";
-        let e = Scenario::from_toml(text, Path::new("s.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = toml_error(text, "s.toml");
         assert!(
             e.contains("line 5: `frequncy_hz = 0.5` in [carrier.yaw]: unknown field `frequncy_hz`"),
             "{e}"
         );
         let text = "[plant.friction]\nkind = \"static\"\n\n[plant.friction.curve]\npos_left = { coulomb = 0.04, stribeck_vel = 0.01 }\n";
-        let e = Scenario::from_toml(text, Path::new("s.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = toml_error(text, "s.toml");
         assert!(
             e.contains("line 5: ") && e.contains("unknown field `stribeck_vel`"),
             "{e}"
         );
         // Other errors keep the parser's own message.
-        let e = Scenario::from_toml("[timing\n", Path::new("s.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = toml_error("[timing\n", "s.toml");
         assert!(e.contains("line 1"), "{e}");
     }
 
@@ -621,14 +631,10 @@ mod tests {
 
     #[test]
     fn unknown_keys_are_rejected_with_their_place() {
-        let e = Scenario::from_toml("[plant]\ninertial = 0.1\n", Path::new("s.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = toml_error("[plant]\ninertial = 0.1\n", "s.toml");
         assert!(e.starts_with("s.toml: "), "{e}");
         assert!(e.contains("inertial") && e.contains("line 2"), "{e}");
-        let e = Scenario::from_toml("[timing]\nts = \"fast\"\n", Path::new("s.toml"))
-            .unwrap_err()
-            .to_string();
+        let e = toml_error("[timing]\nts = \"fast\"\n", "s.toml");
         assert!(e.contains("ts") && e.contains("line 2"), "{e}");
     }
 

@@ -237,20 +237,28 @@ fn a_recorders_failure_stops_the_campaign_and_is_returned() {
     assert_eq!(started.load(std::sync::atomic::Ordering::Relaxed), 8);
 }
 
-#[test]
-fn shard_batches_are_the_batches_of_the_shard_indices() {
-    for total in 0..60u64 {
-        for count in 1..5u32 {
+/// Calls `check(total, shard)` for every campaign size below `totals` and
+/// every shard of every count from 1 to below `counts`.
+fn every_shard(totals: u64, counts: u32, mut check: impl FnMut(u64, Shard)) {
+    for total in 0..totals {
+        for count in 1..counts {
             for index in 0..count {
-                let shard = Shard { index, count };
-                let listed = batches(&shard.indices(total));
-                let n = batch_count(shard.len(total));
-                assert_eq!(n, listed.len() as u64, "{total} {index}/{count}");
-                let made: Vec<Batch> = (0..n).map(|b| shard_batch(shard, total, b)).collect();
-                assert_eq!(made, listed, "{total} {index}/{count}");
+                check(total, Shard { index, count });
             }
         }
     }
+}
+
+#[test]
+fn shard_batches_are_the_batches_of_the_shard_indices() {
+    every_shard(60, 5, |total, shard| {
+        let Shard { index, count } = shard;
+        let listed = batches(&shard.indices(total));
+        let n = batch_count(shard.len(total));
+        assert_eq!(n, listed.len() as u64, "{total} {index}/{count}");
+        let made: Vec<Batch> = (0..n).map(|b| shard_batch(shard, total, b)).collect();
+        assert_eq!(made, listed, "{total} {index}/{count}");
+    });
     // A shard of ten of a campaign of 10^9: a full batch and a two,
     // made at once (nothing is listed, so nothing is big).
     let shard = Shard {
@@ -283,14 +291,9 @@ fn too_many_threads_are_refused_not_a_panic() {
 
 #[test]
 fn shard_len_counts_the_shard_indices() {
-    for total in 0..30u64 {
-        for count in 1..7u32 {
-            for index in 0..count {
-                let shard = Shard { index, count };
-                assert_eq!(shard.len(total), shard.indices(total).len() as u64);
-            }
-        }
-    }
+    every_shard(30, 7, |total, shard| {
+        assert_eq!(shard.len(total), shard.indices(total).len() as u64);
+    });
 }
 
 #[test]

@@ -215,24 +215,12 @@ impl<const L: usize> CarrierLanes<L> {
 
 #[cfg(test)]
 mod tests {
-    use std::path::Path;
-
     use super::*;
-    use crate::carrier::{CarrierParams, ProfileParams};
+    use crate::carrier::fixtures::pitching_and_yawing;
 
     #[test]
     fn moving_stages_leave_zero_axes_and_equal_a_full_fill() {
-        let c = CarrierParams {
-            roll: ProfileParams::Zero,
-            pitch: ProfileParams::Sine {
-                amplitude: 1.0,
-                frequency_hz: 2.0,
-                phase_deg: 45.0,
-            },
-            yaw: ProfileParams::cb1(),
-        }
-        .try_build("carrier", Path::new("."))
-        .unwrap();
+        let c = pitching_and_yawing();
         let lanes = [c.with_phase_offset(0.3), c.scaled(1.1)];
         let both = CarrierLanes::new(&c, &lanes);
         let full = |t0: f64| {

@@ -233,6 +233,22 @@ mod fixtures {
         )
     }
 
+    /// A carrier without roll, pitching by a 2 Hz sine of 1 rad/s at 45 deg,
+    /// yawing by CB-1's turbulence.
+    pub(crate) fn pitching_and_yawing() -> Carrier {
+        CarrierParams {
+            roll: ProfileParams::Zero,
+            pitch: ProfileParams::Sine {
+                amplitude: 1.0,
+                frequency_hz: 2.0,
+                phase_deg: 45.0,
+            },
+            yaw: ProfileParams::cb1(),
+        }
+        .try_build("carrier", Path::new("."))
+        .unwrap()
+    }
+
     pub(crate) fn close(a: f64, b: f64, tol: f64) -> bool {
         (a - b).abs() <= tol
     }
@@ -299,17 +315,7 @@ mod tests {
 
     #[test]
     fn carrier_fills_all_axes() {
-        let mut c = CarrierParams {
-            roll: ProfileParams::Zero,
-            pitch: ProfileParams::Sine {
-                amplitude: 1.0,
-                frequency_hz: 2.0,
-                phase_deg: 45.0,
-            },
-            yaw: ProfileParams::cb1(),
-        }
-        .try_build("carrier", Path::new("."))
-        .unwrap();
+        let mut c = pitching_and_yawing();
         c.prepare(5e-5, 21);
         let mut out = [[f64::NAN; 3]; 21];
         for k in 0..300 {

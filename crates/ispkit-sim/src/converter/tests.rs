@@ -6,6 +6,7 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::tracking::{DETECTOR_SERIES_BOUND, ROUND_MAGIC_BOUND};
 use super::*;
+use crate::sensors::fixtures::SineFit;
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -115,7 +116,7 @@ fn velocity_gain(p: &ConverterParams, f: f64) -> f64 {
     let settle = (0.5 / H) as usize;
     let periods = (2.0 * f).ceil().max(4.0);
     let len = (periods / f / H).round() as usize;
-    let (mut ss, mut sc, mut cc, mut ys, mut yc) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut fit = SineFit::default();
     drive(
         &mut c,
         |t| amp * (w * t).sin() * RAD_PER_DEG,
@@ -124,19 +125,11 @@ fn velocity_gain(p: &ConverterParams, f: f64) -> f64 {
         |k, t, c| {
             if k >= settle {
                 let (s, co) = (w * t).sin_cos();
-                let y = c.velocity_word();
-                ss += s * s;
-                sc += s * co;
-                cc += co * co;
-                ys += y * s;
-                yc += y * co;
+                fit.add(s, co, c.velocity_word());
             }
         },
     );
-    let det = ss * cc - sc * sc;
-    let a = (ys * cc - yc * sc) / det;
-    let b = (yc * ss - ys * sc) / det;
-    a.hypot(b)
+    fit.amplitude()
 }
 
 #[test]

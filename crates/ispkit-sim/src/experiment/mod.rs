@@ -29,7 +29,7 @@ use crate::error::SimError;
 use crate::faults::{ActiveFaults, FaultSchedule};
 use crate::plant::{LaneInputs, PlantConfig, PlantLanes, PlantScales, Substep};
 use crate::scenario::{CompensatorParams, Scenario, Topology};
-use crate::sensors::{GyroConfig, RateEstimatorConfig, ResolverConfig};
+use crate::sensors::{GyroConfig, RateEstimatorConfig, ResolverConfig, ResolverParams};
 use crate::table::Table;
 
 mod closed_loop;
@@ -223,19 +223,13 @@ impl Experiment {
             .gyro
             .try_build("sensors.gyro", ts, s.timing.substeps)?;
         let h = ts / f64::from(s.timing.substeps);
+        let resolver =
+            |name: &str, p: &ResolverParams| p.try_build_at(&format!("sensors.{name}"), h);
         let resolvers = [
-            s.sensors
-                .iag_resolver
-                .try_build_at("sensors.iag_resolver", h)?,
-            s.sensors
-                .oag_resolver
-                .try_build_at("sensors.oag_resolver", h)?,
-            s.sensors
-                .ieg_resolver
-                .try_build_at("sensors.ieg_resolver", h)?,
-            s.sensors
-                .oeg_resolver
-                .try_build_at("sensors.oeg_resolver", h)?,
+            resolver("iag_resolver", &s.sensors.iag_resolver)?,
+            resolver("oag_resolver", &s.sensors.oag_resolver)?,
+            resolver("ieg_resolver", &s.sensors.ieg_resolver)?,
+            resolver("oeg_resolver", &s.sensors.oeg_resolver)?,
         ];
         let iag_rate = s.sensors.iag_rate.try_build("sensors.iag_rate", ts)?;
         let oag_rate = s.sensors.oag_rate.try_build("sensors.oag_rate", ts)?;

@@ -17,6 +17,18 @@ fn zero_friction() -> FrictionTruthParams {
     }
 }
 
+/// Viscous friction alone, N m s/rad (no Coulomb or static part).
+fn viscous_friction(viscous: f64) -> FrictionTruthParams {
+    FrictionTruthParams::Static {
+        curve: ImprovedStribeckParams::uniform(StribeckParams {
+            coulomb: 0.0,
+            static_friction: 0.0,
+            viscous,
+            ..StribeckParams::default()
+        }),
+    }
+}
+
 fn still(stages: usize) -> Vec<[f64; 3]> {
     vec![[0.0; 3]; stages]
 }
@@ -59,14 +71,7 @@ fn rigid_body_without_friction_is_a_double_integrator() {
 fn viscous_friction_gives_the_exponential_approach() {
     // J dw/dt = Ke v - B w: w = (Ke v / B)(1 - exp(-B t / J)); RK4 error O(h^4).
     let p = PlantParams {
-        friction: FrictionTruthParams::Static {
-            curve: ImprovedStribeckParams::uniform(StribeckParams {
-                coulomb: 0.0,
-                static_friction: 0.0,
-                viscous: 0.5,
-                ..StribeckParams::default()
-            }),
-        },
+        friction: viscous_friction(0.5),
         ..PlantParams::default()
     };
     let s = run(&p, 1.0, 100);
@@ -82,14 +87,7 @@ fn viscous_friction_gives_the_exponential_approach() {
 fn rk4_error_falls_with_the_fourth_power_of_the_step() {
     // Cable spring + viscous: a damped oscillator with a closed form.
     let base = PlantParams {
-        friction: FrictionTruthParams::Static {
-            curve: ImprovedStribeckParams::uniform(StribeckParams {
-                coulomb: 0.0,
-                static_friction: 0.0,
-                viscous: 0.1,
-                ..StribeckParams::default()
-            }),
-        },
+        friction: viscous_friction(0.1),
         cable_stiffness: 50.0,
         initial_angle_deg: 10.0,
         ..PlantParams::default()

@@ -125,16 +125,7 @@ impl ResolverParams {
                 ),
             ));
         }
-        let extra = check(
-            &join(prefix, "noise_deg"),
-            self.noise_deg,
-            super::RESOLVER_NOISE_DEG_RANGE,
-        )?;
-        let offset = check(
-            &join(prefix, "offset_deg"),
-            self.offset_deg,
-            super::RESOLVER_OFFSET_DEG_RANGE,
-        )?;
+        let (extra, offset) = self.check_noise_offset(prefix)?;
         let c = if extra > 0.0 {
             // The resolver's own noise, mechanical deg, in electrical LSB.
             let lsb = 360.0 / f64::from(1u32 << conv.bits.clamp(8, 24));
@@ -170,6 +161,21 @@ impl ResolverParams {
         documentation(&join(prefix, "source"), self.source.as_deref())
     }
 
+    /// `noise_deg` and `offset_deg` within their ranges, in that order.
+    fn check_noise_offset(&self, prefix: &str) -> Result<(f64, f64), SimError> {
+        let noise = check(
+            &join(prefix, "noise_deg"),
+            self.noise_deg,
+            super::RESOLVER_NOISE_DEG_RANGE,
+        )?;
+        let offset = check(
+            &join(prefix, "offset_deg"),
+            self.offset_deg,
+            super::RESOLVER_OFFSET_DEG_RANGE,
+        )?;
+        Ok((noise, offset))
+    }
+
     fn try_build_static(&self, prefix: &str) -> Result<ResolverConfig, SimError> {
         // 2^bits as an f64, exact (a power of two) up to 2^32 and beyond.
         let steps = |b: u32| (1u64 << b) as f64;
@@ -183,16 +189,7 @@ impl ResolverParams {
                 ));
             }
         };
-        let noise_std = check(
-            &join(prefix, "noise_deg"),
-            self.noise_deg,
-            super::RESOLVER_NOISE_DEG_RANGE,
-        )?;
-        let offset = check(
-            &join(prefix, "offset_deg"),
-            self.offset_deg,
-            super::RESOLVER_OFFSET_DEG_RANGE,
-        )?;
+        let (noise_std, offset) = self.check_noise_offset(prefix)?;
         Ok(ResolverConfig {
             lsb,
             half_counts: if self.bits == 0 {
