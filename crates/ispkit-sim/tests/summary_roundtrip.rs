@@ -99,39 +99,46 @@ fn same(a: f64, b: f64) -> bool {
     (a.is_nan() && b.is_nan()) || a.to_bits() == b.to_bits()
 }
 
+/// Whether every named `f64` field of `a` and `b` is [`same`].
+macro_rules! same_fields {
+    ($a:expr, $b:expr; $($field:ident),+ $(,)?) => {
+        $(same($a.$field, $b.$field))&&+
+    };
+}
+
 fn same_environment(a: &EnvironmentDraw, b: &EnvironmentDraw) -> bool {
-    same(a.friction_scale, b.friction_scale)
-        && same(a.viscous_scale, b.viscous_scale)
-        && same(a.ke_scale, b.ke_scale)
-        && same(a.inertia_scale, b.inertia_scale)
-        && same(a.friction_drift, b.friction_drift)
-        && same(a.gyro_bias, b.gyro_bias)
-        && same(a.turbulence_phase, b.turbulence_phase)
-        && same(a.gyro_scale, b.gyro_scale)
-        && same(a.turbulence_scale, b.turbulence_scale)
-        && same(a.initial_angle, b.initial_angle)
+    same_fields!(
+        a, b;
+        friction_scale,
+        viscous_scale,
+        ke_scale,
+        inertia_scale,
+        friction_drift,
+        gyro_bias,
+        turbulence_phase,
+        gyro_scale,
+        turbulence_scale,
+        initial_angle,
+    )
 }
 
 fn same_experiment(a: &SimResult, b: &SimResult) -> bool {
     let s0 = match (&a.s0, &b.s0) {
         (None, None) => true,
-        (Some(x), Some(y)) => {
-            same(x.max, y.max)
-                && same(x.min, y.min)
-                && same(x.range, y.range)
-                && same(x.mean, y.mean)
-                && same(x.normalized_std, y.normalized_std)
-        }
+        (Some(x), Some(y)) => same_fields!(x, y; max, min, range, mean, normalized_std),
         _ => false,
     };
     a.index == b.index
         && a.seed == b.seed
-        && same(a.isolation_percent, b.isolation_percent)
-        && same(a.rms_percent, b.rms_percent)
-        && same(a.max_residual_deg_s, b.max_residual_deg_s)
-        && same(a.max_turbulence_deg_s, b.max_turbulence_deg_s)
-        && same(a.settle_s, b.settle_s)
-        && same(a.window_end_s, b.window_end_s)
+        && same_fields!(
+            a, b;
+            isolation_percent,
+            rms_percent,
+            max_residual_deg_s,
+            max_turbulence_deg_s,
+            settle_s,
+            window_end_s,
+        )
         && a.samples == b.samples
         && same(a.saturated_fraction, b.saturated_fraction)
         && s0

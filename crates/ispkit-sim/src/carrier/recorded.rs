@@ -264,50 +264,38 @@ mod tests {
         assert!(e.contains("missing column `t`"), "{e}");
     }
 
+    /// A turntable log `file` of columns `s` (time) and `w` (rate), played
+    /// once at `scale`.
+    fn log_profile(file: &str, scale: f64) -> ProfileParams {
+        ProfileParams::Recorded {
+            file: PathBuf::from(file),
+            time_column: "s".into(),
+            rate_column: "w".into(),
+            scale,
+            repeat: false,
+        }
+    }
+
     #[test]
     pub(super) fn recorded_file_is_read_relative_to_the_base_dir() {
         let dir = std::env::temp_dir().join(format!("ispkit-carrier-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         std::fs::write(dir.join("turb.csv"), "# turntable log\ns,w\n0,0\n2,4\n").unwrap();
-        let params = ProfileParams::Recorded {
-            file: PathBuf::from("turb.csv"),
-            time_column: "s".into(),
-            rate_column: "w".into(),
-            scale: 0.5,
-            repeat: false,
-        };
+        let params = log_profile("turb.csv", 0.5);
         let p = params.try_build("carrier.yaw", &dir).unwrap();
         assert!(close(p.rate(1.0), 1.0 * D2R, 1e-16));
         // A bad record in a file names the file and row.
         std::fs::write(dir.join("bad.csv"), "s,w\n0,0\n0,4\n").unwrap();
-        let bad = ProfileParams::Recorded {
-            file: PathBuf::from("bad.csv"),
-            time_column: "s".into(),
-            rate_column: "w".into(),
-            scale: 1.0,
-            repeat: false,
-        };
+        let bad = log_profile("bad.csv", 1.0);
         let e = bad.try_build("carrier.yaw", &dir).unwrap_err().to_string();
         assert!(e.contains("bad.csv, row 2"), "{e}");
-        let missing = ProfileParams::Recorded {
-            file: PathBuf::from("nope.csv"),
-            time_column: "s".into(),
-            rate_column: "w".into(),
-            scale: 1.0,
-            repeat: false,
-        };
+        let missing = log_profile("nope.csv", 1.0);
         assert!(matches!(
             missing.try_build("c", &dir),
             Err(SimError::Table(_))
         ));
         std::fs::remove_dir_all(&dir).unwrap();
-        let empty = ProfileParams::Recorded {
-            file: PathBuf::new(),
-            time_column: "s".into(),
-            rate_column: "w".into(),
-            scale: 1.0,
-            repeat: false,
-        };
+        let empty = log_profile("", 1.0);
         let e = empty
             .try_build("carrier.yaw", Path::new("."))
             .unwrap_err()

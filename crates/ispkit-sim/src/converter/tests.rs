@@ -213,6 +213,32 @@ fn multi_speed_angle_word_is_absolute() {
     assert!((y + 159.5).abs() <= c.config().mechanical_lsb(), "{y}");
 }
 
+/// RMS of `word` over the substeps `k` that `keep` picks, `c` at rest on
+/// `theta` (rad) for `substeps` substeps drawn from `seed`.
+fn rest_rms(
+    c: &mut Converter,
+    theta: f64,
+    substeps: usize,
+    seed: u64,
+    keep: impl Fn(usize) -> bool,
+    word: impl Fn(&mut Converter) -> f64,
+) -> f64 {
+    let (mut s2, mut m) = (0.0, 0);
+    drive(
+        c,
+        |_| theta,
+        substeps,
+        &mut rng(seed),
+        |k, _, c| {
+            if keep(k) {
+                s2 += word(c).powi(2);
+                m += 1;
+            }
+        },
+    );
+    (s2 / f64::from(m)).sqrt()
+}
+
 /// RMS of the velocity word (mech deg/s) at rest on 0.3 rad, front end
 /// of `noise_lsb`, over 2 s after 0.5 s.
 fn rest_velocity_rms(n: u32, noise_lsb: f64, seed: u64) -> f64 {
@@ -222,20 +248,14 @@ fn rest_velocity_rms(n: u32, noise_lsb: f64, seed: u64) -> f64 {
     };
     let mut c = build(&p);
     c.preset(0.3, 0.0);
-    let (mut s2, mut m) = (0.0, 0);
-    drive(
+    rest_rms(
         &mut c,
-        |_| 0.3,
+        0.3,
         25_000,
-        &mut rng(seed),
-        |k, _, c| {
-            if k >= 5_000 {
-                s2 += c.velocity_word().powi(2);
-                m += 1;
-            }
-        },
-    );
-    (s2 / f64::from(m)).sqrt()
+        seed,
+        |k| k >= 5_000,
+        |c| c.velocity_word(),
+    )
 }
 
 #[test]
@@ -282,90 +302,37 @@ fn settled_angle_noise_matches_the_loop() {
     let cfg = p.try_build("p", H).unwrap();
     let mut c = Converter::new(cfg);
     c.preset(0.0, 0.0);
-    let (mut s2, mut m) = (0.0, 0);
-    drive(
+    let rms = rest_rms(
         &mut c,
-        |_| 0.0,
+        0.0,
         105_000,
-        &mut rng(7),
-        |k, _, c| {
-            if k >= 5_000 && k % 10 == 0 {
-                s2 += c.angle_word(0.0, 0.0).powi(2);
-                m += 1;
-            }
-        },
+        7,
+        |k| k >= 5_000 && k % 10 == 0,
+        |c| c.angle_word(0.0, 0.0),
     );
-    let rms = (s2 / f64::from(m)).sqrt();
     let expected = cfg.settled_angle_noise();
     assert!((rms / expected - 1.0).abs() < 0.03, "{rms} vs {expected}");
+}
+
+/// The default settings with one of them changed by `change`.
+fn with(change: impl FnOnce(&mut ConverterParams)) -> ConverterParams {
+    let mut p = ConverterParams::default();
+    change(&mut p);
+    p
 }
 
 #[test]
 fn validation_names_the_key() {
     let cases: [(&str, ConverterParams); 9] = [
-        (
-            "speed_ratio",
-            ConverterParams {
-                speed_ratio: 0,
-                ..Default::default()
-            },
-        ),
-        (
-            "speed_ratio",
-            ConverterParams {
-                speed_ratio: 129,
-                ..Default::default()
-            },
-        ),
-        (
-            "bits",
-            ConverterParams {
-                bits: 7,
-                ..Default::default()
-            },
-        ),
-        (
-            "bandwidth_hz",
-            ConverterParams {
-                bandwidth_hz: -1.0,
-                ..Default::default()
-            },
-        ),
-        (
-            "damping",
-            ConverterParams {
-                damping: 0.1,
-                ..Default::default()
-            },
-        ),
-        (
-            "velocity_lsb",
-            ConverterParams {
-                velocity_lsb: f64::NAN,
-                ..Default::default()
-            },
-        ),
-        (
-            "max_rate",
-            ConverterParams {
-                max_rate: 0.0,
-                ..Default::default()
-            },
-        ),
-        (
-            "noise_lsb",
-            ConverterParams {
-                noise_lsb: -1.0,
-                ..Default::default()
-            },
-        ),
-        (
-            "update_hz",
-            ConverterParams {
-                update_hz: 1e9,
-                ..Default::default()
-            },
-        ),
+        ("speed_ratio", with(|p| p.speed_ratio = 0)),
+        ("speed_ratio", with(|p| p.speed_ratio = 129)),
+        ("bits", with(|p| p.bits = 7)),
+        ("bandwidth_hz", with(|p| p.bandwidth_hz = -1.0)),
+        ("damping", with(|p| p.damping = 0.1)),
+        ("velocity_lsb", with(|p| p.velocity_lsb = f64::NAN)),
+        ("max_rate", with(|p| p.max_rate = 0.0)),
+        ("noise_lsb", with(|p| p.noise_lsb = -1.0)),
+        ("update_hz", with(|p| p.update_hz = 1e9)),
     ];
     for (key, p) in cases {
         let e = p

@@ -33,15 +33,23 @@ trait StageRates<const L: usize> {
     fn roll_pitch(&self, j: usize) -> ([f64; L], [f64; L]);
 }
 
+/// The [`StageRates`] accessors of an input type that holds the period's
+/// `azimuth_only`, `sin_elevation` and `cos_elevation` as fields.
+macro_rules! stage_geometry {
+    () => {
+        #[inline(always)]
+        fn azimuth_only(&self) -> bool {
+            self.azimuth_only
+        }
+        #[inline(always)]
+        fn elevation(&self) -> (f64, f64) {
+            (self.sin_elevation, self.cos_elevation)
+        }
+    };
+}
+
 impl StageRates<1> for PeriodInputs<'_> {
-    #[inline(always)]
-    fn azimuth_only(&self) -> bool {
-        self.azimuth_only
-    }
-    #[inline(always)]
-    fn elevation(&self) -> (f64, f64) {
-        (self.sin_elevation, self.cos_elevation)
-    }
+    stage_geometry!();
     #[inline(always)]
     fn yaw(&self, j: usize) -> [f64; 1] {
         [self.carrier.get(j).map_or(0.0, |r| r[2])]
@@ -54,14 +62,7 @@ impl StageRates<1> for PeriodInputs<'_> {
 }
 
 impl<const L: usize> StageRates<L> for LaneInputs<'_, L> {
-    #[inline(always)]
-    fn azimuth_only(&self) -> bool {
-        self.azimuth_only
-    }
-    #[inline(always)]
-    fn elevation(&self) -> (f64, f64) {
-        (self.sin_elevation, self.cos_elevation)
-    }
+    stage_geometry!();
     #[inline(always)]
     fn yaw(&self, j: usize) -> [f64; L] {
         self.yaw.get(j).copied().unwrap_or([0.0; L])

@@ -4,7 +4,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{TWO_PI, deg_from_rad, documentation, join, normal, validate_timing};
+use super::{TWO_PI, check_part_documentation, deg_from_rad, join, normal, validate_timing};
 use crate::error::{SimError, check};
 
 /// Settings of the rate gyro on the IAG, which measures its inertial rate `w1`.
@@ -81,8 +81,7 @@ impl GyroParams {
     /// integration steps per period (1 to 1000); errors name `prefix.field`.
     pub fn try_build(&self, prefix: &str, ts: f64, substeps: u32) -> Result<GyroConfig, SimError> {
         let ts = validate_timing(prefix, ts, substeps)?;
-        documentation(&join(prefix, "part_class"), self.part_class.as_deref())?;
-        documentation(&join(prefix, "source"), self.source.as_deref())?;
+        check_part_documentation(prefix, self.part_class.as_deref(), self.source.as_deref())?;
         let h = ts / f64::from(substeps);
         let filter = match self.bandwidth_hz {
             None => None,

@@ -121,6 +121,17 @@ pub const MAX_DOCUMENTATION_CHARS: usize = 1000;
 /// Checks a documentation string (`part_class`, `source`): absent, or 1 to
 /// [`MAX_DOCUMENTATION_CHARS`] characters that are not all white space, with
 /// no control characters (it is shown on one line in tables and reports).
+/// A sensor's `part_class` and `source`, each as [`documentation`]; errors
+/// name `prefix.part_class` or `prefix.source`.
+fn check_part_documentation(
+    prefix: &str,
+    part_class: Option<&str>,
+    source: Option<&str>,
+) -> Result<(), SimError> {
+    documentation(&join(prefix, "part_class"), part_class)?;
+    documentation(&join(prefix, "source"), source)
+}
+
 fn documentation(key: &str, text: Option<&str>) -> Result<(), SimError> {
     let Some(text) = text else {
         return Ok(());

@@ -4,7 +4,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{deg_from_rad, documentation, join, normal, wrap_deg};
+use super::{check_part_documentation, deg_from_rad, join, normal, wrap_deg};
 use crate::converter::{ConverterConfig, ConverterParams};
 use crate::error::{SimError, check};
 
@@ -157,8 +157,7 @@ impl ResolverParams {
     /// `part_class` and `source`: absent, or one line of 1 to
     /// [`MAX_DOCUMENTATION_CHARS`] characters.
     fn check_documentation(&self, prefix: &str) -> Result<(), SimError> {
-        documentation(&join(prefix, "part_class"), self.part_class.as_deref())?;
-        documentation(&join(prefix, "source"), self.source.as_deref())
+        check_part_documentation(prefix, self.part_class.as_deref(), self.source.as_deref())
     }
 
     /// `noise_deg` and `offset_deg` within their ranges, in that order.
