@@ -4,7 +4,7 @@
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{deg_from_rad, documentation, join, normal, wrap_deg};
+use super::{check_part_documentation, deg_from_rad, join, normal, wrap_deg};
 use crate::converter::{ConverterConfig, ConverterParams};
 use crate::error::{SimError, check};
 
@@ -125,16 +125,7 @@ impl ResolverParams {
                 ),
             ));
         }
-        let extra = check(
-            &join(prefix, "noise_deg"),
-            self.noise_deg,
-            super::RESOLVER_NOISE_DEG_RANGE,
-        )?;
-        let offset = check(
-            &join(prefix, "offset_deg"),
-            self.offset_deg,
-            super::RESOLVER_OFFSET_DEG_RANGE,
-        )?;
+        let (extra, offset) = self.check_noise_offset(prefix)?;
         let c = if extra > 0.0 {
             // The resolver's own noise, mechanical deg, in electrical LSB.
             let lsb = 360.0 / f64::from(1u32 << conv.bits.clamp(8, 24));
@@ -166,8 +157,22 @@ impl ResolverParams {
     /// `part_class` and `source`: absent, or one line of 1 to
     /// [`MAX_DOCUMENTATION_CHARS`] characters.
     fn check_documentation(&self, prefix: &str) -> Result<(), SimError> {
-        documentation(&join(prefix, "part_class"), self.part_class.as_deref())?;
-        documentation(&join(prefix, "source"), self.source.as_deref())
+        check_part_documentation(prefix, self.part_class.as_deref(), self.source.as_deref())
+    }
+
+    /// `noise_deg` and `offset_deg` within their ranges, in that order.
+    fn check_noise_offset(&self, prefix: &str) -> Result<(f64, f64), SimError> {
+        let noise = check(
+            &join(prefix, "noise_deg"),
+            self.noise_deg,
+            super::RESOLVER_NOISE_DEG_RANGE,
+        )?;
+        let offset = check(
+            &join(prefix, "offset_deg"),
+            self.offset_deg,
+            super::RESOLVER_OFFSET_DEG_RANGE,
+        )?;
+        Ok((noise, offset))
     }
 
     fn try_build_static(&self, prefix: &str) -> Result<ResolverConfig, SimError> {
@@ -183,16 +188,7 @@ impl ResolverParams {
                 ));
             }
         };
-        let noise_std = check(
-            &join(prefix, "noise_deg"),
-            self.noise_deg,
-            super::RESOLVER_NOISE_DEG_RANGE,
-        )?;
-        let offset = check(
-            &join(prefix, "offset_deg"),
-            self.offset_deg,
-            super::RESOLVER_OFFSET_DEG_RANGE,
-        )?;
+        let (noise_std, offset) = self.check_noise_offset(prefix)?;
         Ok(ResolverConfig {
             lsb,
             half_counts: if self.bits == 0 {
