@@ -15,7 +15,6 @@ use ispkit_core::mrac::Mrac;
 use ispkit_core::observer::Observer;
 use ispkit_core::pi::Pi;
 
-use crate::controller::CoreController;
 use crate::error::{self, Failure, finish};
 use crate::opaque::{self, Opaque};
 use crate::status::ISPKIT_STATUS_NOT_RUN;
@@ -50,15 +49,6 @@ block!(
     Observer,
     IsolationMeter,
 );
-
-impl Block for CoreController {
-    fn reset(&mut self) {
-        CoreController::reset(self);
-    }
-    fn status_bits(&self) -> u32 {
-        u32::from(self.output().status.bits())
-    }
-}
 
 /// Writes a `_params_default` result: `ISPKIT_OK`, or `ISPKIT_ERR_NULL`
 /// for a NULL `p`.

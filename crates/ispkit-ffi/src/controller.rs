@@ -17,6 +17,17 @@ use crate::status::ISPKIT_STATUS_NOT_RUN;
 /// Stribeck model (every model a scenario can name).
 pub type CoreController = Controller<ImprovedStribeckConfig>;
 
+/// The whole controller as its C functions drive it (the blocks' own
+/// [`block::Block`] implementations are in `block.rs`).
+impl block::Block for CoreController {
+    fn reset(&mut self) {
+        CoreController::reset(self);
+    }
+    fn status_bits(&self) -> u32 {
+        u32::from(self.output().status.bits())
+    }
+}
+
 /// Size of an `ispkit_controller` in 64-bit words (it may grow between versions:
 /// compile against the header of the library you link).
 pub const ISPKIT_CONTROLLER_WORDS: usize = 160;
