@@ -65,14 +65,12 @@ pub fn assert_exit(out: &Output, code: i32) -> String {
 
 /// A run's standard output as text.
 pub fn stdout_of(out: &Output) -> String {
-    String::from_utf8(out.stdout.clone())
-        .unwrap_or_else(|e| panic!("standard output is not UTF-8: {e}"))
+    String::from_utf8(out.stdout.clone()).expect("standard output is UTF-8")
 }
 
 /// A run's standard error as text.
 pub fn stderr_of(out: &Output) -> String {
-    String::from_utf8(out.stderr.clone())
-        .unwrap_or_else(|e| panic!("standard error is not UTF-8: {e}"))
+    String::from_utf8(out.stderr.clone()).expect("standard error is UTF-8")
 }
 
 /// A successful run's standard output read as JSON.
