@@ -1,5 +1,6 @@
 //! A full controller step allocates nothing: checked with a counting global
-//! allocator. One test in this binary, so no other thread allocates meanwhile.
+//! allocator. Run without the test harness (`harness = false`): this
+//! thread is the only one, so no other allocates meanwhile.
 
 use std::alloc::System;
 
@@ -9,7 +10,11 @@ use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 #[global_allocator]
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
-#[test]
+fn main() {
+    full_controller_step_allocates_nothing();
+    println!("no_alloc: full_controller_step_allocates_nothing ... ok");
+}
+
 fn full_controller_step_allocates_nothing() {
     let model = ispkit_core::demo::friction().try_build().unwrap();
     let mut controller = ispkit_core::demo::full_controller()

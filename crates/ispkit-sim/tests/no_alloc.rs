@@ -1,6 +1,7 @@
 //! The simulation step allocates nothing: a run's allocations (made once, at
-//! its start) do not grow with its length. One test in this binary, so no
-//! other thread allocates meanwhile.
+//! its start) do not grow with its length. Run without the test harness
+//! (`harness = false`): this thread is the only one, so no other allocates
+//! meanwhile.
 
 #![allow(clippy::unwrap_used)]
 
@@ -15,7 +16,11 @@ use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 #[global_allocator]
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
-#[test]
+fn main() {
+    allocations_do_not_grow_with_the_run_length();
+    println!("no_alloc: allocations_do_not_grow_with_the_run_length ... ok");
+}
+
 fn allocations_do_not_grow_with_the_run_length() {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/cb1-rls.toml");
     // Noisy, filtered gyro and the observer on.
