@@ -120,6 +120,7 @@ fn refused(args: &[&str], file: &Path, expect: &[&str], what: &str) -> String {
 
 /// Runs every model of `models` on `file`, each refused as `refused`
 /// expects and with a message containing every one of `fragments`.
+#[track_caller]
 fn refused_by_every_model(file: &Path, expect: &[&str], fragments: &[&str]) {
     for (model, args) in models() {
         let err = refused(&args, file, expect, model);

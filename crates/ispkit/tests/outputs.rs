@@ -161,8 +161,8 @@ fn single_file_outputs_replace_only_their_own_files() {
     // A file of the user's is not replaced by a plot.
     let theirs = dir.path().join("w1.svg");
     std::fs::write(&theirs, "theirs").unwrap();
-    let plot = |to: &Path| ispkit(&plot(&csv, "t", "w1", &["--out", arg(to)]));
-    let err = assert_exit(&plot(&theirs), 2);
+    let plot_to = |to: &Path| ispkit(&plot(&csv, "t", "w1", &["--out", arg(to)]));
+    let err = assert_exit(&plot_to(&theirs), 2);
     assert!(
         err.contains(arg(&theirs)) && err.contains("not written by ispkit"),
         "{err}"
@@ -170,18 +170,18 @@ fn single_file_outputs_replace_only_their_own_files() {
     assert_eq!(std::fs::read_to_string(&theirs).unwrap(), "theirs");
     // One that ispkit wrote is, as often as asked.
     let mine = dir.path().join("mine.svg");
-    assert_ok(&plot(&mine));
-    assert_ok(&plot(&mine));
+    assert_ok(&plot_to(&mine));
+    assert_ok(&plot_to(&mine));
     assert!(std::fs::read_to_string(&mine).unwrap().contains("<svg"));
     // Another plot beside it leaves it: a single file removes nothing.
-    assert_ok(&plot(&dir.path().join("other.png")));
+    assert_ok(&plot_to(&dir.path().join("other.png")));
     assert!(mine.exists() && dir.path().join("other.png").exists());
     let manifest = std::fs::read_to_string(dir.path().join(".ispkit-outputs")).unwrap();
     assert!(manifest.lines().any(|l| l == "plot mine.svg"), "{manifest}");
     // A path that is not a plain file (a link to /dev/full) is refused.
     let link = dir.path().join("full.svg");
     std::os::unix::fs::symlink("/dev/full", &link).unwrap();
-    let err = assert_exit(&plot(&link), 2);
+    let err = assert_exit(&plot_to(&link), 2);
     assert!(err.contains("not a plain file"));
     // No temporary file is left anywhere.
     for d in [dir.path(), out.as_path()] {

@@ -68,6 +68,7 @@ fn parameter(r: &serde_json::Value, name: &str) -> f64 {
 /// Asserts that each parameter of the report `r` is within `relative` of
 /// its figure in `PUBLISHED` (the offset within `offset` N), the figures
 /// named `against` in the message; each estimate printed if `print`.
+#[track_caller]
 fn assert_figures(r: &serde_json::Value, offset: f64, relative: f64, against: &str, print: bool) {
     for (name, figure) in PUBLISHED {
         let got = parameter(r, name);

@@ -17,6 +17,7 @@ fn longest_number(text: &str) -> usize {
 
 /// Asserts that the message `err` contains `fragment` and no number longer
 /// than 30 characters.
+#[track_caller]
 fn assert_short_message(err: &str, fragment: &str) {
     assert!(err.contains(fragment), "{err}");
     assert!(longest_number(err) <= 30, "{err}");

@@ -120,7 +120,7 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
     let dir = tempfile::tempdir().unwrap();
     let sc = short_scenario(dir.path());
     // The sweep over the frequencies `frequencies_hz` and two gains.
-    let sweep = |frequencies_hz: &str, extra: &[&str]| {
+    let run_sweep = |frequencies_hz: &str, extra: &[&str]| {
         let mut args = sweep(
             &sc,
             "carrier.yaw.frequency_hz",
@@ -132,12 +132,12 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
         ispkit_ok(&args)
     };
     let whole = dir.path().join("whole");
-    let printed = sweep("0.1:1:4", &["--out", arg(&whole)]).stdout;
+    let printed = run_sweep("0.1:1:4", &["--out", arg(&whole)]).stdout;
     let parts: Vec<PathBuf> = (0..3)
         .map(|i| {
             let out = dir.path().join(format!("part{i}"));
             let spec = format!("{i}/3");
-            sweep("0.1:1:4", &["--shard", &spec, "--out", arg(&out)]);
+            run_sweep("0.1:1:4", &["--shard", &spec, "--out", arg(&out)]);
             assert!(out.join("sweep-part.json").exists());
             out
         })
@@ -180,7 +180,7 @@ fn sweep_shards_merge_into_the_single_sweep_byte_for_byte() {
     }
     // A part of another sweep is refused, naming its file.
     let other = dir.path().join("other");
-    sweep("0.2:1:4", &["--shard", "1/3", "--out", arg(&other)]);
+    run_sweep("0.2:1:4", &["--shard", "1/3", "--out", arg(&other)]);
     let err = ispkit_fails(&["merge", arg(&parts[0]), arg(&other), arg(&parts[2])], 2);
     assert!(
         err.contains(&format!(

@@ -25,6 +25,7 @@ fn synthetic_from(u: Vec<f64>, ap: f64, bp: f64, an: f64, bn: f64, noise: f64) -
 
 /// Asserts that a class's fitted `a` and `b` are within `tolerance` of the
 /// given values, printing the class on failure.
+#[track_caller]
 fn assert_class_near(c: &ClassFit, a: f64, b: f64, tolerance: f64) {
     assert!(
         (c.a - a).abs() < tolerance && (c.b - b).abs() < tolerance,

@@ -173,6 +173,7 @@ mod tests {
     use super::*;
 
     /// Asserts that `e` refuses the setting `name` of value `value` by `rule`.
+    #[track_caller]
     fn assert_invalid_setting(e: &IdentError, name: &str, value: &str, rule: &str) {
         match e {
             IdentError::InvalidSetting {

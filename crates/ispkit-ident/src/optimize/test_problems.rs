@@ -85,6 +85,7 @@ pub fn on_one_and_two_threads<T: Send>(run: impl Fn() -> T + Sync) -> (T, T) {
 }
 
 /// Asserts that two runs found the same point and cost, to the bit.
+#[track_caller]
 pub fn assert_same_bits(a: &OptimResult, b: &OptimResult) {
     assert_eq!(a.cost.to_bits(), b.cost.to_bits());
     assert_eq!(a.x, b.x);

@@ -118,9 +118,6 @@ fn validate_timing(prefix: &str, ts: f64, substeps: u32) -> Result<f64, SimError
 /// Longest accepted `part_class` or `source`, characters.
 pub const MAX_DOCUMENTATION_CHARS: usize = 1000;
 
-/// Checks a documentation string (`part_class`, `source`): absent, or 1 to
-/// [`MAX_DOCUMENTATION_CHARS`] characters that are not all white space, with
-/// no control characters (it is shown on one line in tables and reports).
 /// A sensor's `part_class` and `source`, each as [`documentation`]; errors
 /// name `prefix.part_class` or `prefix.source`.
 fn check_part_documentation(
@@ -132,6 +129,9 @@ fn check_part_documentation(
     documentation(&join(prefix, "source"), source)
 }
 
+/// Checks a documentation string (`part_class`, `source`): absent, or 1 to
+/// [`MAX_DOCUMENTATION_CHARS`] characters that are not all white space, with
+/// no control characters (it is shown on one line in tables and reports).
 fn documentation(key: &str, text: Option<&str>) -> Result<(), SimError> {
     let Some(text) = text else {
         return Ok(());

@@ -25,12 +25,14 @@ pub fn ispkit_in(dir: &Path, args: &[&str]) -> Output {
 
 /// Runs `ispkit args` and asserts that it succeeded (the arguments and
 /// its standard error shown otherwise).
+#[track_caller]
 pub fn ispkit_ok(args: &[&str]) -> Output {
     succeeded(args, ispkit(args))
 }
 
 /// Runs `ispkit args` from the folder `dir` and asserts that it succeeded
 /// (the arguments and its standard error shown otherwise).
+#[track_caller]
 pub fn ispkit_ok_in(dir: &Path, args: &[&str]) -> Output {
     succeeded(args, ispkit_in(dir, args))
 }
@@ -43,6 +45,7 @@ fn succeeded(args: &[&str], out: Output) -> Output {
 
 /// Runs `ispkit args`, asserts that it exited with `code` (the arguments
 /// and its standard error shown otherwise) and returns its standard error.
+#[track_caller]
 pub fn ispkit_fails(args: &[&str], code: i32) -> String {
     let out = ispkit(args);
     let err = stderr_of(&out);
@@ -51,12 +54,14 @@ pub fn ispkit_fails(args: &[&str], code: i32) -> String {
 }
 
 /// Asserts that a run succeeded, showing its standard error otherwise.
+#[track_caller]
 pub fn assert_ok(out: &Output) {
     assert!(out.status.success(), "{}", stderr_of(out));
 }
 
 /// Asserts that a run exited with `code` (its standard error shown
 /// otherwise) and returns its standard error.
+#[track_caller]
 pub fn assert_exit(out: &Output, code: i32) -> String {
     let err = stderr_of(out);
     assert_eq!(out.status.code(), Some(code), "{err}");
@@ -74,6 +79,7 @@ pub fn stderr_of(out: &Output) -> String {
 }
 
 /// A successful run's standard output read as JSON.
+#[track_caller]
 pub fn json_of(out: &Output) -> serde_json::Value {
     assert_ok(out);
     serde_json::from_slice(&out.stdout).expect("the standard output is JSON")

@@ -8,6 +8,7 @@ fn fit_default(data: &RigidBodyData, form: ModelForm) -> Result<LinearFitResult,
 
 /// Asserts `|estimate / truth - 1| < tolerance`, printing the fitted
 /// parameters on failure.
+#[track_caller]
 fn assert_ratio_near_one(estimate: f64, truth: f64, tolerance: f64, params: &RigidBodyParams) {
     assert!((estimate / truth - 1.0).abs() < tolerance, "{params:?}");
 }
