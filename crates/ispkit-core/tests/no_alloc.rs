@@ -2,6 +2,8 @@
 //! allocator. Run without the test harness (`harness = false`): this
 //! thread is the only one, so no other allocates meanwhile.
 
+#![allow(clippy::unwrap_used)] // test set-up: a failure is the test failing
+
 use std::alloc::System;
 
 use ispkit_core::controller::Measurements;
