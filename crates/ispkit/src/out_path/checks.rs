@@ -35,11 +35,11 @@ pub fn check_single(path: &Path, command: &'static str) -> Result<(), BadInput> 
 }
 
 /// Writes the single output file `path` of `command` whole (`write` fills
-/// it), noted in its folder's [`MANIFEST`] as ispkit's.
+/// it), noted in its folder's [`MANIFEST`](super::MANIFEST) as ispkit's.
 ///
 /// # Errors
 ///
-/// [`BadInput`] for a file in the way; [`WriteError`] naming the file.
+/// [`BadInput`] for a file in the way; [`WriteError`](super::WriteError) naming the file.
 pub fn write_single(
     path: &Path,
     command: &'static str,
