@@ -285,9 +285,7 @@ fn run_report(dir: &std::path::Path) -> anyhow::Result<Report> {
             "A partial merge: {} of the campaign's {} experiments, the statistics over those alone. {}.",
             result.experiments.len(),
             result.total_experiments,
-            missing
-                .describe(result.total_experiments, "experiments")
-                .join("; ")
+            missing.summary(result.total_experiments, "experiments")
         ));
     }
     let still = result.isolation_percent.is_nan();
@@ -441,7 +439,7 @@ fn sweep_report(dir: &std::path::Path) -> anyhow::Result<Report> {
             "A partial merge: {} of the sweep's {} points. {}.",
             part.points.len(),
             part.total_points,
-            missing.describe(part.total_points, "points").join("; ")
+            missing.summary(part.total_points, "points")
         ));
     }
     r.paragraph(&format!(

@@ -197,6 +197,12 @@ impl Missing {
         }))
     }
 
+    /// [`Missing::describe`]'s lines on one line, joined by `; `, for a
+    /// sentence or an error message.
+    pub fn summary(&self, total: u64, items: &str) -> String {
+        self.describe(total, items).join("; ")
+    }
+
     /// One line per missing or incomplete shard (`shard 2/4 missing:
     /// experiments 2, 6, 10`), or one line naming the missing items if the
     /// shard count is not known; `items` names what is counted
@@ -342,9 +348,7 @@ impl CampaignResult {
                     "{} of {} experiments present: {}",
                     merged.experiments.len(),
                     merged.total_experiments,
-                    missing
-                        .describe(merged.total_experiments, "experiments")
-                        .join("; ")
+                    missing.summary(merged.total_experiments, "experiments")
                 ),
             )),
         }

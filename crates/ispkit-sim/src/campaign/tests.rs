@@ -316,6 +316,10 @@ fn missing_names_missing_and_incomplete_shards() {
             "shard 2/3 incomplete: 2 of its 3 experiments present, missing 5"
         ]
     );
+    assert_eq!(
+        m.summary(9, "experiments"),
+        "shard 1/3 missing: experiments 1, 4, 7; shard 2/3 incomplete: 2 of its 3 experiments present, missing 5"
+    );
     // Shards of different counts: the experiments are named.
     let m = Missing::find(12, None, &(0..11).collect::<Vec<_>>())
         .unwrap()
