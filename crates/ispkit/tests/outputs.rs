@@ -101,6 +101,14 @@ fn record_every_zero_or_without_out_is_refused_before_any_work() {
     }
 }
 
+/// What the folder of a finished run of two experiments holds.
+const RUN_OF_TWO: [&str; 4] = [
+    "experiment-0000.csv",
+    "experiment-0001.csv",
+    "scenario.toml",
+    "summary.json",
+];
+
 #[test]
 fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
     let (_dir, sc, out) = run_folder(short_scenario, "o");
@@ -110,17 +118,99 @@ fn a_reused_run_folder_keeps_no_file_of_the_earlier_run() {
     ispkit_ok(&["report", arg(&out)]);
     assert!(out.join("index.html").exists());
     ispkit_ok(&campaign(&sc, "2", &out, &[]));
-    assert_eq!(
-        listing(&out),
-        [
-            "experiment-0000.csv",
-            "experiment-0001.csv",
-            "scenario.toml",
-            "summary.json"
-        ]
-    );
+    assert_eq!(listing(&out), RUN_OF_TWO);
     let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["experiments"].as_array().unwrap().len(), 2);
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn a_run_removes_the_partial_files_of_a_killed_run() {
+    // A run killed mid-write (SIGKILL) leaves its temporary files; the next
+    // run into the folder removes those whose writer is gone and that were
+    // left a minute or more ago. Linux ids are at most 2^22, so no process
+    // has the id below.
+    let (_dir, sc, out) = run_folder(short_scenario, "o");
+    ispkit_ok(&campaign(&sc, "1", &out, &[]));
+    let left = out.join(".ispkit-partial-4294967295-experiment-0003.csv");
+    let f = std::fs::File::create(&left).unwrap();
+    f.set_modified(std::time::SystemTime::now() - std::time::Duration::from_secs(120))
+        .unwrap();
+    drop(f);
+    ispkit_ok(&campaign(&sc, "1", &out, &[]));
+    assert!(!left.exists());
+    assert_eq!(
+        listing(&out),
+        ["experiment-0000.csv", "scenario.toml", "summary.json"]
+    );
+}
+
+/// Starts `ispkit args` and returns once it says it is waiting for the
+/// folder.
+#[cfg(unix)]
+struct Waiting {
+    child: std::process::Child,
+    stderr: std::io::BufReader<std::process::ChildStderr>,
+}
+
+#[cfg(unix)]
+impl Waiting {
+    /// Lets it finish (its standard error read to the end) and asserts
+    /// that it succeeded.
+    #[track_caller]
+    fn assert_succeeds(mut self) {
+        use std::io::Read;
+        let mut rest = String::new();
+        self.stderr.read_to_string(&mut rest).unwrap();
+        let status = self.child.wait().unwrap();
+        assert!(status.success(), "{rest}");
+    }
+}
+
+#[cfg(unix)]
+fn waiting_for_the_folder(args: &[&str]) -> Waiting {
+    use std::io::BufRead;
+    let mut child = ispkit_command(args)
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    err.read_line(&mut line).unwrap();
+    assert!(
+        line.contains("waiting for another ispkit process writing into"),
+        "{line}"
+    );
+    Waiting { child, stderr: err }
+}
+
+#[test]
+#[cfg(unix)]
+fn a_command_waits_for_the_folder_another_process_writes_into() {
+    let (_dir, sc, out) = run_folder(short_scenario, "o");
+    ispkit_ok(&campaign(&sc, "1", &out, &[]));
+    let csv = out.join("experiment-0000.csv");
+    let svg = out.join("w.svg");
+    // This test holds the folder as a running ispkit command does.
+    let held = std::fs::File::open(&out).unwrap();
+    held.lock().unwrap();
+    // A second run into the folder, and a plot added to it, each wait for
+    // it, say so, and touch nothing until it is free.
+    let run = waiting_for_the_folder(&campaign(&sc, "2", &out, &[]));
+    assert_eq!(
+        listing(&out),
+        ["experiment-0000.csv", "scenario.toml", "summary.json"]
+    );
+    held.unlock().unwrap();
+    run.assert_succeeds();
+    assert_eq!(listing(&out), RUN_OF_TWO);
+    held.lock().unwrap();
+    let plotting = waiting_for_the_folder(&plot(&csv, "t", "w", &["--out", arg(&svg)]));
+    assert!(!svg.exists(), "written while the folder was held");
+    held.unlock().unwrap();
+    plotting.assert_succeeds();
+    assert!(svg.exists());
 }
 
 #[test]

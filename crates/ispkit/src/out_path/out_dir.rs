@@ -7,6 +7,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
+use super::atomic::remove_orphaned_partials;
 use super::checks::check_dir;
 use super::{AtomicFile, MANIFEST, WriteError, write_model, write_with};
 use crate::exit::BadInput;
@@ -33,7 +34,7 @@ impl Summary {
         let mut names = BTreeSet::new();
         match self {
             Summary::Run => {
-                let text = std::fs::read_to_string(dir.join("summary.json")).unwrap_or_default();
+                let text = earlier_text(&dir.join("summary.json"));
                 if let Ok(r) = serde_json::from_str::<ispkit_sim::campaign::CampaignResult>(&text) {
                     names.extend(["summary.json", "scenario.toml", REPORT].map(String::from));
                     names.extend(r.experiments.iter().map(|e| experiment_csv(e.index)));
@@ -41,8 +42,7 @@ impl Summary {
             }
             Summary::Sweep => {
                 let ours = ["sweep.json", "sweep-part.json"].iter().any(|m| {
-                    std::fs::read_to_string(dir.join(m))
-                        .is_ok_and(|t| serde_json::from_str::<serde_json::Value>(&t).is_ok())
+                    serde_json::from_str::<serde_json::Value>(&earlier_text(&dir.join(m))).is_ok()
                 });
                 if ours {
                     names.extend(
@@ -58,8 +58,7 @@ impl Summary {
                 }
             }
             Summary::SensorStudy => {
-                let text =
-                    std::fs::read_to_string(dir.join("sensor-study.json")).unwrap_or_default();
+                let text = earlier_text(&dir.join("sensor-study.json"));
                 if serde_json::from_str::<serde_json::Value>(&text).is_ok() {
                     names.extend(["sensor-study.json", "sensor-study.md"].map(String::from));
                 }
@@ -67,6 +66,21 @@ impl Summary {
         }
         names
     }
+}
+
+/// The most of an earlier summary or manifest that is read: 1 GiB. A run's
+/// summary holds about 900 B per experiment (pretty-printed JSON), so this
+/// is some 1.2 million experiments, each with its own CSV in the same
+/// folder; a manifest line is a few tens of bytes. A larger file is not one
+/// ispkit wrote.
+const SUMMARY_LIMIT: u64 = 1 << 30;
+
+/// The text of an earlier summary or of the manifest, or nothing if it is
+/// absent, not a regular file (a FIFO is not waited on, a device not read
+/// without end), over [`SUMMARY_LIMIT`] or not UTF-8: such a file accounts
+/// for no file.
+fn earlier_text(path: &Path) -> String {
+    ispkit_sim::file::read_text(path, SUMMARY_LIMIT).unwrap_or_default()
 }
 
 /// The name of experiment `index`'s recorded signals in a run's folder.
@@ -84,7 +98,7 @@ struct Entry {
 /// The entries of `dir`'s manifest (none if it has none; lines that are
 /// not `command name` are skipped).
 fn read_manifest(dir: &Path) -> BTreeSet<Entry> {
-    let text = std::fs::read_to_string(dir.join(MANIFEST)).unwrap_or_default();
+    let text = earlier_text(&dir.join(MANIFEST));
     text.lines()
         .filter(|l| !l.starts_with('#'))
         .filter_map(|l| l.split_once(' '))
@@ -122,6 +136,9 @@ pub struct OutDir {
     manifest: Mutex<BTreeSet<Entry>>,
     /// The names this run claimed.
     claimed: Mutex<BTreeSet<String>>,
+    /// The folder, locked for this command while it writes there
+    /// ([`FolderLock`]); unlocked before [`OutDir::open`].
+    _lock: FolderLock,
 }
 
 impl OutDir {
@@ -141,11 +158,15 @@ impl OutDir {
         summary: Option<Summary>,
         planned: &[String],
     ) -> anyhow::Result<OutDir> {
-        let out = OutDir::preflight(dir, command, summary, planned)?;
+        check_dir(dir)?;
         std::fs::create_dir_all(dir).map_err(|e| WriteError {
             file: dir.to_owned(),
             source: e,
         })?;
+        // The folder is locked before what it holds is read.
+        let lock = FolderLock::acquire(dir);
+        let mut out = OutDir::preflight(dir, command, summary, planned)?;
+        out._lock = lock;
         out.record(planned)?;
         if summary == Some(Summary::Run) {
             // The earlier run's summary goes before the first new recording:
@@ -202,6 +223,7 @@ impl OutDir {
             earlier,
             manifest: Mutex::new(manifest),
             claimed: Mutex::new(BTreeSet::new()),
+            _lock: FolderLock::UNLOCKED,
         };
         for name in planned {
             out.check(name)?;
@@ -352,7 +374,8 @@ impl OutDir {
     }
 
     /// Ends the run's outputs: the earlier run's files of this command that
-    /// this run did not write are removed, and the manifest keeps only what
+    /// this run did not write are removed, as are temporary files left by a
+    /// process that was killed mid-write, and the manifest keeps only what
     /// no summary accounts for (a command with a summary, written by now,
     /// drops its lines; the manifest goes when it is empty).
     ///
@@ -381,6 +404,12 @@ impl OutDir {
                     });
                 }
             }
+        }
+        for left in remove_orphaned_partials(&self.dir) {
+            crate::verbose!(
+                "removed {} (left by a process that is gone)",
+                self.dir.join(left).display()
+            );
         }
         let mut manifest = self
             .manifest
@@ -413,6 +442,82 @@ impl OutDir {
     }
 }
 
+/// The folders this process has locked (by their canonical path): a second
+/// [`OutDir`] of the same folder in one process shares the lock instead of
+/// waiting for itself (a lock taken through one handle blocks another
+/// handle of the same process).
+static LOCKED: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+
+/// A folder locked for one ispkit command: an advisory lock (`flock`) on
+/// the folder itself, so nothing is added to it, released when the
+/// command's [`OutDir`] is dropped. What the folder holds (its summary,
+/// manifest, earlier files) is then read and changed by one command at a
+/// time: a second command into the folder waits for the first, saying so,
+/// as if it had been started after it. Where a folder cannot be opened or
+/// locked (a file system without locks; systems other than Unix), or is
+/// locked by this process already, nothing is locked. The lock is the
+/// machine's: on a network file system, processes on other machines may not
+/// see it.
+#[derive(Debug)]
+struct FolderLock {
+    /// The locked folder, `None` if nothing was locked.
+    held: Option<(std::fs::File, PathBuf)>,
+}
+
+impl FolderLock {
+    /// Nothing locked.
+    const UNLOCKED: FolderLock = FolderLock { held: None };
+
+    /// Locks `dir`, waiting for another process that holds it.
+    fn acquire(dir: &Path) -> FolderLock {
+        let unlocked = FolderLock::UNLOCKED;
+        let Ok(key) = std::fs::canonicalize(dir) else {
+            return unlocked;
+        };
+        // Held while waiting: another thread of this process that opens the
+        // same folder meanwhile must find it taken, not wait for it.
+        let mut locked = LOCKED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if locked.contains(&key) {
+            return unlocked;
+        }
+        let Ok(folder) = std::fs::File::open(&key) else {
+            return unlocked;
+        };
+        let taken = match folder.try_lock() {
+            Ok(()) => true,
+            Err(std::fs::TryLockError::WouldBlock) => {
+                crate::progress::diagnostic(format_args!(
+                    "waiting for another ispkit process writing into {}",
+                    dir.display()
+                ));
+                folder.lock().is_ok()
+            }
+            Err(std::fs::TryLockError::Error(_)) => false,
+        };
+        if !taken {
+            return unlocked;
+        }
+        locked.insert(key.clone());
+        FolderLock {
+            held: Some((folder, key)),
+        }
+    }
+}
+
+impl Drop for FolderLock {
+    fn drop(&mut self) {
+        if let Some((folder, key)) = self.held.take() {
+            drop(folder);
+            LOCKED
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .remove(&key);
+        }
+    }
+}
+
 /// Writes (whole) or removes (when empty) `dir`'s manifest.
 fn write_manifest(dir: &Path, entries: &BTreeSet<Entry>) -> Result<(), WriteError> {
     let path = dir.join(MANIFEST);
@@ -435,4 +540,24 @@ fn write_manifest(dir: &Path, entries: &BTreeSet<Entry>) -> Result<(), WriteErro
         }
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_process_holds_a_folder_through_two_outputs_at_once() {
+        // The second output of a folder this process has locked shares the
+        // lock: it neither waits for itself nor is refused.
+        let dir = tempfile::tempdir().unwrap();
+        let first = OutDir::open(dir.path(), "run", None, &[]).unwrap();
+        let second = OutDir::open(dir.path(), "plot", None, &["a.svg".into()]).unwrap();
+        drop(second);
+        drop(first);
+        // And the folder is free again for the next.
+        let key = std::fs::canonicalize(dir.path()).unwrap();
+        assert!(!LOCKED.lock().unwrap().contains(&key));
+        drop(OutDir::open(dir.path(), "run", None, &[]).unwrap());
+    }
 }

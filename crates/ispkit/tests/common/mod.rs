@@ -6,19 +6,25 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The `ispkit` binary of this build with `args`, not started yet: for a
+/// test that sets its folder or its standard streams, or waits on it.
+pub fn ispkit_command(args: &[&str]) -> Command {
+    let mut command = Command::new(env!("CARGO_BIN_EXE_ispkit"));
+    command.args(args);
+    command
+}
+
 /// Runs the `ispkit` binary of this build with `args`.
 pub fn ispkit(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
+    ispkit_command(args)
         .output()
         .expect("the ispkit binary runs")
 }
 
 /// Runs the `ispkit` binary of this build with `args` from the folder `dir`.
 pub fn ispkit_in(dir: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ispkit"))
+    ispkit_command(args)
         .current_dir(dir)
-        .args(args)
         .output()
         .expect("the ispkit binary runs")
 }
