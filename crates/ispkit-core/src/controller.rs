@@ -32,15 +32,12 @@ use crate::observer::{Observer, ObserverInput, ObserverParams};
 use crate::pi::{Pi, PiParams};
 use crate::status::Status;
 use crate::supervisor::{Supervisor, SupervisorParams};
+use macro_rules_attribute::apply;
 
 /// Which of the paper's controllers runs.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case")
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum Mode {
     /// The original PI control system (Fig. 1 without compensation).
     Pi,
@@ -52,13 +49,9 @@ pub enum Mode {
 }
 
 /// Settings of the whole controller.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct ControllerParams {
     /// Which controller runs.
     pub mode: Mode,

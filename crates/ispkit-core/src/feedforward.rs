@@ -22,15 +22,12 @@ use crate::filter::{SmoothingConfig, SmoothingParams};
 use crate::friction::FrictionModel;
 use crate::math::deg_to_rad;
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// Settings of the NFFCS.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct NffcsParams {
     /// Attenuation factor `gamma`, in `(0, 1]` (the paper's simulation of
     /// Section III.D halves the compensation: 0.5).

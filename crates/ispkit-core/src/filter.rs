@@ -5,6 +5,7 @@
 use crate::error::{Error, Range, in_open, sample_time};
 use crate::math::{exp, powf, tan};
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 const TWO_PI: f64 = 2.0 * core::f64::consts::PI;
 
@@ -21,13 +22,8 @@ const TWO_PI: f64 = 2.0 * core::f64::consts::PI;
 /// -3 dB width of the deep notch is `width_hz`. It is discretized by the
 /// bilinear transform pre-warped at `center_hz`, so the digital filter has its
 /// centre and depth exactly where the prototype has them.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct NotchParams {
     /// Centre frequency, Hz; below the Nyquist frequency `1 / (2 ts)`.
     pub center_hz: f64,
@@ -195,13 +191,9 @@ impl Notch {
 
 /// Settings of the first-order smoothing (low-pass) filter
 /// `y(k) = y(k-1) + alpha (x(k) - y(k-1))`.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case", deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum SmoothingParams {
     /// The smoothing factor itself, in `(0, 1]` (1 = no smoothing).
     Alpha(f64),

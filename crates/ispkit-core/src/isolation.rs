@@ -17,17 +17,15 @@
 use crate::error::{Error, Range, finite, sample_time, zero_count};
 use crate::math::sqrt;
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// Which samples of a run Eq. (1) is measured over, counted in samples.
 ///
 /// Sample `k` (the `k`-th call of `update`, from 0) is measured when
 /// `settle <= k < settle + length`.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct IsolationParams {
     /// Samples skipped before measuring (the transient), samples.
     pub settle: usize,

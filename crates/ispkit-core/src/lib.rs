@@ -26,6 +26,25 @@ macro_rules! wrapper_accessors {
     };
 }
 
+/// The serialization policy of the settings types (the `*Params` structs,
+/// the choices inside them and the friction model's half-planes and
+/// sub-movements), applied as `#[apply(settings!)]`: with the `serde`
+/// feature a settings type is (de)serialized and refuses unknown fields, with
+/// `schemars` it has a JSON schema. A type's own serde options (`default`,
+/// `rename_all`) stay at the type. It goes above the type's `#[derive]`, so
+/// that derive helpers such as an enum's `#[default]` still resolve.
+macro_rules! settings {
+    ($($item:tt)*) => {
+        #[cfg_attr(
+            feature = "serde",
+            derive(serde::Serialize, serde::Deserialize),
+            serde(deny_unknown_fields)
+        )]
+        #[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+        $($item)*
+    };
+}
+
 pub mod error;
 pub mod math;
 pub mod status;

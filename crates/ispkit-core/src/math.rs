@@ -1,4 +1,5 @@
-//! Elementary functions and unit conversions.
+//! Elementary functions, unit conversions and the two-regressor
+//! least-squares fit.
 //!
 //! With the `std` feature the platform's library is used; without it, `libm`
 //! (a port of musl's, correctly rounded to within 1 ulp for the functions used
@@ -80,6 +81,61 @@ pub fn clamp(x: f64, lo: f64, hi: f64) -> f64 {
         0.0f64.max(lo).min(hi)
     } else {
         x.max(lo).min(hi)
+    }
+}
+
+/// The normal equations of the least-squares fit of `y = a x1 + b x2`,
+/// accumulated sample by sample:
+///
+/// ```text
+/// [ sum x1 x1   sum x1 x2 ] [a]   [ sum x1 y ]
+/// [ sum x1 x2   sum x2 x2 ] [b] = [ sum x2 y ]
+/// ```
+///
+/// Allocation-free; [`NormalEquations2::solve`] gives `(a, b)` by Cramer's
+/// rule.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NormalEquations2 {
+    s11: f64,
+    s12: f64,
+    s22: f64,
+    r1: f64,
+    r2: f64,
+}
+
+impl NormalEquations2 {
+    /// No samples yet: every sum 0.
+    pub const fn new() -> Self {
+        NormalEquations2 {
+            s11: 0.0,
+            s12: 0.0,
+            s22: 0.0,
+            r1: 0.0,
+            r2: 0.0,
+        }
+    }
+
+    /// Adds the sample `y` with regressors `x1`, `x2` to the sums.
+    #[inline]
+    pub fn add(&mut self, x1: f64, x2: f64, y: f64) {
+        self.s11 += x1 * x1;
+        self.s12 += x1 * x2;
+        self.s22 += x2 * x2;
+        self.r1 += x1 * y;
+        self.r2 += x2 * y;
+    }
+
+    /// The least-squares `(a, b)`: with `det = s11 s22 - s12^2`,
+    /// `a = (r1 s22 - s12 r2) / det` and `b = (s11 r2 - s12 r1) / det`.
+    ///
+    /// A singular system (no samples, or `x1` and `x2` proportional) has
+    /// `det = 0` and gives non-finite values.
+    #[inline]
+    pub fn solve(&self) -> (f64, f64) {
+        let det = self.s11 * self.s22 - self.s12 * self.s12;
+        let a = (self.r1 * self.s22 - self.s12 * self.r2) / det;
+        let b = (self.s11 * self.r2 - self.s12 * self.r1) / det;
+        (a, b)
     }
 }
 
@@ -334,6 +390,46 @@ mod tests {
         assert!(exp2_branchless(1023.997).is_finite());
         assert_eq!(exp2_branchless(1023.999).to_bits(), INF);
         assert!(exp2_branchless(-1022.0) > 0.0);
+    }
+
+    #[test]
+    fn normal_equations_2_against_the_closed_form() {
+        // y = 2 x1 - 3 x2 exactly: every sum, and so the solution, is exact.
+        let mut ne = NormalEquations2::new();
+        for (x1, x2) in [(1.0, 0.0), (0.0, 1.0), (1.0, 1.0), (2.0, -1.0)] {
+            ne.add(x1, x2, 2.0 * x1 - 3.0 * x2);
+        }
+        let (a, b) = ne.solve();
+        assert_eq!(
+            (a.to_bits(), b.to_bits()),
+            (2.0f64.to_bits(), (-3.0f64).to_bits())
+        );
+
+        // A noisy line y = a + b t (x1 = 1, x2 = t) against the textbook
+        // slope `sum (t - mt)(y - my) / sum (t - mt)^2`, intercept `my - b mt`.
+        let t = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0];
+        let y = [0.9, 3.2, 4.8, 7.1, 9.0, 11.2];
+        let mut ne = NormalEquations2::default();
+        for (t, y) in t.iter().zip(y) {
+            ne.add(1.0, *t, y);
+        }
+        let (a, b) = ne.solve();
+        let mt = t.iter().sum::<f64>() / 6.0;
+        let my = y.iter().sum::<f64>() / 6.0;
+        let sty: f64 = t.iter().zip(y).map(|(t, y)| (t - mt) * (y - my)).sum();
+        let stt: f64 = t.iter().map(|t| (t - mt) * (t - mt)).sum();
+        let slope = sty / stt;
+        assert!((b - slope).abs() < 1e-12, "{b} vs {slope}");
+        assert!((a - (my - slope * mt)).abs() < 1e-12, "{a}");
+
+        // Proportional regressors: det = 0, no finite solution.
+        let mut ne = NormalEquations2::new();
+        ne.add(1.0, 2.0, 1.0);
+        ne.add(2.0, 4.0, 3.0);
+        let (a, b) = ne.solve();
+        assert!(!a.is_finite() && !b.is_finite());
+        let (a, b) = NormalEquations2::new().solve();
+        assert!(a.is_nan() && b.is_nan());
     }
 
     #[test]

@@ -40,6 +40,7 @@
 use crate::adaptive_law::AdaptiveLaw;
 use crate::error::{Error, finite};
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// Smallest accepted `|b0|`: the control law divides by `b0`.
 pub const B0_MIN: f64 = 1e-6;
@@ -58,13 +59,9 @@ pub fn isolation_reference(u_ref: f64, w_obs: f64) -> f64 {
 }
 
 /// Settings of the MRAC.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct MracParams {
     /// Input gain `b0 = r0` of the first-order process, (deg/s)/(deg/s);
     /// finite, `|b0| >= B0_MIN`. The paper identifies 0.9827; CB-1 uses 1.

@@ -18,6 +18,7 @@ use crate::filter::{SmoothingConfig, SmoothingParams};
 use crate::kinematics::azimuth_coupling;
 use crate::math::{clamp, deg_to_rad};
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// Default [`ObserverParams::min_denominator`].
 pub const DEFAULT_MIN_DENOMINATOR: f64 = 0.1;
@@ -58,13 +59,9 @@ fn build_filter(
 }
 
 /// Settings of the turbulence observer.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct ObserverParams {
     /// Filter on the gyro rate `w1`.
     pub w1_filter: SmoothingParams,

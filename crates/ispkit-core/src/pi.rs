@@ -16,15 +16,12 @@
 use crate::error::{Error, Range, finite, sample_time};
 use crate::math::clamp;
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// How the integrator is kept from winding up while the output is bounded.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case", deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum AntiWindup {
     /// The integrator always integrates (the paper's and CB-1's plain PI).
     None,
@@ -40,13 +37,9 @@ pub enum AntiWindup {
 }
 
 /// Physical settings of the PI controller.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct PiParams {
     /// Proportional gain, V/(deg/s).
     pub kp: f64,

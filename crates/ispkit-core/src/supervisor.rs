@@ -19,15 +19,12 @@
 
 use crate::error::{Error, Range};
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// Settings of the supervisor, in seconds and deg/s.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct SupervisorParams {
     /// Whether the supervisor acts (off: MRAC always, as the paper runs it).
     pub enabled: bool,

@@ -75,6 +75,22 @@ pub struct CalibrationSettings {
     /// Most evaluations of the outer solve (the friction level), each with
     /// its inner solve for `kp`.
     pub max_evaluations: usize,
+    /// Worker threads of every campaign (`None`: one per core).
+    pub threads: Option<usize>,
+}
+
+impl Default for CalibrationSettings {
+    /// The defaults of `ispkit calibrate` and `ispkit sensor-study`: the
+    /// paper's PI and PI + NFFCS rows as targets, within 0.25 points, at most
+    /// 12 evaluations of the friction level, one thread per core.
+    fn default() -> Self {
+        CalibrationSettings {
+            targets: [crate::paper::PI, crate::paper::PI_NFFCS],
+            tolerance: 0.25,
+            max_evaluations: 12,
+            threads: None,
+        }
+    }
 }
 
 /// Scales every Coulomb and static level and both biases by `f`.
@@ -234,7 +250,10 @@ pub fn calibrate(
             "--max-evaluations must be at least 1".into(),
         ));
     }
-    let plan = Plan::full(base);
+    let plan = Plan {
+        threads: settings.threads,
+        ..Plan::full(base)
+    };
     let kp0 = base.controller.pi.kp;
     let ratio = base.controller.pi.ki / kp0;
     if !(kp0 > 0.0 && ratio.is_finite() && ratio > 0.0) {
@@ -365,8 +384,8 @@ mod tests {
                 Path::new("."),
                 &CalibrationSettings {
                     targets,
-                    tolerance: 0.25,
                     max_evaluations: 1,
+                    ..CalibrationSettings::default()
                 },
                 &mut crate::Silent,
             )

@@ -232,9 +232,8 @@ mod tests {
                 &[],
                 d,
                 &CalibrationSettings {
-                    targets: [paper::PI, paper::PI_NFFCS],
-                    tolerance: 0.25,
                     max_evaluations: 1,
+                    ..CalibrationSettings::default()
                 },
                 &mut crate::Silent,
             )

@@ -24,6 +24,7 @@ use ispkit_paper::paper;
 use ispkit_sim::scenario::{CompensatorParams, Scenario};
 
 use crate::exit::BadInput;
+use crate::run::Workers;
 
 /// Arguments of `ispkit calibrate`.
 #[derive(Debug, Args)]
@@ -38,19 +39,18 @@ pub struct CalibrateArgs {
     #[arg(long, default_value = paper::printed::PI_NFFCS)]
     pi_nffcs: f64,
     /// Stop when both rows are within this many points of their targets.
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = CalibrationSettings::default().tolerance)]
     tolerance: f64,
     /// Most evaluations of the friction level (each solves kp for the PI row,
     /// then runs one fit and the PI + NFFCS campaign).
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, default_value_t = CalibrationSettings::default().max_evaluations)]
     max_evaluations: usize,
     /// Write the calibrated values into the scenario file (comments kept) and
     /// the identified compensator model into the file its `[compensator]` names.
     #[arg(long)]
     write: bool,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    workers: Workers,
     /// Print the result as JSON on standard output.
     #[arg(long)]
     json: bool,
@@ -76,6 +76,7 @@ pub fn run(args: &CalibrateArgs) -> anyhow::Result<()> {
         targets: [args.pi, args.pi_nffcs],
         tolerance: args.tolerance,
         max_evaluations: args.max_evaluations,
+        threads: args.workers.threads,
     };
     let mut progress = crate::reproduce::Terminal::new(args.json);
     let (result, model) = calibrate(&base, &dir, &settings, &mut progress)

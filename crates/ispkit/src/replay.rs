@@ -4,9 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, Subcommand, ValueEnum};
-use ispkit_core::adaptive_law::{
-    AdaptiveLaw, Projection, ProjectionParams, Rls, RlsParams, Safeguards,
-};
+use ispkit_core::adaptive_law::{AdaptiveLaw, LawParams, ProjectionParams, RlsParams, Safeguards};
 use ispkit_core::filter::SmoothingParams;
 use ispkit_core::observer::{Observer, ObserverInput, ObserverParams};
 use ispkit_sim::Table;
@@ -177,29 +175,28 @@ fn adaptive_law(args: &AdaptiveLawArgs) -> anyhow::Result<()> {
     } else {
         Safeguards::default()
     };
-    let (mut law, gain_name): (Box<dyn AdaptiveLaw>, &str) = match args.law {
-        LawKind::Pa => {
-            let params = ProjectionParams {
+    let (params, gain_name) = match args.law {
+        LawKind::Pa => (
+            LawParams::Projection(ProjectionParams {
                 lambda: args.lambda,
                 rho0: args.rho0,
                 s0_init: args.s0,
                 safeguards,
-            };
-            let config = params.try_build().map_err(flag_error)?;
-            (Box::new(Projection::new(config)), "rho")
-        }
-        LawKind::Rls => {
-            let params = RlsParams {
+            }),
+            "rho",
+        ),
+        LawKind::Rls => (
+            LawParams::Rls(RlsParams {
                 lambda: args.lambda,
                 p0: args.p0,
                 s0_init: args.s0,
                 safeguards,
-            };
-            let config = params.try_build().map_err(flag_error)?;
-            (Box::new(Rls::new(config)), "p")
-        }
+            }),
+            "p",
+        ),
     };
-    let out = replay_adaptive_law(law.as_mut(), args.b0, w2, u, gain_name);
+    let mut law = params.try_build().map_err(flag_error)?;
+    let out = replay_adaptive_law(&mut law, args.b0, w2, u, gain_name);
     write_table(&out, args.out.as_deref())
 }
 

@@ -11,6 +11,7 @@ use ispkit_sim::scenario::Scenario;
 
 use crate::exit::BadInput;
 use crate::numbers::readable;
+use crate::run::Workers;
 
 /// Arguments of `ispkit reproduce`.
 #[derive(Debug, Args)]
@@ -29,9 +30,8 @@ pub struct ReproduceArgs {
     /// Print the results as JSON on standard output.
     #[arg(long)]
     json: bool,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    workers: Workers,
 }
 
 /// The command line's view of the procedure's progress: step lines on
@@ -362,7 +362,7 @@ pub fn run(args: &ReproduceArgs) -> anyhow::Result<()> {
     } else {
         Plan::full(&platform)
     };
-    plan.threads = args.threads;
+    plan.threads = args.workers.threads;
     let out = crate::out_path::OutDir::open(&args.out, "reproduce", None, &planned)?;
     let mut progress = Terminal::new(args.json);
     let (reproduction, runs) = ispkit_paper::reproduce(

@@ -12,6 +12,14 @@ use ispkit_sim::scenario::Scenario;
 use crate::exit::BadInput;
 use crate::out_path::{AtomicFile, OutDir, Summary, WriteError, experiment_csv};
 
+/// The `--threads` option: the worker threads of a command's campaigns.
+#[derive(Debug, Args)]
+pub struct Workers {
+    /// Worker threads (default: one per core).
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
 /// Arguments of `ispkit run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
@@ -23,9 +31,8 @@ pub struct RunArgs {
     /// Base seed (default: the scenario's `experiments.seed`).
     #[arg(long)]
     seed: Option<u64>,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    workers: Workers,
     /// Run only part `i/n` of the campaign (experiments k with k mod n = i);
     /// `ispkit merge` joins the parts.
     #[arg(long)]
@@ -115,7 +122,8 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     crate::verbose!(
         "running {count} of {n} experiment(s), base seed {}, threads {}",
         s.experiments.seed,
-        args.threads
+        args.workers
+            .threads
             .map_or_else(|| "one per core".to_owned(), |t| t.to_string())
     );
     let started = std::time::Instant::now();
@@ -136,7 +144,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
                 &experiment,
                 n,
                 shard,
-                args.threads,
+                args.workers.threads,
                 &open,
                 &close,
                 &progress,
@@ -144,7 +152,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             result.recorded_every = (every > 1).then_some(every);
             result
         }
-        None => run_campaign(&experiment, n, shard, args.threads, false, &progress)?,
+        None => run_campaign(
+            &experiment,
+            n,
+            shard,
+            args.workers.threads,
+            false,
+            &progress,
+        )?,
     };
     bar.finish_and_clear();
     crate::verbose!("simulated in {:.3} s", started.elapsed().as_secs_f64());

@@ -32,10 +32,10 @@ pub struct SensorStudyArgs {
     #[arg(long, default_value = "docs")]
     out: PathBuf,
     /// Calibration tolerance, points of isolation.
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = CalibrationSettings::default().tolerance)]
     tolerance: f64,
     /// Most outer evaluations of each chain's calibration.
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, default_value_t = CalibrationSettings::default().max_evaluations)]
     max_evaluations: usize,
     /// MRAC periods to run, in velocity-loop periods (1 ms each on the paper
     /// platform).
@@ -70,6 +70,7 @@ pub fn run(args: &SensorStudyArgs) -> anyhow::Result<()> {
         targets: [paper::PI, paper::PI_NFFCS],
         tolerance: args.tolerance,
         max_evaluations: args.max_evaluations,
+        threads: None,
     };
     let mut progress = crate::reproduce::Terminal::new(args.json);
     let study = sensor_study(

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::exit::BadInput;
 use crate::out_path::{OutDir, Summary};
 use crate::plot::{Chart, Series};
+use crate::run::Workers;
 
 /// Arguments of `ispkit sweep`.
 #[derive(Debug, Args)]
@@ -31,9 +32,8 @@ pub struct SweepArgs {
     /// Experiments per point (default: the scenario's `experiments.count`).
     #[arg(long)]
     experiments: Option<u64>,
-    /// Worker threads (default: one per core).
-    #[arg(long)]
-    threads: Option<usize>,
+    #[command(flatten)]
+    workers: Workers,
     /// Run only part `i/n` of the sweep (the grid points p, in grid order,
     /// with p mod n = i); with --out it also writes `sweep-part.json`, and
     /// `ispkit merge` joins the parts.
@@ -252,7 +252,7 @@ pub fn run(args: &SweepArgs) -> anyhow::Result<()> {
         axes: &axes,
         experiments: n,
         shard,
-        threads: args.threads,
+        threads: args.workers.threads,
     };
     let mut point_started = std::time::Instant::now();
     let mut diverged_at = std::collections::BTreeMap::<u64, Vec<String>>::new();

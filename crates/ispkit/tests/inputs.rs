@@ -23,8 +23,7 @@ fn refused(o: &Output, fragment: &str) {
 /// Runs `ispkit args`, killed (and the test failed) if it takes longer
 /// than `limit`: for inputs that used to block forever.
 fn ispkit_within(args: &[&str], limit: Duration) -> Output {
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_ispkit"))
-        .args(args)
+    let mut child = ispkit_command(args)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -208,6 +207,32 @@ fn special_files_are_refused_not_read_without_end() {
     f.set_len(16 * 1024 * 1024 + 1).unwrap();
     let o = ispkit_within(&["scenario", "check", arg(&big)], Duration::from_secs(30));
     refused(&o, "larger than 16 MiB");
+}
+
+#[test]
+fn an_earlier_summary_that_is_a_fifo_is_not_waited_on() {
+    // The folder of an earlier run is reused after reading its summary; a
+    // FIFO under the summary's name blocked that read forever. It accounts
+    // for no file now, so the run refuses to replace it.
+    let dir = tempfile::tempdir().unwrap();
+    let sc = short_scenario(dir.path());
+    let out = dir.path().join("out");
+    std::fs::create_dir(&out).unwrap();
+    let made = std::process::Command::new("mkfifo")
+        .arg(out.join("summary.json"))
+        .status();
+    if made.is_ok_and(|m| m.success()) {
+        let o = ispkit_within(
+            &["run", arg(&sc), "--experiments", "1", "--out", arg(&out)],
+            Duration::from_secs(60),
+        );
+        let err = stderr_of(&o);
+        assert_ne!(o.status.code(), Some(0), "{err}");
+        assert!(
+            err.contains("summary.json: exists and is not a plain file"),
+            "{err}"
+        );
+    }
 }
 
 #[test]

@@ -135,15 +135,7 @@ fn simulated_emps(n: usize, seed: u64) -> ispkit_data::Table {
         prev = qm;
         let vir = (kv * (kp * (qg(t) - qm) - speed)).clamp(-10.0, 10.0);
         table.push_row(&[t, qm, vir]);
-        let h = ts / 10.0;
-        for _ in 0..10 {
-            let (k1q, k1v) = (v, accel(v, vir));
-            let (k2q, k2v) = (v + 0.5 * h * k1v, accel(v + 0.5 * h * k1v, vir));
-            let (k3q, k3v) = (v + 0.5 * h * k2v, accel(v + 0.5 * h * k2v, vir));
-            let (k4q, k4v) = (v + h * k3v, accel(v + h * k3v, vir));
-            q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
-            v += h / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
-        }
+        (q, v) = ispkit_ident::rigid_body::demo::integrate_period(|v| accel(v, vir), (q, v), ts);
     }
     table
 }

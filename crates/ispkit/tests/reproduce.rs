@@ -117,25 +117,23 @@ fn reproduce_quick_prints_every_table_as_json_and_writes_the_report() {
     // settle 3 s of 9 s).
     let w = j["s0_statistics"]["window_s"].as_array().unwrap();
     assert_eq!((w[0].as_f64(), w[1].as_f64()), (Some(3.0), Some(9.0)));
-    // The sensor chain: one entry per signal, each with its part class, its
+    // The sensor chain: one entry per signal, in the platform's loop order
+    // (the paper crate's tests pin the keys), each with its part class, its
     // named figures and their source.
     let chain = j["sensor_chain"].as_array().unwrap();
     let keys: Vec<&str> = chain
         .iter()
         .map(|e| e["scenario_key"].as_str().unwrap())
         .collect();
-    assert_eq!(
-        keys,
-        [
-            "sensors.gyro",
-            "sensors.iag_resolver",
-            "sensors.iag_rate",
-            "sensors.oag_resolver",
-            "sensors.oag_rate",
-            "sensors.ieg_resolver",
-            "sensors.oeg_resolver",
-        ]
-    );
+    let platform_chain = ispkit_paper::reproduction::sensor_chain(
+        &ispkit_paper::platform::default_platform().unwrap(),
+    )
+    .unwrap();
+    let platform_keys: Vec<&str> = platform_chain
+        .iter()
+        .map(|e| e.scenario_key.as_str())
+        .collect();
+    assert_eq!(keys, platform_keys);
     for e in chain {
         for k in ["signal", "part_class", "source"] {
             assert!(e[k].as_str().is_some_and(|t| !t.is_empty()), "{k}: {e}");
@@ -270,6 +268,17 @@ fn reproduce_runs_from_any_folder_on_the_built_in_platform() {
 fn calibrate_rejects_bad_targets_with_exit_code_2() {
     let err = assert_exit(&ispkit_in(root(), &["calibrate", "--pi=0"]), 2);
     assert!(err.contains("must be positive"));
+}
+
+#[test]
+fn calibrate_hands_its_threads_to_the_campaigns() {
+    // A thread count the campaigns refuse stops the first campaign, before
+    // any simulation: `--threads` reaches them instead of being ignored.
+    let err = assert_exit(&ispkit_in(root(), &["calibrate", "--threads", "100000"]), 2);
+    assert!(
+        err.contains("`--threads`: 100000 threads: at most 1024 are accepted"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -39,6 +39,7 @@
 
 use crate::error::Error;
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// An estimator of the MRAC parameter `s0` from the regression `y = s0 x`.
 ///
@@ -146,13 +147,9 @@ use safeguards::{Resolved, forgetting_factor};
 
 /// Settings of either law, for scenarios that choose the law at run time
 /// (serialized as `{ projection = { ... } }` or `{ rls = { ... } }`).
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case", deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum LawParams {
     /// The improved projection algorithm, Eqs. (10)-(11).
     Projection(ProjectionParams),

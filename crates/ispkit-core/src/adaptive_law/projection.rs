@@ -3,15 +3,12 @@
 use super::{Resolved, Safeguards, forgetting_factor};
 use crate::error::Error;
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// Settings of the improved projection algorithm, Eqs. (10)-(11).
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct ProjectionParams {
     /// Forgetting factor `lambda_PA`, in `(0, 1]`; the paper recommends
     /// `[0.9, 0.999]` and uses 0.99.

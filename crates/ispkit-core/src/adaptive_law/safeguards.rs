@@ -3,19 +3,15 @@
 
 use crate::error::{Error, finite};
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// Protections against the known failure modes of the adaptive laws.
 ///
 /// Serialized, a written-out `safeguards` table lists exactly the safeguards
 /// that are on: a missing `Option` field is off. A `*Params` struct without a
 /// `safeguards` table gets [`Safeguards::default`] (all deployment defaults on).
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
 pub struct Safeguards {
     /// Run exactly the paper's recursion (its `P` update form included) and
     /// ignore every other field; only non-finite inputs and results are held.

@@ -6,16 +6,13 @@ use super::{
     FrictionModel, StribeckConfig, StribeckParams, VelocityLoopModel, positive_direction, saturate,
 };
 use crate::error::Error;
+use macro_rules_attribute::apply;
 
 /// Half-plane of the gimbal position (Section IV.C): `theta <= 0` is the left
 /// half-plane, `theta > 0` the right one. A NaN position counts as left.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case")
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum HalfPlane {
     /// `theta <= 0`.
     Left,
@@ -42,13 +39,9 @@ impl HalfPlane {
 /// `w = 0` the choice does not change any torque (the Stribeck part vanishes
 /// there and the bias depends on the half-plane only), it only decides which
 /// curve reports `g(0)`.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(rename_all = "snake_case")
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
 pub enum SubMovement {
     /// Positive direction (left to right, `w >= 0`), left half-plane.
     PosLeft,
@@ -147,13 +140,9 @@ const NEG_RIGHT_FIELDS: [&str; 5] = five(17);
 /// differ (over ±4 deg they act as a bias whose sign flips at `theta = 0`,
 /// DESIGN.md §2a). The bias is a torque opposing the drive like friction: a
 /// positive bias pushes towards negative rates.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct ImprovedStribeckParams {
     /// Positive direction, left half-plane.
     pub pos_left: StribeckParams,

@@ -5,6 +5,7 @@ use super::{HalfPlane, ImprovedStribeckConfig, StribeckConfig, SubMovement, posi
 use crate::error::{Error, Range};
 use crate::math::{exp, signum0};
 use crate::status::Status;
+use macro_rules_attribute::apply;
 
 /// A steady-state friction curve as [`LuGre`] needs it: at rate `w` (rad/s)
 /// and position `theta` (rad), the Stribeck curve in force and an additive
@@ -55,13 +56,9 @@ impl StribeckCurve for ImprovedStribeckConfig {
 /// drop `Ts - Tc` (Barabanov & Ortega 2000; Astrom & Canudas de Wit 2008);
 /// a large `sigma1` can make the model generate energy and cause spurious
 /// oscillations. `sigma1 = 0` is always safe.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct LuGreParams {
     /// Bristle stiffness `sigma0`, N m/rad; `> 0`.
     pub stiffness: f64,

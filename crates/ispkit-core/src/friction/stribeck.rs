@@ -4,6 +4,7 @@
 use super::{FrictionModel, saturate};
 use crate::error::{Error, Range};
 use crate::math::{exp, powf, signum0};
+use macro_rules_attribute::apply;
 
 /// Field names of a plain [`StribeckParams`], as spelled in scenario files.
 pub(super) const STRIBECK_FIELDS: [&str; 5] = [
@@ -23,13 +24,9 @@ pub(super) const STRIBECK_FIELDS: [&str; 5] = [
 /// (Section II.A, "classic Stribeck model", the paper's ref. 8; exactly CB-1's friction).
 /// `Ts < Tc` is accepted: the curve then rises from `Ts` at rest to `Tc` in
 /// sliding (no Stribeck dip), which an identification may legitimately find.
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct StribeckParams {
     /// Coulomb friction `Tc`, N m; `>= 0`.
     pub coulomb: f64,

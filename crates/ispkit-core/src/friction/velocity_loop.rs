@@ -8,17 +8,14 @@ use super::{
 };
 use crate::error::{Error, finite, in_closed, positive};
 use crate::math::deg_to_rad;
+use macro_rules_attribute::apply;
 
 /// Settings of the nonlinear model of the velocity-stabilized loop
 /// (Section II.A): a first-order linear part plus improved Stribeck friction.
 /// See [`VelocityLoopModel`].
+#[apply(settings!)]
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-#[cfg_attr(feature = "schemars", derive(schemars::JsonSchema))]
+#[cfg_attr(feature = "serde", serde(default))]
 pub struct VelocityLoopParams {
     /// Pole of the linear part, in `[-1, 1]` (1: a pure integrator).
     pub a: f64,

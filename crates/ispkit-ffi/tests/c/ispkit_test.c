@@ -187,6 +187,40 @@ static int replay(const char *scenario, const char *log, const char *out_path) {
 }
 
 /* ------------------------------------------------------------------------ */
+/* The blocks one by one, each with its settings: what the error paths and
+ * the closed loop below drive. */
+
+typedef struct {
+    ispkit_pi pi;
+    ispkit_notch notch;
+    ispkit_nffcs nffcs;
+    ispkit_mrac mrac;
+    ispkit_observer observer;
+    ispkit_isolation meter;
+    ispkit_pi_params pp;
+    ispkit_notch_params np;
+    ispkit_nffcs_params fp;
+    ispkit_compensator_params cp;
+    ispkit_mrac_params mp;
+    ispkit_law_params lp;
+    ispkit_observer_params op;
+    ispkit_isolation_params ip;
+} blocks;
+
+/* Every block's default settings, the adaptive law's those of the
+ * projection algorithm; the blocks themselves are left as they are. */
+static void blocks_defaults(blocks *b) {
+    CHECK(ispkit_pi_params_default(&b->pp) == ISPKIT_OK);
+    CHECK(ispkit_notch_params_default(&b->np) == ISPKIT_OK);
+    CHECK(ispkit_nffcs_params_default(&b->fp) == ISPKIT_OK);
+    CHECK(ispkit_compensator_params_default(&b->cp) == ISPKIT_OK);
+    CHECK(ispkit_mrac_params_default(&b->mp) == ISPKIT_OK);
+    CHECK(ispkit_law_params_default(&b->lp, ISPKIT_LAW_PROJECTION) == ISPKIT_OK);
+    CHECK(ispkit_observer_params_default(&b->op) == ISPKIT_OK);
+    CHECK(ispkit_isolation_params_default(&b->ip) == ISPKIT_OK);
+}
+
+/* ------------------------------------------------------------------------ */
 /* errors */
 
 static FILE *cases;
@@ -285,21 +319,8 @@ static void null_pointers(void) {
     /* Every block: NULL defaults, NULL storage or parameters, uninitialized
      * storage. */
     {
-        static ispkit_pi pi;
-        static ispkit_notch notch;
-        static ispkit_nffcs nffcs;
-        static ispkit_mrac mrac;
-        static ispkit_observer observer;
-        static ispkit_isolation meter;
-        ispkit_pi_params pp;
-        ispkit_notch_params np;
-        ispkit_nffcs_params fp;
-        ispkit_compensator_params cp;
-        ispkit_mrac_params mp;
-        ispkit_law_params lp;
-        ispkit_observer_params op;
+        static blocks b; /* static storage: no heap, the blocks uninitialized */
         ispkit_observer_input oi;
-        ispkit_isolation_params ip;
         ispkit_isolation_report report;
         uint32_t s = 0;
         memset(&oi, 0, sizeof oi);
@@ -309,97 +330,90 @@ static void null_pointers(void) {
         CHECK(ispkit_compensator_params_default(NULL) == ISPKIT_ERR_NULL);
         CHECK(ispkit_mrac_params_default(NULL) == ISPKIT_ERR_NULL);
         CHECK(ispkit_law_params_default(NULL, ISPKIT_LAW_RLS) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_law_params_default(&lp, 7) == ISPKIT_ERR_INVALID_CHOICE);
+        CHECK(ispkit_law_params_default(&b.lp, 7) == ISPKIT_ERR_INVALID_CHOICE);
         CHECK(ispkit_observer_params_default(NULL) == ISPKIT_ERR_NULL);
         CHECK(ispkit_isolation_params_default(NULL) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_pi_params_default(&pp) == ISPKIT_OK);
-        CHECK(ispkit_notch_params_default(&np) == ISPKIT_OK);
-        CHECK(ispkit_nffcs_params_default(&fp) == ISPKIT_OK);
-        CHECK(ispkit_compensator_params_default(&cp) == ISPKIT_OK);
-        CHECK(ispkit_mrac_params_default(&mp) == ISPKIT_OK);
-        CHECK(ispkit_law_params_default(&lp, ISPKIT_LAW_PROJECTION) == ISPKIT_OK);
-        CHECK(ispkit_observer_params_default(&op) == ISPKIT_OK);
-        CHECK(ispkit_isolation_params_default(&ip) == ISPKIT_OK);
+        blocks_defaults(&b);
 
-        CHECK(ispkit_pi_init(NULL, &pp, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_pi_init(&pi, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_notch_init(NULL, &np, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_notch_init(&notch, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_nffcs_init(NULL, &fp, &cp, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_nffcs_init(&nffcs, NULL, &cp, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_nffcs_init(&nffcs, &fp, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_pi_init(NULL, &b.pp, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_pi_init(&b.pi, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_notch_init(NULL, &b.np, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_notch_init(&b.notch, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_nffcs_init(NULL, &b.fp, &b.cp, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_nffcs_init(&b.nffcs, NULL, &b.cp, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_nffcs_init(&b.nffcs, &b.fp, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
         CHECK(strcmp(err, "`model` is a NULL pointer") == 0);
-        CHECK(ispkit_mrac_init(NULL, &mp, &lp, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_mrac_init(&mrac, NULL, &lp, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_mrac_init(&mrac, &mp, NULL, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_mrac_init(NULL, &b.mp, &b.lp, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_mrac_init(&b.mrac, NULL, &b.lp, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_mrac_init(&b.mrac, &b.mp, NULL, err, sizeof err) == ISPKIT_ERR_NULL);
         CHECK(strcmp(err, "`law` is a NULL pointer") == 0);
-        CHECK(ispkit_observer_init(NULL, &op, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_observer_init(&observer, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_isolation_init(NULL, &ip, err, sizeof err) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_isolation_init(&meter, NULL, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_observer_init(NULL, &b.op, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_observer_init(&b.observer, NULL, 1e-3, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_isolation_init(NULL, &b.ip, err, sizeof err) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_isolation_init(&b.meter, NULL, err, sizeof err) == ISPKIT_ERR_NULL);
 
         /* Uninitialized storage (the failed inits above left it so). */
-        CHECK(ispkit_pi_update(&pi, 1.0, 0.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
+        CHECK(ispkit_pi_update(&b.pi, 1.0, 0.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
         CHECK(ispkit_pi_update(NULL, 1.0, 0.0, NULL) == 0.0);
-        CHECK(ispkit_notch_update(&notch, 1.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
-        CHECK(ispkit_nffcs_update(&nffcs, 1.0, 0.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
-        CHECK(ispkit_mrac_update(&mrac, 1.0, 0.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
-        CHECK(isnan(ispkit_mrac_s0(&mrac)) && isnan(ispkit_mrac_gain(NULL)));
-        CHECK(ispkit_observer_update(&observer, &oi, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
-        ispkit_isolation_update(&meter, 1.0, 1.0, &s);
+        CHECK(ispkit_notch_update(&b.notch, 1.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
+        CHECK(ispkit_nffcs_update(&b.nffcs, 1.0, 0.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
+        CHECK(ispkit_mrac_update(&b.mrac, 1.0, 0.0, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
+        CHECK(isnan(ispkit_mrac_s0(&b.mrac)) && isnan(ispkit_mrac_gain(NULL)));
+        CHECK(ispkit_observer_update(&b.observer, &oi, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
+        ispkit_isolation_update(&b.meter, 1.0, 1.0, &s);
         CHECK(s == ISPKIT_STATUS_NOT_RUN);
-        CHECK(ispkit_isolation_result(&meter, &report) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_isolation_result(&b.meter, &report) == ISPKIT_ERR_NULL);
         ispkit_pi_reset(NULL);
-        ispkit_notch_reset(&notch);
+        ispkit_notch_reset(&b.notch);
         ispkit_nffcs_reset(NULL);
-        ispkit_mrac_reset(&mrac);
+        ispkit_mrac_reset(&b.mrac);
         ispkit_observer_reset(NULL);
-        ispkit_isolation_reset(&meter);
+        ispkit_isolation_reset(&b.meter);
 
         /* Initialized: NULL inputs of the observer, a meter without result. */
-        CHECK(ispkit_observer_init(&observer, &op, 1e-3, err, sizeof err) == ISPKIT_OK);
-        CHECK(ispkit_observer_update(&observer, NULL, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
-        CHECK(ispkit_isolation_init(&meter, &ip, err, sizeof err) == ISPKIT_OK);
-        CHECK(ispkit_isolation_result(&meter, NULL) == ISPKIT_ERR_NULL);
-        CHECK(ispkit_isolation_result(&meter, &report) == ISPKIT_ERR_NO_RESULT);
+        CHECK(ispkit_observer_init(&b.observer, &b.op, 1e-3, err, sizeof err) == ISPKIT_OK);
+        CHECK(ispkit_observer_update(&b.observer, NULL, &s) == 0.0 && s == ISPKIT_STATUS_NOT_RUN);
+        CHECK(ispkit_isolation_init(&b.meter, &b.ip, err, sizeof err) == ISPKIT_OK);
+        CHECK(ispkit_isolation_result(&b.meter, NULL) == ISPKIT_ERR_NULL);
+        CHECK(ispkit_isolation_result(&b.meter, &report) == ISPKIT_ERR_NO_RESULT);
         CHECK(isnan(report.phi) && report.samples == 0);
-        ispkit_isolation_update(&meter, 0.5, 0.0, &s); /* |w|_max = 0: no ratio */
-        CHECK(ispkit_isolation_result(&meter, &report) == ISPKIT_ERR_NO_RESULT);
+        ispkit_isolation_update(&b.meter, 0.5, 0.0, &s); /* |w|_max = 0: no ratio */
+        CHECK(ispkit_isolation_result(&b.meter, &report) == ISPKIT_ERR_NO_RESULT);
         CHECK(report.samples == 1 && report.max_w1 == 0.5);
-        ispkit_isolation_update(&meter, NAN, 1.0, &s);
+        ispkit_isolation_update(&b.meter, NAN, 1.0, &s);
         CHECK(s == ISPKIT_STATUS_NON_FINITE_INPUT);
-        ispkit_isolation_update(&meter, -0.25, 2.0, &s);
-        CHECK(ispkit_isolation_result(&meter, &report) == ISPKIT_OK);
+        ispkit_isolation_update(&b.meter, -0.25, 2.0, &s);
+        CHECK(ispkit_isolation_result(&b.meter, &report) == ISPKIT_OK);
         CHECK(report.phi == 0.25 && report.rejected == 1 && report.samples == 2);
 
         /* Each block's invalid fields: code and message to the Rust side. */
-        pp.kp = -1.0;
-        block_case("block_pi_kp", ispkit_pi_init(&pi, &pp, 1e-3, err, sizeof err), err);
-        pp.kp = 0.5;
-        pp.anti_windup = 9;
-        block_case("block_pi_anti_windup", ispkit_pi_init(&pi, &pp, 1e-3, err, sizeof err), err);
-        pp.anti_windup = ISPKIT_ANTI_WINDUP_NONE;
-        block_case("block_pi_ts", ispkit_pi_init(&pi, &pp, -1e-3, err, sizeof err), err);
-        np.depth_db = 130.0;
-        block_case("block_notch_depth_db", ispkit_notch_init(&notch, &np, 1e-3, err, sizeof err), err);
-        fp.gamma = 0.0;
-        block_case("block_nffcs_gamma", ispkit_nffcs_init(&nffcs, &fp, &cp, 1e-3, err, sizeof err), err);
-        fp.gamma = 0.9;
-        cp.neg_left.static_friction = NAN;
-        block_case("block_nffcs_model", ispkit_nffcs_init(&nffcs, &fp, &cp, 1e-3, err, sizeof err), err);
-        mp.b0 = 1e-9;
-        block_case("block_mrac_b0", ispkit_mrac_init(&mrac, &mp, &lp, err, sizeof err), err);
-        mp.b0 = 1.0;
-        CHECK(ispkit_law_params_default(&lp, ISPKIT_LAW_RLS) == ISPKIT_OK);
-        lp.p0 = 0.0;
-        block_case("block_mrac_rls_p0", ispkit_mrac_init(&mrac, &mp, &lp, err, sizeof err), err);
-        lp.kind = 2;
-        block_case("block_mrac_law_kind", ispkit_mrac_init(&mrac, &mp, &lp, err, sizeof err), err);
-        op.w2a_filter.kind = ISPKIT_SMOOTHING_TIME_CONSTANT;
-        op.w2a_filter.value = 0.0;
-        block_case("block_observer_w2a_filter", ispkit_observer_init(&observer, &op, 1e-3, err, sizeof err), err);
-        ip.length = 0;
-        block_case("block_isolation_length", ispkit_isolation_init(&meter, &ip, err, sizeof err), err);
+        b.pp.kp = -1.0;
+        block_case("block_pi_kp", ispkit_pi_init(&b.pi, &b.pp, 1e-3, err, sizeof err), err);
+        b.pp.kp = 0.5;
+        b.pp.anti_windup = 9;
+        block_case("block_pi_anti_windup", ispkit_pi_init(&b.pi, &b.pp, 1e-3, err, sizeof err), err);
+        b.pp.anti_windup = ISPKIT_ANTI_WINDUP_NONE;
+        block_case("block_pi_ts", ispkit_pi_init(&b.pi, &b.pp, -1e-3, err, sizeof err), err);
+        b.np.depth_db = 130.0;
+        block_case("block_notch_depth_db", ispkit_notch_init(&b.notch, &b.np, 1e-3, err, sizeof err), err);
+        b.fp.gamma = 0.0;
+        block_case("block_nffcs_gamma", ispkit_nffcs_init(&b.nffcs, &b.fp, &b.cp, 1e-3, err, sizeof err), err);
+        b.fp.gamma = 0.9;
+        b.cp.neg_left.static_friction = NAN;
+        block_case("block_nffcs_model", ispkit_nffcs_init(&b.nffcs, &b.fp, &b.cp, 1e-3, err, sizeof err), err);
+        b.mp.b0 = 1e-9;
+        block_case("block_mrac_b0", ispkit_mrac_init(&b.mrac, &b.mp, &b.lp, err, sizeof err), err);
+        b.mp.b0 = 1.0;
+        CHECK(ispkit_law_params_default(&b.lp, ISPKIT_LAW_RLS) == ISPKIT_OK);
+        b.lp.p0 = 0.0;
+        block_case("block_mrac_rls_p0", ispkit_mrac_init(&b.mrac, &b.mp, &b.lp, err, sizeof err), err);
+        b.lp.kind = 2;
+        block_case("block_mrac_law_kind", ispkit_mrac_init(&b.mrac, &b.mp, &b.lp, err, sizeof err), err);
+        b.op.w2a_filter.kind = ISPKIT_SMOOTHING_TIME_CONSTANT;
+        b.op.w2a_filter.value = 0.0;
+        block_case("block_observer_w2a_filter", ispkit_observer_init(&b.observer, &b.op, 1e-3, err, sizeof err), err);
+        b.ip.length = 0;
+        block_case("block_isolation_length", ispkit_isolation_init(&b.meter, &b.ip, err, sizeof err), err);
     }
 }
 
@@ -476,20 +490,7 @@ static double turbulence(long k) {
 }
 
 static int closed_loop(const char *out_path) {
-    static ispkit_pi pi;
-    static ispkit_notch notch;
-    static ispkit_nffcs nffcs;
-    static ispkit_mrac mrac;
-    static ispkit_observer observer;
-    static ispkit_isolation meter;
-    ispkit_pi_params pp;
-    ispkit_notch_params np;
-    ispkit_nffcs_params fp;
-    ispkit_compensator_params cp;
-    ispkit_mrac_params mp;
-    ispkit_law_params lp;
-    ispkit_observer_params op;
-    ispkit_isolation_params ip;
+    static blocks b; /* static storage: no heap */
     ispkit_isolation_report report;
     char err[256];
     const double ts = 1e-3;
@@ -499,23 +500,16 @@ static int closed_loop(const char *out_path) {
     if (!out) {
         return 1;
     }
-    ispkit_pi_params_default(&pp);
-    ispkit_notch_params_default(&np);
-    np.center_hz = 120.0;
-    ispkit_nffcs_params_default(&fp);
-    ispkit_compensator_params_default(&cp);
-    ispkit_mrac_params_default(&mp);
-    ispkit_law_params_default(&lp, ISPKIT_LAW_PROJECTION);
-    ispkit_observer_params_default(&op);
-    op.w1_filter.value = 0.5;
-    ispkit_isolation_params_default(&ip);
-    ip.settle = 1000;
-    CHECK(ispkit_pi_init(&pi, &pp, ts, err, sizeof err) == ISPKIT_OK);
-    CHECK(ispkit_notch_init(&notch, &np, ts, err, sizeof err) == ISPKIT_OK);
-    CHECK(ispkit_nffcs_init(&nffcs, &fp, &cp, ts, err, sizeof err) == ISPKIT_OK);
-    CHECK(ispkit_mrac_init(&mrac, &mp, &lp, err, sizeof err) == ISPKIT_OK);
-    CHECK(ispkit_observer_init(&observer, &op, ts, err, sizeof err) == ISPKIT_OK);
-    CHECK(ispkit_isolation_init(&meter, &ip, err, sizeof err) == ISPKIT_OK);
+    blocks_defaults(&b);
+    b.np.center_hz = 120.0;
+    b.op.w1_filter.value = 0.5;
+    b.ip.settle = 1000;
+    CHECK(ispkit_pi_init(&b.pi, &b.pp, ts, err, sizeof err) == ISPKIT_OK);
+    CHECK(ispkit_notch_init(&b.notch, &b.np, ts, err, sizeof err) == ISPKIT_OK);
+    CHECK(ispkit_nffcs_init(&b.nffcs, &b.fp, &b.cp, ts, err, sizeof err) == ISPKIT_OK);
+    CHECK(ispkit_mrac_init(&b.mrac, &b.mp, &b.lp, err, sizeof err) == ISPKIT_OK);
+    CHECK(ispkit_observer_init(&b.observer, &b.op, ts, err, sizeof err) == ISPKIT_OK);
+    CHECK(ispkit_isolation_init(&b.meter, &b.ip, err, sizeof err) == ISPKIT_OK);
     for (k = 0; k < LOOP_STEPS; k++) {
         double omega = turbulence(k);
         double w2 = w1 - omega;
@@ -527,22 +521,22 @@ static int closed_loop(const char *out_path) {
         oi.theta_e = 0.0;
         oi.theta_E = 0.0;
         oi.w2a = 0.0;
-        w_obs = ispkit_observer_update(&observer, &oi, &s_obs);
-        u = ispkit_mrac_update(&mrac, w2, 0.0 - w_obs, &s_mrac);
-        ff = ispkit_nffcs_update(&nffcs, w2, theta2, &s_ff);
+        w_obs = ispkit_observer_update(&b.observer, &oi, &s_obs);
+        u = ispkit_mrac_update(&b.mrac, w2, 0.0 - w_obs, &s_mrac);
+        ff = ispkit_nffcs_update(&b.nffcs, w2, theta2, &s_ff);
         e = u - w2;
-        n = ispkit_notch_update(&notch, e, &s_notch);
-        v = ispkit_pi_update(&pi, n, ff, &s_pi);
-        ispkit_isolation_update(&meter, w1, omega, NULL);
+        n = ispkit_notch_update(&b.notch, e, &s_notch);
+        v = ispkit_pi_update(&b.pi, n, ff, &s_pi);
+        ispkit_isolation_update(&b.meter, w1, omega, NULL);
         fprintf(out, "%016llx %016llx %016llx %016llx %016llx %u\n", bits(v), bits(u),
-                bits(ff), bits(w_obs), bits(ispkit_mrac_s0(&mrac)),
+                bits(ff), bits(w_obs), bits(ispkit_mrac_s0(&b.mrac)),
                 (unsigned)(s_obs | s_mrac | s_ff | s_notch | s_pi));
         /* The plant: w1' = w1 + g v - d w2 - f sgn(w2), theta2' = theta2 + ts w2. */
         friction = w2 > 0.0 ? 0.02 : (w2 < 0.0 ? -0.02 : 0.0);
         w1 = w1 + 0.6875493541569878 * v - 0.01 * w2 - friction;
         theta2 = theta2 + ts * w2;
     }
-    CHECK(ispkit_isolation_result(&meter, &report) == ISPKIT_OK);
+    CHECK(ispkit_isolation_result(&b.meter, &report) == ISPKIT_OK);
     fprintf(out, "%016llx %016llx %llu\n", bits(report.phi), bits(report.rms_ratio),
             (unsigned long long)report.samples);
     fclose(out);

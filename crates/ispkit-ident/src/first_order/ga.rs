@@ -362,24 +362,7 @@ pub fn fit_ga_simulation(
         evaluations,
         seconds: secs,
         termination: polish.termination,
-        stages: vec![
-            Stage {
-                solver: "ga".to_owned(),
-                cost: g.cost,
-                iterations: g.iterations,
-                evaluations: g.evaluations,
-                termination: g.termination,
-                seconds: g.seconds,
-            },
-            Stage {
-                solver: "nelder-mead".to_owned(),
-                cost: polish.cost,
-                iterations: polish.iterations,
-                evaluations: polish.evaluations,
-                termination: polish.termination,
-                seconds: polish.seconds,
-            },
-        ],
+        stages: vec![Stage::from(&g), Stage::from(&polish)],
         warnings,
     };
     Ok(FirstOrderFit {

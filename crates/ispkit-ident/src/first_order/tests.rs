@@ -73,20 +73,13 @@ fn eq19_closed_form_matches_the_normal_equations_by_hand() {
     let d = synthetic(0.6, 0.4, 0.5, 0.45, 0.05);
     let f = fit_least_squares(&d, Split::Direction).unwrap();
     // 2x2 normal equations of the positive class, solved by Cramer's rule.
-    let (mut sxx, mut sxu, mut suu, mut sxy, mut suy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut normal = ispkit_core::math::NormalEquations2::new();
     for k in 1..d.len() {
         if d.w2[k - 1] >= 0.0 {
-            let (x, u, y) = (d.w2[k - 1], d.u[k - 1], d.w2[k]);
-            sxx += x * x;
-            sxu += x * u;
-            suu += u * u;
-            sxy += x * y;
-            suy += u * y;
+            normal.add(d.w2[k - 1], d.u[k - 1], d.w2[k]);
         }
     }
-    let det = sxx * suu - sxu * sxu;
-    let a = (sxy * suu - sxu * suy) / det;
-    let b = (sxx * suy - sxu * sxy) / det;
+    let (a, b) = normal.solve();
     let p = f.class(Class::Pos).unwrap();
     assert!(
         (p.a - a).abs() < 1e-10 && (p.b - b).abs() < 1e-10,

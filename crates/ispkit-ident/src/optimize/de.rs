@@ -4,7 +4,9 @@ use rand::RngExt as _;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{IterState, Problem, Solver, Termination, argmin, initial_population, sane};
+use super::{
+    Generation, IterState, Problem, Solver, Termination, argmin, initial_population, sane,
+};
 use crate::error::IdentError;
 
 /// How a mutant vector is built.
@@ -50,20 +52,8 @@ pub struct DifferentialEvolution {
     pub seed: u64,
 }
 
-/// The population of a differential-evolution run.
-#[derive(Debug, Clone)]
-pub struct DeState {
-    pop: Vec<Vec<f64>>,
-    costs: Vec<f64>,
-    rng: ChaCha8Rng,
-}
-
-impl DeState {
-    /// The population and its costs.
-    pub fn population(&self) -> (&[Vec<f64>], &[f64]) {
-        (&self.pop, &self.costs)
-    }
-}
+/// The state of a differential-evolution run: its current generation.
+pub type DeState = Generation;
 
 impl Default for DifferentialEvolution {
     /// rand/1/bin, F = 0.5 dithered to 1.0, CR = 0.9, automatic population,
@@ -137,15 +127,7 @@ impl<P: Problem + ?Sized> Solver<P> for DifferentialEvolution {
         self.validate()?;
         let b = problem.bounds();
         let np = self.population_for(b.dimension());
-        let g = initial_population(problem, np, self.seed, start);
-        Ok((
-            DeState {
-                pop: g.pop,
-                costs: g.costs,
-                rng: g.rng,
-            },
-            g.best,
-        ))
+        Ok(initial_population(problem, np, self.seed, start))
     }
 
     fn next_iter(

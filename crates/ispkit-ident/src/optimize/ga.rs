@@ -6,7 +6,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
-use super::{Bounds, IterState, Problem, Solver, Termination, argmin, initial_population, sane};
+use super::{
+    Bounds, Generation, IterState, Problem, Solver, Termination, argmin, initial_population, sane,
+};
 use crate::error::IdentError;
 
 /// Crossover of two parents.
@@ -79,19 +81,18 @@ pub struct GeneticAlgorithm {
     pub seed: u64,
 }
 
-/// The population of a GA run.
+/// The state of a GA run: its current generation, and the generations
+/// since the best cost last improved.
 #[derive(Debug, Clone)]
 pub struct GaState {
-    pop: Vec<Vec<f64>>,
-    costs: Vec<f64>,
-    rng: ChaCha8Rng,
+    generation: Generation,
     stall: u64,
 }
 
 impl GaState {
     /// The population and its costs.
     pub fn population(&self) -> (&[Vec<f64>], &[f64]) {
-        (&self.pop, &self.costs)
+        self.generation.population()
     }
 }
 
@@ -263,15 +264,13 @@ impl<P: Problem + ?Sized> Solver<P> for GeneticAlgorithm {
         let b = problem.bounds();
         let np = self.population_for(b.dimension());
         self.validate(np)?;
-        let g = initial_population(problem, np, self.seed, start);
+        let (generation, best) = initial_population(problem, np, self.seed, start);
         Ok((
             GaState {
-                pop: g.pop,
-                costs: g.costs,
-                rng: g.rng,
+                generation,
                 stall: 0,
             },
-            g.best,
+            best,
         ))
     }
 
@@ -281,24 +280,25 @@ impl<P: Problem + ?Sized> Solver<P> for GeneticAlgorithm {
         st: &mut GaState,
         state: &mut IterState,
     ) -> Result<Option<Termination>, IdentError> {
+        let g = &mut st.generation;
         let b = problem.bounds();
         let d = b.dimension();
-        let np = st.pop.len();
-        let mut rng = st.rng.clone();
+        let np = g.pop.len();
+        let mut rng = g.rng.clone();
         let pm = self.mutation_probability.unwrap_or(1.0 / d as f64);
         // Elites: the best `elitism`, ties by index.
         let mut order: Vec<usize> = (0..np).collect();
         order.sort_by(|&i, &j| {
-            sane(st.costs[i])
-                .total_cmp(&sane(st.costs[j]))
+            sane(g.costs[i])
+                .total_cmp(&sane(g.costs[j]))
                 .then(i.cmp(&j))
         });
         let n_children = np - self.elitism;
         let mut children: Vec<Vec<f64>> = Vec::with_capacity(n_children + 1);
         while children.len() < n_children {
-            let p1 = self.tournament_pick(&st.costs, &mut rng);
-            let p2 = self.tournament_pick(&st.costs, &mut rng);
-            let (mut c1, mut c2) = (st.pop[p1].clone(), st.pop[p2].clone());
+            let p1 = self.tournament_pick(&g.costs, &mut rng);
+            let p2 = self.tournament_pick(&g.costs, &mut rng);
+            let (mut c1, mut c2) = (g.pop[p1].clone(), g.pop[p2].clone());
             if rng.random::<f64>() < self.crossover_probability {
                 for j in 0..d {
                     let (lo, hi) = (b.lower()[j], b.upper()[j]);
@@ -346,18 +346,18 @@ impl<P: Problem + ?Sized> Solver<P> for GeneticAlgorithm {
         let mut pop = Vec::with_capacity(np);
         let mut costs = Vec::with_capacity(np);
         for &i in order.iter().take(self.elitism) {
-            pop.push(st.pop[i].clone());
-            costs.push(st.costs[i]);
+            pop.push(g.pop[i].clone());
+            costs.push(g.costs[i]);
         }
         pop.extend(children);
         costs.extend(child_costs);
-        st.pop = pop;
-        st.costs = costs;
-        st.rng = rng;
-        let i = argmin(&st.costs);
-        if sane(st.costs[i]) < sane(state.cost) {
-            state.x = st.pop[i].clone();
-            state.cost = st.costs[i];
+        g.pop = pop;
+        g.costs = costs;
+        g.rng = rng;
+        let i = argmin(&g.costs);
+        if sane(g.costs[i]) < sane(state.cost) {
+            state.x = g.pop[i].clone();
+            state.cost = g.costs[i];
             st.stall = 0;
         } else {
             st.stall += 1;

@@ -628,26 +628,34 @@ pub(crate) fn latin_hypercube(
     pts
 }
 
-/// The first generation of a population method (GA, DE).
-pub(crate) struct Generation {
+/// A generation of a population method (GA, DE): its members, their costs,
+/// and the generator the next generation is drawn from.
+#[derive(Debug, Clone)]
+pub struct Generation {
     /// The members.
-    pub pop: Vec<Vec<f64>>,
+    pub(crate) pop: Vec<Vec<f64>>,
     /// Their costs.
-    pub costs: Vec<f64>,
+    pub(crate) costs: Vec<f64>,
     /// The generator, to draw the next generations from.
-    pub rng: rand_chacha::ChaCha8Rng,
-    /// The best member.
-    pub best: IterState,
+    pub(crate) rng: rand_chacha::ChaCha8Rng,
+}
+
+impl Generation {
+    /// The members and their costs.
+    pub fn population(&self) -> (&[Vec<f64>], &[f64]) {
+        (&self.pop, &self.costs)
+    }
 }
 
 /// A seeded Latin hypercube of `np` members over the problem's bounds, the
-/// start (if any) in place of the first, evaluated in one batch.
+/// start (if any) in place of the first, evaluated in one batch: the first
+/// generation and its best member.
 pub(crate) fn initial_population<P: Problem + ?Sized>(
     problem: &P,
     np: usize,
     seed: u64,
     start: Option<&[f64]>,
-) -> Generation {
+) -> (Generation, IterState) {
     let mut rng = ispkit_data::seed::rng(seed);
     let mut pop = latin_hypercube(problem.bounds(), np, &mut rng);
     if let Some(s) = start {
@@ -659,12 +667,7 @@ pub(crate) fn initial_population<P: Problem + ?Sized>(
         x: pop[i].clone(),
         cost: costs[i],
     };
-    Generation {
-        pop,
-        costs,
-        rng,
-        best,
-    }
+    (Generation { pop, costs, rng }, best)
 }
 
 #[cfg(test)]

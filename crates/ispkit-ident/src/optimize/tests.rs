@@ -83,7 +83,7 @@ fn latin_hypercube_stratifies_each_axis() {
 fn the_first_generation_is_the_seeded_hypercube_with_the_start_first() {
     let p = Rosenbrock::new(3);
     let start = [1.0, 1.0, 1.0];
-    let g = initial_population(&p, 8, 5, Some(&start));
+    let (g, best) = initial_population(&p, 8, 5, Some(&start));
     // The same draw as the hypercube alone, but for the first member.
     let lh = latin_hypercube(p.bounds(), 8, &mut ispkit_data::seed::rng(5));
     assert_eq!(g.pop[0], start);
@@ -92,11 +92,11 @@ fn the_first_generation_is_the_seeded_hypercube_with_the_start_first() {
         assert_eq!(c.to_bits(), p.cost(x).to_bits());
     }
     // Rosenbrock's minimum, 0 at (1, 1, 1): the start is the best.
-    assert_eq!(g.best.x, start);
-    assert_eq!(g.best.cost.to_bits(), 0.0f64.to_bits());
+    assert_eq!(best.x, start);
+    assert_eq!(best.cost.to_bits(), 0.0f64.to_bits());
     // Without a start, the best is the hypercube's own minimum.
-    let h = initial_population(&p, 8, 5, None);
+    let (h, best) = initial_population(&p, 8, 5, None);
     assert_eq!(h.pop, lh);
     let i = argmin(&h.costs);
-    assert_eq!(h.best.x, lh[i]);
+    assert_eq!(best.x, lh[i]);
 }

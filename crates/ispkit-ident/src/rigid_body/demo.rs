@@ -52,15 +52,27 @@ pub fn pd_record(p: &RigidBodyParams, n: usize, sigma: f64, seed: u64) -> (Vec<f
         let u = kp * (r(t) - y) + kd * (rd - yd);
         position.push(y);
         torque.push(u);
-        let h = ts / 10.0;
-        for _ in 0..10 {
-            let (k1q, k1w) = (w, f(w, u));
-            let (k2q, k2w) = (w + 0.5 * h * k1w, f(w + 0.5 * h * k1w, u));
-            let (k3q, k3w) = (w + 0.5 * h * k2w, f(w + 0.5 * h * k2w, u));
-            let (k4q, k4w) = (w + h * k3w, f(w + h * k3w, u));
-            q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
-            w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
-        }
+        (q, w) = integrate_period(|w| f(w, u), (q, w), ts);
     }
     (torque, position)
+}
+
+/// One period `ts` of the body `q' = w`, `w' = accel(w)` with its input
+/// held: 10 steps of the classic fourth-order Runge–Kutta method, the
+/// integration of [`pd_record`]. Returns `(q, w)` at the end of the period.
+pub fn integrate_period(
+    accel: impl Fn(f64) -> f64,
+    (mut q, mut w): (f64, f64),
+    ts: f64,
+) -> (f64, f64) {
+    let h = ts / 10.0;
+    for _ in 0..10 {
+        let (k1q, k1w) = (w, accel(w));
+        let (k2q, k2w) = (w + 0.5 * h * k1w, accel(w + 0.5 * h * k1w));
+        let (k3q, k3w) = (w + 0.5 * h * k2w, accel(w + 0.5 * h * k2w));
+        let (k4q, k4w) = (w + h * k3w, accel(w + h * k3w));
+        q += h / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+        w += h / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+    }
+    (q, w)
 }

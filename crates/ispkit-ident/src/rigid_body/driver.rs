@@ -537,7 +537,7 @@ pub fn cross_validate(
 mod tests {
     use super::*;
     use crate::rigid_body::kernel::{self, Segment};
-    use crate::rigid_body::testing::{stribeck_bounds, synthetic, truth};
+    use crate::rigid_body::testing::{offset_record, stribeck_bounds, synthetic, truth};
     use crate::rigid_body::{Friction, RigidBodyData};
 
     #[test]
@@ -744,11 +744,7 @@ mod tests {
     fn an_inverse_model_start_recovers_the_offset_and_says_where_it_applies() {
         // The noise-free stick-slip record of the equation-error tests, with
         // an offset, fitted by simulation error from IDIM-LS on its rate.
-        let p = RigidBodyParams {
-            offset: 0.004,
-            ..truth()
-        };
-        let data = synthetic(&p, 6000, 1e-3);
+        let (p, data) = offset_record();
         let form = ModelForm {
             friction: Friction::Coulomb,
             offset: true,

@@ -144,6 +144,16 @@ pub(crate) mod testing {
         }
     }
 
+    /// [`truth`] with a torque offset of 0.004, and its noise-free record of
+    /// 6000 periods at 1 ms (with stick-slip).
+    pub(crate) fn offset_record() -> (RigidBodyParams, RigidBodyData) {
+        let p = RigidBodyParams {
+            offset: 0.004,
+            ..truth()
+        };
+        (p, synthetic(&p, 6000, 1e-3))
+    }
+
     pub(crate) fn stribeck_bounds() -> Bounds {
         Bounds::new(&[
             ("inertia", 0.01, 0.2),

@@ -187,10 +187,7 @@ impl<const L: usize> CarrierLanes<L> {
         pitch: &mut [[f64; L]],
         yaw: &mut [[f64; L]],
     ) {
-        let [x, y, z] = &self.axes;
-        x.fill(t0, half_step, roll);
-        y.fill(t0, half_step, pitch);
-        z.fill(t0, half_step, yaw);
+        self.fill_axes(t0, half_step, [roll, pitch, yaw], true);
     }
 
     /// As [`CarrierLanes::fill_stages`], but the rows of an axis that is zero
@@ -205,8 +202,23 @@ impl<const L: usize> CarrierLanes<L> {
         pitch: &mut [[f64; L]],
         yaw: &mut [[f64; L]],
     ) {
-        for (axis, rows) in self.axes.iter().zip([roll, pitch, yaw]) {
-            if !matches!(axis, AxisLanes::Zero) {
+        self.fill_axes(t0, half_step, [roll, pitch, yaw], false);
+    }
+
+    /// Writes each axis's rates at the stage times `t0 + j half_step` into
+    /// its rows (`[roll, pitch, yaw]`). An axis that is zero throughout is
+    /// written (all 0) only with `write_zero_axes`; otherwise its rows are left as
+    /// they are.
+    #[inline]
+    fn fill_axes(
+        &self,
+        t0: f64,
+        half_step: f64,
+        rows: [&mut [[f64; L]]; 3],
+        write_zero_axes: bool,
+    ) {
+        for (axis, rows) in self.axes.iter().zip(rows) {
+            if write_zero_axes || !matches!(axis, AxisLanes::Zero) {
                 axis.fill(t0, half_step, rows);
             }
         }

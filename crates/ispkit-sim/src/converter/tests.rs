@@ -6,7 +6,8 @@ use rand_distr::{Distribution, StandardNormal};
 
 use super::tracking::{DETECTOR_SERIES_BOUND, ROUND_MAGIC_BOUND};
 use super::*;
-use crate::sensors::fixtures::SineFit;
+use crate::sensors::fixtures::sine_amplitude;
+use ispkit_core::math::NormalEquations2;
 use proptest::prelude::*;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -116,7 +117,7 @@ fn velocity_gain(p: &ConverterParams, f: f64) -> f64 {
     let settle = (0.5 / H) as usize;
     let periods = (2.0 * f).ceil().max(4.0);
     let len = (periods / f / H).round() as usize;
-    let mut fit = SineFit::default();
+    let mut fit = NormalEquations2::new();
     drive(
         &mut c,
         |t| amp * (w * t).sin() * RAD_PER_DEG,
@@ -129,7 +130,7 @@ fn velocity_gain(p: &ConverterParams, f: f64) -> f64 {
             }
         },
     );
-    fit.amplitude()
+    sine_amplitude(&fit)
 }
 
 #[test]

@@ -170,6 +170,7 @@ pub use resolver::{Resolver, ResolverConfig, ResolverParams};
 #[cfg(test)]
 pub(crate) mod fixtures {
     use super::*;
+    use ispkit_core::math::NormalEquations2;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
     use std::f64::consts::PI;
@@ -200,43 +201,21 @@ pub(crate) mod fixtures {
     /// Amplitude of the component of `y` at `f` (Hz), sample `i` at time
     /// `(k0 + i) TS`: least-squares fit of `a sin + b cos`.
     pub(crate) fn amplitude(y: &[f64], f: f64, k0: usize) -> f64 {
-        let mut fit = SineFit::default();
+        let mut fit = NormalEquations2::new();
         for (i, v) in y.iter().enumerate() {
             let ph = TWO_PI * f * (k0 + i) as f64 * TS;
             let (s, c) = ph.sin_cos();
             fit.add(s, c, *v);
         }
-        fit.amplitude()
+        sine_amplitude(&fit)
     }
 
-    /// The normal equations of the least-squares fit of `y = a sin + b cos`,
-    /// sample by sample.
-    #[derive(Debug, Default)]
-    pub(crate) struct SineFit {
-        ss: f64,
-        sc: f64,
-        cc: f64,
-        ys: f64,
-        yc: f64,
-    }
-
-    impl SineFit {
-        /// Adds the sample `y` at the phase whose sine and cosine are `s`, `c`.
-        pub(crate) fn add(&mut self, s: f64, c: f64, y: f64) {
-            self.ss += s * s;
-            self.sc += s * c;
-            self.cc += c * c;
-            self.ys += y * s;
-            self.yc += y * c;
-        }
-
-        /// `hypot(a, b)`, the amplitude of the fitted sinusoid.
-        pub(crate) fn amplitude(&self) -> f64 {
-            let det = self.ss * self.cc - self.sc * self.sc;
-            let a = (self.ys * self.cc - self.yc * self.sc) / det;
-            let b = (self.yc * self.ss - self.ys * self.sc) / det;
-            a.hypot(b)
-        }
+    /// The amplitude `hypot(a, b)` of the least-squares sinusoid
+    /// `y = a sin + b cos` whose normal equations `fit` holds (the sine the
+    /// first regressor, the cosine the second).
+    pub(crate) fn sine_amplitude(fit: &NormalEquations2) -> f64 {
+        let (a, b) = fit.solve();
+        a.hypot(b)
     }
 
     pub(crate) const ZETA: f64 = std::f64::consts::FRAC_1_SQRT_2;

@@ -1,5 +1,5 @@
 use super::*;
-use crate::rigid_body::testing::{synthetic, truth};
+use crate::rigid_body::testing::{offset_record, synthetic, truth};
 
 /// `fit_linear` with the default settings and no bounds.
 fn fit_default(data: &RigidBodyData, form: ModelForm) -> Result<LinearFitResult, IdentError> {
@@ -51,11 +51,7 @@ fn asymmetric_coulomb_and_symmetric_offset_are_recovered() {
     let err = fit_default(&data, both).unwrap_err();
     assert!(matches!(err, IdentError::Unidentifiable { .. }), "{err}");
     // Symmetric levels plus an offset: identifiable.
-    let q = RigidBodyParams {
-        offset: 0.004,
-        ..truth()
-    };
-    let data = synthetic(&q, 6000, 1e-3);
+    let (_, data) = offset_record();
     let form = ModelForm {
         friction: Friction::Coulomb,
         offset: true,
