@@ -2,7 +2,7 @@
 //! before (by the folder's summary or its manifest), which this run writes,
 //! and the earlier run's files it did not write again.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
@@ -442,11 +442,22 @@ impl OutDir {
     }
 }
 
-/// The folders this process has locked (by their canonical path): a second
+/// The folders this process has locked, by their canonical path: a second
 /// [`OutDir`] of the same folder in one process shares the lock instead of
 /// waiting for itself (a lock taken through one handle blocks another
-/// handle of the same process).
-static LOCKED: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
+/// handle of the same process), and the lock is released when the last of
+/// them is dropped, in whichever order they are.
+static LOCKED: Mutex<BTreeMap<PathBuf, SharedLock>> = Mutex::new(BTreeMap::new());
+
+/// A folder's lock, held through its open handle, and how many
+/// [`FolderLock`]s of this process share it.
+#[derive(Debug)]
+struct SharedLock {
+    /// The folder, locked (closing it releases the lock).
+    _folder: std::fs::File,
+    /// The [`FolderLock`]s that hold it, at least 1.
+    holders: usize,
+}
 
 /// A folder locked for one ispkit command: an advisory lock (`flock`) on
 /// the folder itself, so nothing is added to it, released when the
@@ -454,21 +465,21 @@ static LOCKED: Mutex<BTreeSet<PathBuf>> = Mutex::new(BTreeSet::new());
 /// manifest, earlier files) is then read and changed by one command at a
 /// time: a second command into the folder waits for the first, saying so,
 /// as if it had been started after it. Where a folder cannot be opened or
-/// locked (a file system without locks; systems other than Unix), or is
-/// locked by this process already, nothing is locked. The lock is the
-/// machine's: on a network file system, processes on other machines may not
-/// see it.
+/// locked (a file system without locks; systems other than Unix), nothing
+/// is locked. The lock is the machine's: on a network file system,
+/// processes on other machines may not see it.
 #[derive(Debug)]
 struct FolderLock {
-    /// The locked folder, `None` if nothing was locked.
-    held: Option<(std::fs::File, PathBuf)>,
+    /// The locked folder's key in [`LOCKED`], `None` if nothing was locked.
+    held: Option<PathBuf>,
 }
 
 impl FolderLock {
     /// Nothing locked.
     const UNLOCKED: FolderLock = FolderLock { held: None };
 
-    /// Locks `dir`, waiting for another process that holds it.
+    /// Locks `dir`, waiting for another process that holds it; shares the
+    /// lock if this process holds it already.
     fn acquire(dir: &Path) -> FolderLock {
         let unlocked = FolderLock::UNLOCKED;
         let Ok(key) = std::fs::canonicalize(dir) else {
@@ -479,8 +490,9 @@ impl FolderLock {
         let mut locked = LOCKED
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if locked.contains(&key) {
-            return unlocked;
+        if let Some(shared) = locked.get_mut(&key) {
+            shared.holders += 1;
+            return FolderLock { held: Some(key) };
         }
         let Ok(folder) = std::fs::File::open(&key) else {
             return unlocked;
@@ -499,21 +511,31 @@ impl FolderLock {
         if !taken {
             return unlocked;
         }
-        locked.insert(key.clone());
-        FolderLock {
-            held: Some((folder, key)),
-        }
+        locked.insert(
+            key.clone(),
+            SharedLock {
+                _folder: folder,
+                holders: 1,
+            },
+        );
+        FolderLock { held: Some(key) }
     }
 }
 
 impl Drop for FolderLock {
     fn drop(&mut self) {
-        if let Some((folder, key)) = self.held.take() {
-            drop(folder);
-            LOCKED
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner)
-                .remove(&key);
+        let Some(key) = self.held.take() else {
+            return;
+        };
+        let mut locked = LOCKED
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(shared) = locked.get_mut(&key) {
+            shared.holders = shared.holders.saturating_sub(1);
+            if shared.holders == 0 {
+                // Closing the handle releases the lock.
+                locked.remove(&key);
+            }
         }
     }
 }
@@ -557,7 +579,34 @@ mod tests {
         drop(first);
         // And the folder is free again for the next.
         let key = std::fs::canonicalize(dir.path()).unwrap();
-        assert!(!LOCKED.lock().unwrap().contains(&key));
+        assert!(!LOCKED.lock().unwrap().contains_key(&key));
         drop(OutDir::open(dir.path(), "run", None, &[]).unwrap());
+    }
+
+    /// Whether another handle (as another process would) could lock `dir`
+    /// now; if so, it is unlocked again at once.
+    fn free_for_another_handle(dir: &Path) -> bool {
+        let f = std::fs::File::open(dir).unwrap();
+        match f.try_lock() {
+            Ok(()) => true,
+            Err(std::fs::TryLockError::WouldBlock) => false,
+            Err(std::fs::TryLockError::Error(e)) => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    #[cfg(unix)]
+    fn the_folder_stays_locked_until_its_last_output_is_dropped() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = OutDir::open(dir.path(), "run", None, &[]).unwrap();
+        let second = OutDir::open(dir.path(), "plot", None, &["a.svg".into()]).unwrap();
+        assert!(!free_for_another_handle(dir.path()));
+        // The first to be opened is dropped first: the second still writes.
+        drop(first);
+        assert!(!free_for_another_handle(dir.path()));
+        drop(second);
+        assert!(free_for_another_handle(dir.path()));
+        let key = std::fs::canonicalize(dir.path()).unwrap();
+        assert!(!LOCKED.lock().unwrap().contains_key(&key));
     }
 }
