@@ -613,12 +613,16 @@ impl Experiment {
                     .step_lanes(&mut state, &constants, &v, &inputs, |_: &[f64; L]| {});
             }
             // Only reads the state: a finite run's arithmetic is untouched.
-            for (l, lane) in lanes.iter_mut().enumerate() {
-                if lane.diverged.is_none()
-                    && let Some(what) = non_finite(&state, l)
-                {
-                    lane.diverged = Some(((k + 1) as f64 * ts, what));
-                    diverged += 1;
+            // The lanes are looked at one by one only when some value may be
+            // non-finite.
+            if may_be_non_finite(&state) {
+                for (l, lane) in lanes.iter_mut().enumerate() {
+                    if lane.diverged.is_none()
+                        && let Some(what) = non_finite(&state, l)
+                    {
+                        lane.diverged = Some(((k + 1) as f64 * ts, what));
+                        diverged += 1;
+                    }
                 }
             }
         }
@@ -626,8 +630,32 @@ impl Experiment {
     }
 }
 
+/// Whether some state variable of some lane may be NaN or infinite: false
+/// only when all are finite. The variables of each lane are summed, and a
+/// sum is finite only if every term is (a NaN or an infinity stays one, or
+/// two opposite infinities make a NaN); a finite sum that overflowed is a
+/// false alarm, which [`non_finite`] then clears lane by lane.
+fn may_be_non_finite<const L: usize>(state: &PlantLanes<L>) -> bool {
+    let mut sum = state.theta;
+    for var in [
+        &state.w_shaft,
+        &state.w_payload,
+        &state.twist,
+        &state.current,
+        &state.bristle,
+        &state.theta_oag,
+    ] {
+        for (s, v) in sum.iter_mut().zip(var) {
+            *s += v;
+        }
+    }
+    !sum.iter().all(|s| s.is_finite())
+}
+
 /// The non-finite (NaN or infinite) state variables of lane `l`, as
 /// `name = value` (`w_payload = NaN, twist = inf`); `None` when all are finite.
+#[cold]
+#[inline(never)]
 fn non_finite<const L: usize>(state: &PlantLanes<L>, l: usize) -> Option<String> {
     let vars = [
         ("theta", state.theta[l]),
@@ -647,4 +675,93 @@ fn non_finite<const L: usize>(state: &PlantLanes<L>, l: usize) -> Option<String>
         .map(|(name, v)| format!("{name} = {v}"))
         .collect();
     Some(bad.join(", "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::PlantState;
+    use proptest::prelude::*;
+
+    /// Four lanes of the state `s`.
+    fn lanes(s: PlantState) -> PlantLanes<4> {
+        PlantLanes::splat(&s)
+    }
+
+    /// The state variables of lane `l`, in [`non_finite`]'s order.
+    fn vars(state: &mut PlantLanes<4>, l: usize) -> [&mut f64; 7] {
+        [
+            &mut state.theta[l],
+            &mut state.w_shaft[l],
+            &mut state.w_payload[l],
+            &mut state.twist[l],
+            &mut state.current[l],
+            &mut state.bristle[l],
+            &mut state.theta_oag[l],
+        ]
+    }
+
+    #[test]
+    fn every_non_finite_variable_of_every_lane_is_seen() {
+        let names = [
+            "theta",
+            "w_shaft",
+            "w_payload",
+            "twist",
+            "current",
+            "bristle",
+            "theta_oag",
+        ];
+        for l in 0..4 {
+            for (i, name) in names.iter().enumerate() {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut state = lanes(PlantState::default());
+                    *vars(&mut state, l)[i] = bad;
+                    assert!(may_be_non_finite(&state), "lane {l} {name} = {bad}");
+                    assert_eq!(
+                        non_finite(&state, l),
+                        Some(format!("{name} = {bad}")),
+                        "lane {l}"
+                    );
+                    for other in (0..4).filter(|&o| o != l) {
+                        assert_eq!(non_finite(&state, other), None);
+                    }
+                }
+            }
+        }
+        // Opposite infinities in one lane: their sum is a NaN, still seen.
+        let mut state = lanes(PlantState::default());
+        state.theta[2] = f64::INFINITY;
+        state.current[2] = f64::NEG_INFINITY;
+        assert!(may_be_non_finite(&state));
+        assert_eq!(
+            non_finite(&state, 2).as_deref(),
+            Some("theta = inf, current = -inf")
+        );
+    }
+
+    #[test]
+    fn an_overflowing_sum_of_finite_values_is_a_false_alarm_cleared_lane_by_lane() {
+        let mut state = lanes(PlantState::default());
+        state.theta[1] = f64::MAX;
+        state.w_shaft[1] = f64::MAX;
+        assert!(may_be_non_finite(&state));
+        assert!((0..4).all(|l| non_finite(&state, l).is_none()));
+    }
+
+    proptest! {
+        /// Finite states are never taken for non-finite ones unless their
+        /// sum overflows (not within the plant's physical range).
+        #[test]
+        fn finite_states_are_finite(v in proptest::collection::vec(-1e300f64..1e300, 28)) {
+            let mut state = lanes(PlantState::default());
+            for l in 0..4 {
+                for (i, x) in vars(&mut state, l).into_iter().enumerate() {
+                    *x = v[7 * l + i];
+                }
+            }
+            prop_assert!(!may_be_non_finite(&state));
+            prop_assert!((0..4).all(|l| non_finite(&state, l).is_none()));
+        }
+    }
 }
