@@ -139,7 +139,7 @@ impl Coefs {
 }
 
 /// Coefficients per lane (lanes may hold different parameter sets).
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct LaneCoefs {
     inv_j: [f64; LANES],
     offset: [f64; LANES],
@@ -154,16 +154,21 @@ struct LaneCoefs {
 }
 
 impl LaneCoefs {
-    /// `c` in every lane.
     fn broadcast(c: &Coefs) -> Self {
-        let mut lanes = LaneCoefs::default();
-        for l in 0..LANES {
-            lanes.set(l, c);
+        LaneCoefs {
+            inv_j: [c.inv_j; LANES],
+            offset: [c.offset; LANES],
+            tc_pos: [c.tc_pos; LANES],
+            drop_pos: [c.drop_pos; LANES],
+            bv_pos: [c.bv_pos; LANES],
+            tc_neg: [c.tc_neg; LANES],
+            drop_neg: [c.drop_neg; LANES],
+            bv_neg: [c.bv_neg; LANES],
+            inv_ws: [c.inv_ws; LANES],
+            exponent: [c.exponent; LANES],
         }
-        lanes
     }
 
-    /// Lane `l` set to `c`.
     fn set(&mut self, l: usize, c: &Coefs) {
         self.inv_j[l] = c.inv_j;
         self.offset[l] = c.offset;
