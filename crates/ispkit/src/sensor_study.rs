@@ -67,10 +67,9 @@ pub fn run(args: &SensorStudyArgs) -> anyhow::Result<()> {
             .collect::<anyhow::Result<_>>()?
     };
     let settings = CalibrationSettings {
-        targets: [paper::PI, paper::PI_NFFCS],
         tolerance: args.tolerance,
         max_evaluations: args.max_evaluations,
-        threads: None,
+        ..CalibrationSettings::default()
     };
     let mut progress = crate::reproduce::Terminal::new(args.json);
     let study = sensor_study(
